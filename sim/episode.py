@@ -1,0 +1,159 @@
+"""Run one walk: the robot, a gait and the power model, streamed tick by tick.
+
+``Walk`` is iterable: each control tick yields a :class:`Tick` with the torso pose, so a
+writer can stream to disk while memory stays flat; ``Walk.run()`` collects everything
+into a :class:`WalkLog`. Same config (seed included) => same arrays, bit for bit.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.gait import GAITS, make_gait
+from sim.kinematics import LegGeometry
+from sim.plant import Plant
+from sim.robot import Hexapod
+
+STATUSES = ("ok", "stuck", "fallen")
+_TERRAINS = ("flat",)  # the terrain issue adds the procedural ones
+
+
+@dataclass(frozen=True)
+class WalkConfig:
+    """One walk along +x.
+
+    ``max_time_s`` defaults to the time the distance takes at 5 mm/s plus a minute; a walk
+    that runs out of time or makes less than ``stuck_progress_m`` over ``stuck_window_s``
+    ends ``stuck``; one whose torso tips more than ``fall_tilt_deg`` ends ``fallen``.
+    """
+
+    terrain: str = "flat"
+    gait: str = "adaptive"
+    distance_m: float = 1.0
+    seed: int = 0
+    control_hz: float = 50.0
+    initial_yaw_jitter_rad: float = 0.03  # std of the start heading
+    max_time_s: float | None = None
+    stuck_window_s: float = 30.0
+    stuck_progress_m: float = 0.02
+    fall_tilt_deg: float = 60.0
+
+    def __post_init__(self) -> None:
+        if self.terrain not in _TERRAINS:
+            raise ValueError(f"unknown terrain {self.terrain!r}; expected one of {', '.join(_TERRAINS)}")
+        if self.gait not in GAITS:
+            raise ValueError(f"unknown gait {self.gait!r}; expected one of {', '.join(GAITS)}")
+        if not self.distance_m > 0:
+            raise ValueError(f"distance must be > 0 m, got {self.distance_m}")
+
+    @property
+    def time_limit_s(self) -> float:
+        return self.max_time_s if self.max_time_s is not None else self.distance_m / 0.005 + 60.0
+
+
+@dataclass(frozen=True)
+class Tick:
+    time_s: float
+    position_m: np.ndarray  # (3,) torso, world
+    quat_wxyz: np.ndarray  # (4,) torso, world
+    joint_angles_rad: np.ndarray  # (18,) true joint angles
+
+
+@dataclass(frozen=True)
+class WalkLog:
+    """Everything a walk recorded. Poses at the control rate, power at the sensor rate."""
+
+    config: WalkConfig
+    status: str
+    mass_kg: float
+    time_s: np.ndarray  # (n,)
+    position_m: np.ndarray  # (n, 3)
+    quat_wxyz: np.ndarray  # (n, 4)
+    joint_angles_rad: np.ndarray  # (n, 18)
+    power_time_s: np.ndarray  # (m,)
+    voltage_v: np.ndarray  # (m,)
+    current_a: np.ndarray  # (m,)
+    wall_time_s: float
+    warnings: dict[str, int]
+
+    @property
+    def power_w(self) -> np.ndarray:
+        return self.voltage_v * self.current_a
+
+    @property
+    def distance_m(self) -> float:
+        """Progress along +x, m."""
+        return float(self.position_m[-1, 0] - self.position_m[0, 0])
+
+    @property
+    def lateral_drift_m(self) -> float:
+        return float(np.abs(self.position_m[:, 1] - self.position_m[0, 1]).max())
+
+
+class Walk:
+    """One walk episode; iterate for ticks, then read ``status`` and ``plant``."""
+
+    def __init__(self, config: WalkConfig) -> None:
+        self.config = config
+        seeds = np.random.SeedSequence(config.seed).spawn(2)
+        start_rng = np.random.default_rng(seeds[0])
+        self.robot = Hexapod.from_xml()
+        self.robot.reset_home(yaw_rad=config.initial_yaw_jitter_rad * start_rng.standard_normal())
+        self.plant = Plant(self.robot, np.random.default_rng(seeds[1]))
+        self.gait = make_gait(config.gait, LegGeometry.from_model(self.robot.model))
+        self.status = "running"
+        self._substeps = max(1, round(1.0 / (config.control_hz * self.robot.timestep_s)))
+
+    def __iter__(self) -> Iterator[Tick]:
+        c, robot = self.config, self.robot
+        control_dt = self._substeps * robot.timestep_s
+        start_x = float(robot.torso_position_m[0])
+        window = deque(maxlen=max(2, round(c.stuck_window_s / control_dt)))
+        cos_fall = np.cos(np.deg2rad(c.fall_tilt_deg))
+        while True:
+            yield Tick(robot.time_s, robot.torso_position_m.copy(), robot.torso_quat_wxyz.copy(),
+                       robot.joint_angles_rad.copy())
+            x = float(robot.torso_position_m[0])
+            window.append(x)
+            if robot.torso_up_z() < cos_fall:
+                self.status = "fallen"
+            elif x - start_x >= c.distance_m:
+                self.status = "ok"
+            elif robot.time_s >= c.time_limit_s or (
+                len(window) == window.maxlen and window[-1] - window[0] < c.stuck_progress_m
+            ):
+                self.status = "stuck"
+            if self.status != "running":
+                return
+            obs = self.plant.sense(robot.torso_position_m[:2], robot.torso_yaw_rad())
+            self.plant.advance(self.gait.step(obs, control_dt), self._substeps)
+
+    def run(self) -> WalkLog:
+        start = time.perf_counter()
+        ticks = list(self)
+        wall = time.perf_counter() - start
+        pt, v, i = self.plant.power.log.arrays()
+        return WalkLog(
+            config=self.config,
+            status=self.status,
+            mass_kg=self.robot.mass_kg,
+            time_s=np.array([t.time_s for t in ticks]),
+            position_m=np.array([t.position_m for t in ticks]),
+            quat_wxyz=np.array([t.quat_wxyz for t in ticks]),
+            joint_angles_rad=np.array([t.joint_angles_rad for t in ticks]),
+            power_time_s=pt,
+            voltage_v=v,
+            current_a=i,
+            wall_time_s=wall,
+            warnings=self.robot.warnings(),
+        )
+
+
+def walk(config: WalkConfig) -> WalkLog:
+    """Run ``config`` to the end and return its log."""
+    return Walk(config).run()

@@ -1,0 +1,290 @@
+"""Gaits: the adaptive gait (servo-feedback contact detection, body levelling) and the
+periodic tripod and wave gaits.
+
+A gait maps :class:`~sim.proprioception.Proprioception` to 18 servo goals. It works in
+the torso frame with foot targets (6, 3) and uses :class:`~sim.kinematics.LegGeometry`
+for inverse kinematics (goals) and forward kinematics (where the servos say the feet
+are). It never sees the simulator: no contacts, no contact forces, no true foot poses.
+
+Heading control steers every gait toward the line y = 0 while walking along +x.
+"""
+
+from __future__ import annotations
+
+import enum
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.kinematics import LEG_NAMES, LegGeometry
+from sim.proprioception import Proprioception
+
+
+@dataclass(frozen=True)
+class Stance:
+    """Neutral stance (the ``home`` keyframe is this stance)."""
+
+    radius_m: float = 0.142  # foot distance from its coxa axis, along the mount direction
+    height_m: float = 0.100  # torso origin above the foot centres
+
+
+@dataclass(frozen=True)
+class HeadingControl:
+    """Steer toward y = 0, heading +x: desired yaw = -atan(gain * y)."""
+
+    lateral_gain_rad_m: float = 3.0
+    max_heading_rad: float = 0.35
+    yaw_gain: float = 0.5  # fraction of the heading error corrected per body move
+    max_turn_rad: float = 0.05  # per body move (adaptive) or per stride (periodic)
+
+    def turn_rad(self, obs: Proprioception) -> float:
+        desired = -np.clip(
+            np.arctan(self.lateral_gain_rad_m * obs.base_xy_m[1]), -self.max_heading_rad, self.max_heading_rad
+        )
+        error = _wrap(desired - obs.base_yaw_rad)
+        return float(np.clip(self.yaw_gain * error, -self.max_turn_rad, self.max_turn_rad))
+
+
+class Gait(ABC):
+    """Base class: stance, geometry, heading control; subclasses plan foot targets."""
+
+    name: str = ""
+
+    def __init__(self, geometry: LegGeometry, stance: Stance, heading: HeadingControl) -> None:
+        self.geometry, self.stance, self.heading = geometry, stance, heading
+        self.neutral_m = geometry.radial_stance(stance.radius_m, stance.height_m)
+        self.feet_m = self.neutral_m.copy()
+
+    def reset(self) -> None:
+        self.feet_m = self.neutral_m.copy()
+
+    @abstractmethod
+    def plan(self, obs: Proprioception, dt_s: float) -> None:
+        """Advance the plan by ``dt_s`` seconds and update ``self.feet_m``."""
+
+    def step(self, obs: Proprioception, dt_s: float) -> np.ndarray:
+        """Servo goals (18,) rad for the next ``dt_s`` seconds."""
+        self.plan(obs, dt_s)
+        return self.geometry.inverse(self.feet_m)
+
+
+# --------------------------------------------------------------------------- periodic gaits
+
+
+@dataclass(frozen=True)
+class PeriodicParams:
+    period_s: float
+    duty_factor: float  # fraction of the cycle a foot is on the ground
+    phase_offsets: tuple[float, ...]  # per leg, in LEG_NAMES order, fraction of a cycle
+    stride_m: float = 0.06
+    lift_m: float = 0.03
+
+
+TRIPOD = PeriodicParams(period_s=1.0, duty_factor=0.5, phase_offsets=(0.0, 0.5, 0.0, 0.5, 0.0, 0.5))
+# wave: one leg at a time, rear to front, right side then left
+WAVE = PeriodicParams(
+    period_s=3.0, duty_factor=5.0 / 6.0, phase_offsets=tuple(np.array([5, 4, 3, 2, 1, 0]) / 6.0)
+)
+
+
+class PeriodicGait(Gait):
+    """Open-loop, time-based gait: each foot follows the same stance/swing cycle at its
+    phase offset. Stance moves the foot back by ``stride_m`` (and turns it about the torso
+    origin for heading); swing returns it along a lifted arc."""
+
+    def __init__(
+        self,
+        geometry: LegGeometry,
+        params: PeriodicParams,
+        stance: Stance = Stance(),
+        heading: HeadingControl = HeadingControl(),
+        name: str = "periodic",
+    ) -> None:
+        super().__init__(geometry, stance, heading)
+        self.params, self.name = params, name
+        self._phase = 0.0
+
+    def reset(self) -> None:
+        super().reset()
+        self._phase = 0.0
+
+    def plan(self, obs: Proprioception, dt_s: float) -> None:
+        p = self.params
+        self._phase = (self._phase + dt_s / p.period_s) % 1.0
+        psi = (self._phase + np.asarray(p.phase_offsets)) % 1.0
+        in_stance = psi < p.duty_factor
+        # progress through the stride: +1/2 at touch-down, -1/2 at lift-off
+        s = np.where(
+            in_stance,
+            0.5 - psi / p.duty_factor,
+            -0.5 + _smoothstep((psi - p.duty_factor) / (1.0 - p.duty_factor)),
+        )
+        lift = np.where(in_stance, 0.0, p.lift_m * np.sin(np.pi * (psi - p.duty_factor) / (1.0 - p.duty_factor)))
+        turn = self.heading.turn_rad(obs) * s  # stance sweeps the feet through -turn
+        feet = _rotate_z(self.neutral_m, turn)
+        feet[:, 0] += p.stride_m * s
+        feet[:, 2] += np.where(in_stance, 0.0, lift)
+        self.feet_m = feet
+
+
+# --------------------------------------------------------------------------- adaptive gait
+
+
+@dataclass(frozen=True)
+class AdaptiveParams:
+    order: tuple[str, ...] = ("rr", "rm", "rf", "lr", "lm", "lf")  # swing sequence
+    stride_m: float = 0.09  # each foot's travel per cycle
+    lift_m: float = 0.035  # swing height above the higher of start and neutral height
+    lift_s: float = 0.12
+    transfer_s: float = 0.20
+    lower_speed_m_s: float = 0.12
+    max_depth_m: float = 0.06  # below neutral height: accept the foothold anyway
+    contact_error_m: float = 0.008  # servo-reported foot height above its target
+    settle_s: float = 0.20  # body move + levelling after each touch-down
+    max_level_rad: float = 0.2  # largest roll/pitch correction per body move
+
+
+class _Phase(enum.Enum):
+    LIFT = enum.auto()
+    TRANSFER = enum.auto()
+    LOWER = enum.auto()
+    SETTLE = enum.auto()
+
+
+class AdaptiveGait(Gait):
+    """Free gait for rough terrain (position feedback only).
+
+    Legs swing one at a time in ``order``: lift, move forward to half a stride ahead of
+    neutral, then lower at constant speed until the servo position feedback shows the
+    foot stopped (forward kinematics of the measured angles sits more than
+    ``contact_error_m`` above the target: the ground holds the foot back). Then the torso
+    moves forward by a sixth of a stride, turns for heading, and levels: using the IMU
+    roll/pitch, the stance is rotated so the torso becomes level at the nominal height
+    above the mean foothold.
+    """
+
+    name = "adaptive"
+
+    def __init__(
+        self,
+        geometry: LegGeometry,
+        params: AdaptiveParams = AdaptiveParams(),
+        stance: Stance = Stance(),
+        heading: HeadingControl = HeadingControl(),
+    ) -> None:
+        super().__init__(geometry, stance, heading)
+        self.params = params
+        self._order = [LEG_NAMES.index(leg) for leg in params.order]
+        self.contacts_detected = 0
+        self.reset()
+
+    def reset(self) -> None:
+        super().reset()
+        self._slot = 0
+        self._begin(_Phase.LIFT)
+
+    @property
+    def swing_leg(self) -> int:
+        return self._order[self._slot]
+
+    def _begin(self, phase: _Phase) -> None:
+        self._phase, self._elapsed = phase, 0.0
+        self._start = self.feet_m.copy()
+
+    def plan(self, obs: Proprioception, dt_s: float) -> None:
+        p, leg = self.params, self.swing_leg
+        self._elapsed += dt_s
+        start = self._start[leg]
+        neutral = self.neutral_m[leg]
+        if self._phase is _Phase.LIFT:
+            a = _smoothstep(self._elapsed / p.lift_s)
+            self.feet_m[leg, 2] = start[2] + a * (self._swing_z(start) - start[2])
+            if self._elapsed >= p.lift_s:
+                self._begin(_Phase.TRANSFER)
+        elif self._phase is _Phase.TRANSFER:
+            a = _smoothstep(self._elapsed / p.transfer_s)
+            target = neutral[:2] + [p.stride_m / 2.0, 0.0]
+            self.feet_m[leg, :2] = start[:2] + a * (target - start[:2])
+            if self._elapsed >= p.transfer_s:
+                self._begin(_Phase.LOWER)
+        elif self._phase is _Phase.LOWER:
+            self.feet_m[leg, 2] = start[2] - p.lower_speed_m_s * self._elapsed
+            measured = self.geometry.forward(obs.joint_angles_rad)[leg]
+            touched = measured[2] - self.feet_m[leg, 2] > p.contact_error_m
+            if touched or self.feet_m[leg, 2] <= neutral[2] - p.max_depth_m:
+                self.contacts_detected += int(touched)
+                self._settle_from, self._settle_to = self.feet_m.copy(), self._body_move(obs)
+                self._begin(_Phase.SETTLE)
+        else:  # SETTLE
+            a = _smoothstep(self._elapsed / p.settle_s)
+            self.feet_m = self._settle_from + a * (self._settle_to - self._settle_from)
+            if self._elapsed >= p.settle_s:
+                self._slot = (self._slot + 1) % len(self._order)
+                self._begin(_Phase.LIFT)
+
+    def _swing_z(self, start: np.ndarray) -> float:
+        return max(start[2], self.neutral_m[self.swing_leg, 2]) + self.params.lift_m
+
+    def _body_move(self, obs: Proprioception) -> np.ndarray:
+        """Foot targets after moving the torso forward, turning it, and levelling it."""
+        p = self.params
+        roll, pitch = _roll_pitch(obs.imu_quat_wxyz)
+        roll, pitch = np.clip([roll, pitch], -p.max_level_rad, p.max_level_rad)
+        level = self.feet_m @ _rot_x(roll).T @ _rot_y(pitch).T  # gravity-aligned torso frame
+        level[:, 2] -= level[:, 2].mean() + self.stance.height_m
+        level[:, 0] -= p.stride_m / len(self._order)
+        return _rotate_z(level, -self.heading.turn_rad(obs))
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+GAITS = ("adaptive", "tripod", "wave")
+
+
+def make_gait(name: str, geometry: LegGeometry) -> Gait:
+    """Build a gait by name: ``adaptive``, ``tripod`` or ``wave``."""
+    if name == "adaptive":
+        return AdaptiveGait(geometry)
+    if name == "tripod":
+        return PeriodicGait(geometry, TRIPOD, name="tripod")
+    if name == "wave":
+        return PeriodicGait(geometry, WAVE, name="wave")
+    raise ValueError(f"unknown gait {name!r}; expected one of {', '.join(GAITS)}")
+
+
+def _smoothstep(a: np.ndarray | float) -> np.ndarray | float:
+    a = np.clip(a, 0.0, 1.0)
+    return a * a * (3.0 - 2.0 * a)
+
+
+def _wrap(angle: float) -> float:
+    return (angle + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def _rotate_z(points: np.ndarray, angle: np.ndarray | float) -> np.ndarray:
+    """Rotate (n, 3) points about z by ``angle`` (scalar or (n,)), rad."""
+    c, s = np.cos(angle), np.sin(angle)
+    out = points.copy()
+    out[:, 0] = c * points[:, 0] - s * points[:, 1]
+    out[:, 1] = s * points[:, 0] + c * points[:, 1]
+    return out
+
+
+def _rot_x(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def _rot_y(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _roll_pitch(q_wxyz: np.ndarray) -> tuple[float, float]:
+    """Roll and pitch (ZYX Euler), rad, from a body -> world quaternion."""
+    w, x, y, z = q_wxyz
+    roll = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
+    return float(roll), float(pitch)

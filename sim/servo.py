@@ -1,0 +1,141 @@
+"""Electromechanical model of the Dynamixel AX-12A servo, vectorised over a bank of servos.
+
+Each servo is a DC motor behind a 254:1 gearbox, run by the servo's own proportional
+position controller. Per physics step:
+
+    error   e = goal - position_feedback             (both quantised, 0.29 deg)
+    duty    u = 0 inside the compliance margin, else sign(e) * min(1, punch + slope term)
+    current I = (u V - k_e omega) / R                 (A, back-EMF from the true speed)
+    torque  tau = k_t I                               (N m at the output shaft)
+    supply  I_s = max(u I, 0) + standby              (A drawn from the battery)
+
+so the torque-speed limit, stall current and the I^2 R cost of holding a load all come
+out of the electrical model. Output-shaft constants are derived from the datasheet (see
+``AX12A`` and ``sim/assets/hexapod/README.md``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+_RPM_TO_RAD_S = 2.0 * np.pi / 60.0
+
+
+@dataclass(frozen=True)
+class AX12A:
+    """AX-12A parameters. Datasheet values (ROBOTIS e-Manual) unless marked."""
+
+    reference_voltage_v: float = 12.0  # datasheet operating point
+    stall_torque_nm: float = 1.5  # at 12 V, 1.5 A
+    stall_current_a: float = 1.5  # at 12 V
+    no_load_speed_rpm: float = 59.0  # at 12 V
+    standby_current_a: float = 0.050
+    gear_ratio: float = 254.0
+    position_range_deg: float = 300.0  # 0..1023 units
+    position_units: int = 1024
+    compliance_margin_units: int = 1  # factory default
+    compliance_slope_units: int = 32  # factory default
+    punch: float = 32.0 / 1023.0  # factory default, fraction of full duty
+
+    @property
+    def resolution_rad(self) -> float:
+        """Position quantum (0.29 deg), rad."""
+        return np.deg2rad(self.position_range_deg) / self.position_units
+
+    @property
+    def resistance_ohm(self) -> float:
+        """Winding resistance (derived: V / I_stall = 8 ohm)."""
+        return self.reference_voltage_v / self.stall_current_a
+
+    @property
+    def back_emf_v_s_rad(self) -> float:
+        """Output-shaft back-EMF constant (derived: V / omega_no_load ~ 1.94 V s/rad)."""
+        return self.reference_voltage_v / (self.no_load_speed_rpm * _RPM_TO_RAD_S)
+
+    @property
+    def torque_constant_nm_a(self) -> float:
+        """Output-shaft torque constant (derived: tau_stall / I_stall = 1.0 N m/A)."""
+        return self.stall_torque_nm / self.stall_current_a
+
+    @property
+    def gearbox_efficiency(self) -> float:
+        """k_t / k_e at the output shaft (derived, about 0.52)."""
+        return self.torque_constant_nm_a / self.back_emf_v_s_rad
+
+    @property
+    def half_range_rad(self) -> float:
+        """Goal and feedback are limited to +-150 deg around the centre (unit 512)."""
+        return np.deg2rad(self.position_range_deg) / 2.0
+
+
+class ServoBank:
+    """``n`` AX-12A servos; all state is numpy arrays of shape (n,).
+
+    Parameters
+    ----------
+    n : number of servos.
+    params : the servo type.
+    resistance_spread : relative standard deviation of the winding resistance across
+        servos (manufacturing tolerance, estimate); 0 makes all servos identical.
+    rng : generator for that spread; required when ``resistance_spread > 0``.
+    """
+
+    def __init__(
+        self,
+        n: int,
+        params: AX12A = AX12A(),
+        resistance_spread: float = 0.0,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        self.params = params
+        spread = np.zeros(n)
+        if resistance_spread > 0.0:
+            if rng is None:
+                raise ValueError("resistance_spread > 0 needs an rng")
+            spread = resistance_spread * rng.standard_normal(n)
+        self.resistance_ohm = params.resistance_ohm * (1.0 + np.clip(spread, -0.2, 0.2))
+        self._k_e = params.back_emf_v_s_rad
+        self._k_t = params.torque_constant_nm_a
+        self._q = params.resolution_rad
+        self._inv_q = 1.0 / self._q
+        self._margin = params.compliance_margin_units * self._q
+        self._inv_slope = 1.0 / (params.compliance_slope_units * self._q)
+        self._inv_r = 1.0 / self.resistance_ohm
+        self.duty = np.zeros(n)
+        self.motor_current_a = np.zeros(n)
+
+    def quantise(self, angle_rad: np.ndarray) -> np.ndarray:
+        """What the position register reads for ``angle_rad`` (0.29 deg steps, +-150 deg)."""
+        half = self.params.half_range_rad
+        return np.round(np.clip(angle_rad, -half, half) * self._inv_q) * self._q
+
+    @property
+    def load(self) -> np.ndarray:
+        """The 'present load' register as a fraction of full output, in [-1, 1] (it is
+        the controller's PWM duty, as on the real servo)."""
+        return self.duty
+
+    @property
+    def supply_current_a(self) -> np.ndarray:
+        """Current each servo draws from the supply, A: the H-bridge passes ``duty`` times
+        the motor current (regeneration is not returned to the battery), plus standby."""
+        return np.maximum(self.duty * self.motor_current_a, 0.0) + self.params.standby_current_a
+
+    def step(
+        self, goal_rad: np.ndarray, angle_rad: np.ndarray, speed_rad_s: np.ndarray, supply_v: float
+    ) -> np.ndarray:
+        """Advance the controllers one physics step; return the output torques, N m.
+
+        ``goal_rad`` must already be quantised (:meth:`quantise`, once per command).
+        ``angle_rad`` and ``speed_rad_s`` are the true joint states; the controller sees
+        the angle quantised (joint ranges lie inside the servo's +-150 deg, so no clip on
+        this hot path), the back-EMF uses the true speed.
+        """
+        error = goal_rad - np.rint(angle_rad * self._inv_q) * self._q
+        size = np.abs(error)
+        magnitude = np.minimum(1.0, self.params.punch + (size - self._margin) * self._inv_slope)
+        self.duty = np.copysign(magnitude * (size > self._margin), error)
+        self.motor_current_a = (self.duty * supply_v - self._k_e * speed_rad_s) * self._inv_r
+        return self._k_t * self.motor_current_a
