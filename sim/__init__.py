@@ -1,0 +1,1 @@
+"""Everything physical: the hexapod, its AX-12A servos and power, gaits, terrain, sensors."""

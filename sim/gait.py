@@ -140,7 +140,7 @@ class AdaptiveParams:
     transfer_s: float = 0.20
     lower_speed_m_s: float = 0.12
     max_depth_m: float = 0.06  # below neutral height: accept the foothold anyway
-    contact_error_m: float = 0.008  # servo-reported foot height above its target
+    touchdown_error_m: float = 0.008  # servo-reported foot height above its target
     settle_s: float = 0.20  # body move + levelling after each touch-down
     max_level_rad: float = 0.2  # largest roll/pitch correction per body move
 
@@ -158,7 +158,7 @@ class AdaptiveGait(Gait):
     Legs swing one at a time in ``order``: lift, move forward to half a stride ahead of
     neutral, then lower at constant speed until the servo position feedback shows the
     foot stopped (forward kinematics of the measured angles sits more than
-    ``contact_error_m`` above the target: the ground holds the foot back). Then the torso
+    ``touchdown_error_m`` above the target: the ground holds the foot back). Then the torso
     moves forward by a sixth of a stride, turns for heading, and levels: using the IMU
     roll/pitch, the stance is rotated so the torso becomes level at the nominal height
     above the mean foothold.
@@ -176,12 +176,13 @@ class AdaptiveGait(Gait):
         super().__init__(geometry, stance, heading)
         self.params = params
         self._order = [LEG_NAMES.index(leg) for leg in params.order]
-        self.contacts_detected = 0
         self.reset()
 
     def reset(self) -> None:
         super().reset()
         self._slot = 0
+        self.swings = 0  # swings that ended, by a detected touch-down or at max depth
+        self.touchdowns = 0  # swings that ended by a detected touch-down
         self._begin(_Phase.LIFT)
 
     @property
@@ -211,9 +212,10 @@ class AdaptiveGait(Gait):
         elif self._phase is _Phase.LOWER:
             self.feet_m[leg, 2] = start[2] - p.lower_speed_m_s * self._elapsed
             measured = self.geometry.forward(obs.joint_angles_rad)[leg]
-            touched = measured[2] - self.feet_m[leg, 2] > p.contact_error_m
+            touched = measured[2] - self.feet_m[leg, 2] > p.touchdown_error_m
             if touched or self.feet_m[leg, 2] <= neutral[2] - p.max_depth_m:
-                self.contacts_detected += int(touched)
+                self.swings += 1
+                self.touchdowns += int(touched)
                 self._settle_from, self._settle_to = self.feet_m.copy(), self._body_move(obs)
                 self._begin(_Phase.SETTLE)
         else:  # SETTLE

@@ -1,0 +1,79 @@
+"""``cotbench bench``: performance benchmark, one section per subsystem.
+
+Each section is a function returning a flat dict of measurements. Sections run in this
+process, on one core (set the BLAS/llvmpipe thread variables yourself to pin threads).
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+from collections.abc import Callable
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from sim.episode import Walk, WalkConfig
+
+PHYSICS_SIM_S = 20.0  # simulated seconds per measured walk
+
+
+def _walk_rtf(terrain: str, gait: str) -> dict[str, float]:
+    walk = Walk(WalkConfig(terrain=terrain, gait=gait, distance_m=100.0, max_time_s=PHYSICS_SIM_S))
+    start = time.perf_counter()
+    for _ in walk:
+        pass
+    wall = time.perf_counter() - start
+    steps = round(walk.robot.time_s / walk.robot.timestep_s)
+    return {"sim_s": walk.robot.time_s, "wall_s": wall, "rtf": walk.robot.time_s / wall, "steps": steps}
+
+
+def _bare_rtf(steps: int) -> dict[str, float]:
+    """``mj_step`` alone on the same scene from ``home``, zero torques."""
+    robot = Walk(WalkConfig()).robot
+    robot.reset_home()
+    model, data = robot.model, robot.data
+    start = time.perf_counter()
+    for _ in range(steps):
+        mujoco.mj_step(model, data)
+    wall = time.perf_counter() - start
+    return {"wall_s": wall, "rtf": steps * model.opt.timestep / wall}
+
+
+def bench_physics() -> dict[str, Any]:
+    """Real-time factor (simulated s per wall s) of an adaptive walk vs bare ``mj_step``."""
+    walk = _walk_rtf("flat", "adaptive")
+    bare = _bare_rtf(walk["steps"])
+    return {
+        "timestep_s": Walk(WalkConfig()).robot.timestep_s,
+        "walk_flat_adaptive_rtf": round(walk["rtf"], 1),
+        "bare_mj_step_rtf": round(bare["rtf"], 1),
+        "walk_over_bare": round(walk["rtf"] / bare["rtf"], 3),
+        "walk_steps_per_s": round(walk["steps"] / walk["wall_s"]),
+        "bare_steps_per_s": round(walk["steps"] / bare["wall_s"]),
+    }
+
+
+SECTIONS: dict[str, Callable[[], dict[str, Any]]] = {
+    "physics": bench_physics,
+}
+
+
+def machine() -> dict[str, Any]:
+    return {
+        "cpu": platform.processor() or platform.machine(),
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "mujoco": mujoco.__version__,
+        "numpy": np.__version__,
+    }
+
+
+def run(only: list[str] | None = None) -> dict[str, Any]:
+    names = only or list(SECTIONS)
+    unknown = [n for n in names if n not in SECTIONS]
+    if unknown:
+        raise ValueError(f"unknown bench section {unknown[0]!r}; expected one of {', '.join(SECTIONS)}")
+    return {"machine": machine(), **{name: SECTIONS[name]() for name in names}}

@@ -1,0 +1,91 @@
+"""The ``cotbench`` command line.
+
+Every mistake a user can make ends in one line on stderr and a non-zero exit code:
+2 for bad arguments (as argparse does), 1 for bad inputs found while working.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from typing import Any, NoReturn
+
+from cotbench import __version__
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but an error is one line (no usage dump) and exit code 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _print(result: dict[str, Any], as_json: bool) -> None:
+    if as_json:
+        print(json.dumps(result))
+        return
+    for key, value in result.items():
+        if isinstance(value, dict):
+            print(f"{key}:")
+            for k, v in value.items():
+                print(f"  {k:<28} {v}")
+        else:
+            print(f"{key:<30} {value}")
+
+
+def _cmd_walk(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from cotbench.summary import walk_summary
+    from sim.episode import WalkConfig, walk
+
+    try:
+        config = WalkConfig(terrain=args.terrain, gait=args.gait, distance_m=args.distance, seed=args.seed)
+    except ValueError as exc:
+        parser.error(str(exc))
+    summary = walk_summary(walk(config))
+    _print(summary, args.json)
+    return 0 if summary["status"] == "ok" else 3
+
+
+def _cmd_bench(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from cotbench import bench
+
+    only = [s.strip() for s in args.only.split(",")] if args.only else None
+    try:
+        result = bench.run(only)
+    except ValueError as exc:
+        parser.error(str(exc))
+    _print(result, args.json)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="cotbench", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"cotbench {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("walk", help="walk the hexapod and print a summary")
+    p.add_argument("--terrain", default="flat", help="terrain type (default: flat)")
+    p.add_argument("--gait", default="adaptive", help="adaptive, tripod or wave (default: adaptive)")
+    p.add_argument("--distance", type=float, default=1.0, help="distance along +x, m (default: 1.0)")
+    p.add_argument("--seed", type=int, default=0, help="root seed (default: 0)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_walk)
+
+    p = sub.add_parser("bench", help="performance benchmark")
+    p.add_argument("--only", help="comma-separated sections (default: all)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_bench)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    sub = parser._subparsers._group_actions[0].choices[args.command]  # type: ignore[union-attr]
+    return args.func(args, sub)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,70 @@
+"""Cost of Transport from a power log and a trajectory: CoT = P / (m g v).
+
+``P = V I`` comes from the 62 Hz current sensor, ``v`` from the (estimated) trajectory as
+the planar displacement over a centred window of ``speed_window_s`` seconds. Where the
+robot is (nearly) not moving, ``v < min_speed_mps``, CoT is undefined: those samples are
+marked invalid (``valid`` False, ``cot`` NaN) instead of becoming huge or infinite. The
+valid CoT is then median-filtered over ``median_window_s`` (about one stride period, as
+in the thesis) to remove the periodicity of the gait.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+G_M_S2 = 9.81
+
+
+@dataclass(frozen=True)
+class CotSeries:
+    time_s: np.ndarray  # (n,) at the power samples
+    power_w: np.ndarray  # (n,)
+    speed_mps: np.ndarray  # (n,)
+    cot: np.ndarray  # (n,) smoothed, dimensionless; NaN where not valid
+    valid: np.ndarray  # (n,) bool: speed above min_speed_mps
+
+    @property
+    def median(self) -> float:
+        """Median of the valid CoT; NaN when the robot never moved."""
+        return float(np.median(self.cot[self.valid])) if self.valid.any() else float("nan")
+
+
+def planar_speed(time_s: np.ndarray, xy_m: np.ndarray, at_s: np.ndarray, window_s: float) -> np.ndarray:
+    """Speed (m/s) at times ``at_s``: displacement of the trajectory over ``[t - w/2, t + w/2]``
+    (clipped to the trajectory's span) divided by that span."""
+    lo = np.clip(at_s - window_s / 2.0, time_s[0], time_s[-1])
+    hi = np.clip(at_s + window_s / 2.0, time_s[0], time_s[-1])
+    p_lo = np.column_stack([np.interp(lo, time_s, xy_m[:, k]) for k in range(2)])
+    p_hi = np.column_stack([np.interp(hi, time_s, xy_m[:, k]) for k in range(2)])
+    span = np.maximum(hi - lo, 1e-9)
+    return np.linalg.norm(p_hi - p_lo, axis=1) / span
+
+
+def cost_of_transport(
+    power_time_s: np.ndarray,
+    power_w: np.ndarray,
+    pose_time_s: np.ndarray,
+    xy_m: np.ndarray,
+    mass_kg: float,
+    speed_window_s: float = 2.0,
+    median_window_s: float = 6.0,
+    min_speed_mps: float = 0.002,
+) -> CotSeries:
+    """CoT along a walk (see module docstring). Arrays are 1-D except ``xy_m`` (n, 2)."""
+    speed = planar_speed(pose_time_s, xy_m, power_time_s, speed_window_s)
+    valid = speed >= min_speed_mps
+    raw = np.full(power_w.shape, np.nan)
+    raw[valid] = power_w[valid] / (mass_kg * G_M_S2 * speed[valid])
+    return CotSeries(power_time_s, power_w, speed, _nan_median_filter(power_time_s, raw, median_window_s), valid)
+
+
+def _nan_median_filter(t: np.ndarray, x: np.ndarray, window_s: float) -> np.ndarray:
+    """Median over the valid samples within +-window/2 of each valid sample."""
+    out = np.full_like(x, np.nan)
+    lo = np.searchsorted(t, t - window_s / 2.0, side="left")
+    hi = np.searchsorted(t, t + window_s / 2.0, side="right")
+    for k in np.flatnonzero(np.isfinite(x)):
+        out[k] = np.nanmedian(x[lo[k] : hi[k]])
+    return out

@@ -1,0 +1,35 @@
+"""One-line summaries of walks, as printed by ``cotbench walk``."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from cotbench.cot import cost_of_transport
+from sim.episode import WalkLog
+
+
+def walk_summary(log: WalkLog) -> dict[str, Any]:
+    """Figures of one walk: progress, time, power, speed and the median CoT."""
+    c = log.config
+    sim_time = float(log.time_s[-1] - log.time_s[0])
+    cot = cost_of_transport(log.power_time_s, log.power_w, log.time_s, log.position_m[:, :2], log.mass_kg)
+    rate = (len(log.power_time_s) - 1) / float(log.power_time_s[-1] - log.power_time_s[0])
+    return {
+        "terrain": c.terrain,
+        "gait": c.gait,
+        "seed": c.seed,
+        "status": log.status,
+        "distance_m": round(log.distance_m, 4),
+        "lateral_drift_m": round(log.lateral_drift_m, 4),
+        "sim_time_s": round(sim_time, 3),
+        "wall_time_s": round(log.wall_time_s, 3),
+        "real_time_factor": round(sim_time / log.wall_time_s, 1),
+        "mean_power_w": round(float(np.mean(log.power_w)), 3),
+        "mean_speed_mps": round(log.distance_m / sim_time, 4),
+        "cot_median": round(cot.median, 3),
+        "mass_kg": round(log.mass_kg, 4),
+        "power_rate_hz": round(rate, 3),
+        "mujoco_warnings": log.warnings,
+    }

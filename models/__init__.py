@@ -1,0 +1,1 @@
+"""Learners for Cost of Transport regression, all with scikit-learn's interface."""

@@ -1,0 +1,41 @@
+import json
+import subprocess
+import sys
+
+import pytest
+
+from cotbench.cli import main
+
+KEYS = {"terrain", "gait", "seed", "distance_m", "sim_time_s", "wall_time_s", "mean_power_w",
+        "mean_speed_mps", "cot_median", "status"}
+
+
+def test_walk_prints_one_json_object(capsys):
+    assert main(["walk", "--terrain", "flat", "--distance", "0.2", "--gait", "tripod", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert KEYS <= out.keys()
+    assert out["status"] == "ok" and out["distance_m"] >= 0.2 and out["cot_median"] > 0
+
+
+def test_walk_prints_a_readable_summary(capsys):
+    main(["walk", "--distance", "0.1", "--gait", "tripod"])
+    out = capsys.readouterr().out
+    assert "cot_median" in out and "{" not in out
+
+
+@pytest.mark.parametrize(
+    "args, word",
+    [(["--terrain", "lava"], "terrain"), (["--gait", "moonwalk"], "gait"), (["--distance", "-1"], "distance"),
+     (["--distance", "x"], "distance")],
+)
+def test_bad_walk_arguments_give_one_line_and_exit_2(args, word):
+    proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "walk", *args], capture_output=True, text=True)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and word in lines[0] and "Traceback" not in proc.stderr
+
+
+def test_unknown_bench_section_is_one_line():
+    proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "bench", "--only", "nope"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
