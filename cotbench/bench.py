@@ -56,8 +56,54 @@ def bench_physics() -> dict[str, Any]:
     }
 
 
+def _stream(n: int, d_in: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Six Gaussian clusters in ``d_in`` dimensions with a smooth target (CoT-like scale)."""
+    rng = np.random.default_rng(seed)
+    centres, levels = rng.uniform(-2, 2, (6, d_in)), rng.uniform(10, 60, 6)
+    k = rng.integers(0, 6, n)
+    X = centres[k] + 0.4 * rng.standard_normal((n, d_in))
+    return X, levels[k] + 3.0 * np.sin(X[:, 0]) + rng.standard_normal(n)
+
+
+def _predict_then_learn_rate(name: str, X: np.ndarray, y: np.ndarray) -> float:
+    """Samples per second of predict(x_i) then partial_fit(x_i, y_i), one at a time."""
+    from models import registry
+
+    model = registry.make(name).partial_fit(X[:1], y[:1])
+    start = time.perf_counter()
+    for i in range(1, len(X)):
+        model.predict(X[i : i + 1])
+        model.partial_fit(X[i : i + 1], y[i : i + 1])
+    return (len(X) - 1) / (time.perf_counter() - start)
+
+
+def bench_learners() -> dict[str, Any]:
+    """Predict+learn rate of the incremental learners; fit/predict time of batch ones."""
+    from models import registry
+
+    out: dict[str, Any] = {}
+    for d_in in (6, 7):
+        X, y = _stream(5000, d_in)
+        out[f"igmn_D{d_in + 1}_samples_per_s"] = round(_predict_then_learn_rate("igmn", X, y))
+    X, y = _stream(5000, 6)
+    for name in ("hoeffding", "hoeffding-regressor", "hoeffding-adaptive", "mean"):
+        out[f"{name}_D7_samples_per_s"] = round(_predict_then_learn_rate(name, X, y))
+    for n in (5000, 20000):
+        X, y = _stream(n, 6)
+        for name in ("svr", "tree"):
+            model = registry.make(name)
+            start = time.perf_counter()
+            model.fit(X, y)
+            fitted = time.perf_counter()
+            model.predict(X)
+            out[f"{name}_fit_s_n{n}"] = round(fitted - start, 3)
+            out[f"{name}_predict_s_n{n}"] = round(time.perf_counter() - fitted, 3)
+    return out
+
+
 SECTIONS: dict[str, Callable[[], dict[str, Any]]] = {
     "physics": bench_physics,
+    "learners": bench_learners,
 }
 
 
