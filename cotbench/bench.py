@@ -33,7 +33,7 @@ def _walk_rtf(terrain: str, gait: str) -> dict[str, float]:
 def _bare_rtf(steps: int) -> dict[str, float]:
     """``mj_step`` alone on the same scene from ``home``, zero torques."""
     robot = Walk(WalkConfig()).robot
-    robot.reset_home()
+    robot.reset_home(xy_m=(-0.3, 0.0))
     model, data = robot.model, robot.data
     start = time.perf_counter()
     for _ in range(steps):

@@ -18,14 +18,17 @@ from sim.gait import GAITS, make_gait
 from sim.kinematics import LegGeometry
 from sim.plant import Plant
 from sim.robot import Hexapod
+from sim.terrain import TERRAIN_TYPES, Course, build_scene, load_layout
+from sim.terrain.layout import Layout
 
 STATUSES = ("ok", "stuck", "fallen")
-_TERRAINS = ("flat",)  # the terrain issue adds the procedural ones
+START_X_M = -0.3  # torso start, on the flat start pad before the course
 
 
 @dataclass(frozen=True)
 class WalkConfig:
-    """One walk along +x.
+    """One walk along +x: over one ``terrain`` segment, or over the course in the TOML
+    file ``course`` (then ``distance_m`` None walks the whole course).
 
     ``max_time_s`` defaults to the time the distance takes at 5 mm/s plus a minute; a walk
     that runs out of time or makes less than ``stuck_progress_m`` over ``stuck_window_s``
@@ -34,7 +37,8 @@ class WalkConfig:
 
     terrain: str = "flat"
     gait: str = "adaptive"
-    distance_m: float = 1.0
+    distance_m: float | None = 1.0
+    course: str | None = None
     seed: int = 0
     control_hz: float = 50.0
     initial_yaw_jitter_rad: float = 0.03  # std of the start heading
@@ -44,16 +48,28 @@ class WalkConfig:
     fall_tilt_deg: float = 60.0
 
     def __post_init__(self) -> None:
-        if self.terrain not in _TERRAINS:
-            raise ValueError(f"unknown terrain {self.terrain!r}; expected one of {', '.join(_TERRAINS)}")
+        if self.terrain not in TERRAIN_TYPES:
+            raise ValueError(f"unknown terrain {self.terrain!r}; expected one of {', '.join(TERRAIN_TYPES)}")
         if self.gait not in GAITS:
             raise ValueError(f"unknown gait {self.gait!r}; expected one of {', '.join(GAITS)}")
-        if not self.distance_m > 0:
+        if self.distance_m is None and self.course is None:
+            raise ValueError("distance must be given unless a course is")
+        if self.distance_m is not None and not self.distance_m > 0:
             raise ValueError(f"distance must be > 0 m, got {self.distance_m}")
 
-    @property
-    def time_limit_s(self) -> float:
-        return self.max_time_s if self.max_time_s is not None else self.distance_m / 0.005 + 60.0
+    def layout(self) -> Layout:
+        """The course walked (raises ``LayoutError`` for a bad course file)."""
+        if self.course is not None:
+            return load_layout(self.course)
+        return Course.single(self.terrain, max(self.distance_m, 1.0))
+
+    def distance_on(self, layout: Layout) -> float:
+        if self.distance_m is not None:
+            return self.distance_m
+        return layout.bounds_m[0][1] + START_X_M  # torso reaches the last end strip
+
+    def time_limit_s(self, distance_m: float) -> float:
+        return self.max_time_s if self.max_time_s is not None else distance_m / 0.005 + 60.0
 
 
 @dataclass(frozen=True)
@@ -71,6 +87,7 @@ class WalkLog:
     config: WalkConfig
     status: str
     mass_kg: float
+    terrain: dict  # the built scene's record: every drawn terrain and lighting value
     time_s: np.ndarray  # (n,)
     position_m: np.ndarray  # (n, 3)
     quat_wxyz: np.ndarray  # (n, 4)
@@ -100,11 +117,14 @@ class Walk:
 
     def __init__(self, config: WalkConfig) -> None:
         self.config = config
-        seeds = np.random.SeedSequence(config.seed).spawn(2)
-        start_rng = np.random.default_rng(seeds[0])
-        self.robot = Hexapod.from_xml()
-        self.robot.reset_home(yaw_rad=config.initial_yaw_jitter_rad * start_rng.standard_normal())
-        self.plant = Plant(self.robot, np.random.default_rng(seeds[1]))
+        start_seed, plant_seed, terrain_seed = np.random.SeedSequence(config.seed).spawn(3)
+        start_rng = np.random.default_rng(start_seed)
+        self.layout = config.layout()
+        self.distance_m = config.distance_on(self.layout)
+        spec, self.terrain_record = build_scene(self.layout, terrain_seed)
+        self.robot = Hexapod.from_spec(spec)
+        self.robot.reset_home(yaw_rad=config.initial_yaw_jitter_rad * start_rng.standard_normal(), xy_m=(START_X_M, 0.0))
+        self.plant = Plant(self.robot, np.random.default_rng(plant_seed))
         self.gait = make_gait(config.gait, LegGeometry.from_model(self.robot.model))
         self.status = "running"
         self._substeps = max(1, round(1.0 / (config.control_hz * self.robot.timestep_s)))
@@ -115,6 +135,7 @@ class Walk:
         start_x = float(robot.torso_position_m[0])
         window = deque(maxlen=max(2, round(c.stuck_window_s / control_dt)))
         cos_fall = np.cos(np.deg2rad(c.fall_tilt_deg))
+        time_limit_s = c.time_limit_s(self.distance_m)
         while True:
             yield Tick(robot.time_s, robot.torso_position_m.copy(), robot.torso_quat_wxyz.copy(),
                        robot.joint_angles_rad.copy())
@@ -122,9 +143,9 @@ class Walk:
             window.append(x)
             if robot.torso_up_z() < cos_fall:
                 self.status = "fallen"
-            elif x - start_x >= c.distance_m:
+            elif x - start_x >= self.distance_m:
                 self.status = "ok"
-            elif robot.time_s >= c.time_limit_s or (
+            elif robot.time_s >= time_limit_s or (
                 len(window) == window.maxlen and window[-1] - window[0] < c.stuck_progress_m
             ):
                 self.status = "stuck"
@@ -142,6 +163,7 @@ class Walk:
             config=self.config,
             status=self.status,
             mass_kg=self.robot.mass_kg,
+            terrain=self.terrain_record,
             time_s=np.array([t.time_s for t in ticks]),
             position_m=np.array([t.position_m for t in ticks]),
             quat_wxyz=np.array([t.quat_wxyz for t in ticks]),

@@ -135,12 +135,17 @@ class PeriodicGait(Gait):
 class AdaptiveParams:
     order: tuple[str, ...] = ("rr", "rm", "rf", "lr", "lm", "lf")  # swing sequence
     stride_m: float = 0.09  # each foot's travel per cycle
-    lift_m: float = 0.035  # swing height above the higher of start and neutral height
+    lift_m: float = 0.06  # swing height above the higher of start and neutral height
     lift_s: float = 0.12
     transfer_s: float = 0.20
-    lower_speed_m_s: float = 0.12
+    lower_speed_m_s: float = 0.15
     max_depth_m: float = 0.06  # below neutral height: accept the foothold anyway
     touchdown_error_m: float = 0.008  # servo-reported foot height above its target
+    blocked_error_m: float = 0.015  # servo-reported foot behind its target during transfer ...
+    stalled_speed_m_s: float = 0.02  # ... and hardly moving: held back by an obstacle
+    reflex_lift_m: float = 0.02  # elevator reflex: back off, lift this much more, try again
+    reflex_backoff_m: float = 0.02
+    max_reflex_lift_m: float = 0.06
     settle_s: float = 0.20  # body move + levelling after each touch-down
     max_level_rad: float = 0.2  # largest roll/pitch correction per body move
 
@@ -156,7 +161,8 @@ class AdaptiveGait(Gait):
     """Free gait for rough terrain (position feedback only).
 
     Legs swing one at a time in ``order``: lift, move forward to half a stride ahead of
-    neutral, then lower at constant speed until the servo position feedback shows the
+    neutral (an elevator reflex lifts the foot higher whenever the position feedback shows
+    it held back by an obstacle), then lower at constant speed until the feedback shows the
     foot stopped (forward kinematics of the measured angles sits more than
     ``touchdown_error_m`` above the target: the ground holds the foot back). Then the torso
     moves forward by a sixth of a stride, turns for heading, and levels: using the IMU
@@ -192,6 +198,10 @@ class AdaptiveGait(Gait):
     def _begin(self, phase: _Phase) -> None:
         self._phase, self._elapsed = phase, 0.0
         self._start = self.feet_m.copy()
+        if phase is _Phase.LIFT:
+            self._reflex_m = 0.0
+            self._start_of_swing = self._start[self.swing_leg].copy()
+        self._last_xy = self.feet_m[self.swing_leg, :2].copy()
 
     def plan(self, obs: Proprioception, dt_s: float) -> None:
         p, leg = self.params, self.swing_leg
@@ -207,11 +217,16 @@ class AdaptiveGait(Gait):
             a = _smoothstep(self._elapsed / p.transfer_s)
             target = neutral[:2] + [p.stride_m / 2.0, 0.0]
             self.feet_m[leg, :2] = start[:2] + a * (target - start[:2])
-            if self._elapsed >= p.transfer_s:
+            if self._held_back(obs, dt_s) and self._reflex_m < p.max_reflex_lift_m:
+                self._elevator_reflex(target)
+            elif self._elapsed >= p.transfer_s:
                 self._begin(_Phase.LOWER)
         elif self._phase is _Phase.LOWER:
             self.feet_m[leg, 2] = start[2] - p.lower_speed_m_s * self._elapsed
             measured = self.geometry.forward(obs.joint_angles_rad)[leg]
+            if self._held_back(obs, dt_s) and self._reflex_m < p.max_reflex_lift_m:  # against a face
+                self._elevator_reflex(self.feet_m[leg, :2].copy())
+                return
             touched = measured[2] - self.feet_m[leg, 2] > p.touchdown_error_m
             if touched or self.feet_m[leg, 2] <= neutral[2] - p.max_depth_m:
                 self.swings += 1
@@ -224,6 +239,25 @@ class AdaptiveGait(Gait):
             if self._elapsed >= p.settle_s:
                 self._slot = (self._slot + 1) % len(self._order)
                 self._begin(_Phase.LIFT)
+
+    def _elevator_reflex(self, target_xy: np.ndarray) -> None:
+        """Back the foot off the obstacle, lift it higher, and transfer again."""
+        p, leg = self.params, self.swing_leg
+        away = target_xy - self._last_xy
+        away /= max(float(np.linalg.norm(away)), 1e-9)
+        self._reflex_m += p.reflex_lift_m
+        self.feet_m[leg, :2] = self._last_xy - p.reflex_backoff_m * away
+        self.feet_m[leg, 2] = self._swing_z(self._start_of_swing) + self._reflex_m
+        self._begin(_Phase.TRANSFER)
+
+    def _held_back(self, obs: Proprioception, dt_s: float) -> bool:
+        """The swing foot lags its target horizontally and has stopped moving: an obstacle."""
+        p, leg = self.params, self.swing_leg
+        measured = self.geometry.forward(obs.joint_angles_rad)[leg, :2]
+        speed = np.linalg.norm(measured - self._last_xy) / dt_s if self._elapsed > dt_s else np.inf
+        self._last_xy = measured
+        lag = np.linalg.norm(self.feet_m[leg, :2] - measured)
+        return bool(lag > p.blocked_error_m and speed < p.stalled_speed_m_s)
 
     def _swing_z(self, start: np.ndarray) -> float:
         return max(start[2], self.neutral_m[self.swing_leg, 2]) + self.params.lift_m

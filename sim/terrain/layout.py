@@ -1,0 +1,246 @@
+"""Where each terrain lies: courses (the thesis' track) and patch maps (2-D arrangements).
+
+Both reduce to a list of axis-aligned :class:`Patch` rectangles. A course runs along +x:
+a flat start pad, then its segments, each ending in a short flat strip; walls on both
+sides keep the robot on the track. Both load from TOML::
+
+    [course]                       # or [patch_map]
+    width_m = 0.8                  #   cell_m = 1.0
+    [[course.segment]]             #   rows = [["flat", "grass"], ["black", "blocks"]]
+    terrain = "blocks"
+    length_m = 3.0
+
+Mistakes in a file raise :class:`LayoutError` naming the file, the key and what was
+expected.
+"""
+
+from __future__ import annotations
+
+import json
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from sim.terrain.spec import TERRAIN_TYPES
+
+
+class LayoutError(ValueError):
+    """A course or patch-map description is wrong; the message names file, key, expectation."""
+
+
+@dataclass(frozen=True)
+class Patch:
+    terrain: str
+    x_m: tuple[float, float]
+    y_m: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Segment:
+    terrain: str
+    length_m: float = 3.0
+
+
+@dataclass(frozen=True)
+class Course:
+    """Segments along +x, starting at x = 0 after a flat start pad."""
+
+    segments: tuple[Segment, ...]
+    width_m: float = 0.8
+    end_strip_m: float = 0.3  # flat strip at the end of every segment
+    start_pad_m: float = 0.6  # flat area before the first segment, where the robot starts
+    wall_height_m: float = 0.10
+
+    @classmethod
+    def single(cls, terrain: str, length_m: float = 3.0) -> Course:
+        return cls((Segment(terrain, length_m),))
+
+    @property
+    def length_m(self) -> float:
+        return sum(s.length_m for s in self.segments)
+
+    def patches(self) -> list[Patch]:
+        half = self.width_m / 2.0
+        out = [Patch("flat", (-self.start_pad_m, 0.0), (-half, half))]
+        x = 0.0
+        for seg in self.segments:
+            body = max(seg.length_m - self.end_strip_m, 0.0)
+            out.append(Patch(seg.terrain, (x, x + body), (-half, half)))
+            out.append(Patch("flat", (x + body, x + seg.length_m), (-half, half)))
+            x += seg.length_m
+        return out
+
+    @property
+    def bounds_m(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        return (-self.start_pad_m, self.length_m), (-self.width_m / 2.0, self.width_m / 2.0)
+
+    def segment_at(self, x_m: float) -> int:
+        """Index of the segment containing x (the start pad counts as segment 0)."""
+        edges = np.cumsum([s.length_m for s in self.segments])
+        return int(min(np.searchsorted(edges, x_m, side="right"), len(self.segments) - 1))
+
+
+@dataclass(frozen=True)
+class PatchMap:
+    """Square cells of terrain; row 0 at the lowest y, column 0 at x = 0."""
+
+    rows: tuple[tuple[str, ...], ...]
+    cell_m: float = 1.0
+    wall_height_m: float = 0.10
+    start_pad_m: float = 0.6
+
+    def patches(self) -> list[Patch]:
+        c = self.cell_m
+        y0 = -len(self.rows) * c / 2.0
+        out = [Patch("flat", (-self.start_pad_m, 0.0), (y0, -y0))]
+        for r, row in enumerate(self.rows):
+            for k, terrain in enumerate(row):
+                out.append(Patch(terrain, (k * c, (k + 1) * c), (y0 + r * c, y0 + (r + 1) * c)))
+        return out
+
+    @property
+    def bounds_m(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        half = len(self.rows) * self.cell_m / 2.0
+        return (-self.start_pad_m, max(len(r) for r in self.rows) * self.cell_m), (-half, half)
+
+
+Layout = Course | PatchMap
+
+
+# --------------------------------------------------------------------------- TOML
+
+
+def _fail(path: Path, key: str, expected: str, got: Any = None) -> LayoutError:
+    tail = "" if got is None else f", got {got!r}"
+    return LayoutError(f"{path}: key '{key}': expected {expected}{tail}")
+
+
+def _positive(path: Path, key: str, table: dict, default: float | None = None) -> float:
+    if key.split(".")[-1] not in table:
+        if default is None:
+            raise _fail(path, key, "a positive number (missing)")
+        return default
+    value = table[key.split(".")[-1]]
+    if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
+        raise _fail(path, key, "a positive number", value)
+    return float(value)
+
+
+def _terrain(path: Path, key: str, value: Any) -> str:
+    if value not in TERRAIN_TYPES:
+        raise _fail(path, key, f"one of {', '.join(TERRAIN_TYPES)}", value)
+    return value
+
+
+def _check_keys(path: Path, prefix: str, table: dict, allowed: set[str]) -> None:
+    for key in table:
+        if key not in allowed:
+            raise _fail(path, f"{prefix}.{key}", f"one of the keys {', '.join(sorted(allowed))} (unknown key)")
+
+
+def load_layout(path: str | Path) -> Layout:
+    """Read a course or patch map from a TOML file."""
+    path = Path(path)
+    try:
+        doc = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise LayoutError(f"{path}: no such file") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise LayoutError(f"{path}: not valid TOML ({exc})") from None
+    if "course" in doc:
+        return _load_course(path, doc["course"])
+    if "patch_map" in doc:
+        return _load_patch_map(path, doc["patch_map"])
+    raise _fail(path, "course", "a [course] or [patch_map] table (missing)")
+
+
+def _load_course(path: Path, table: dict) -> Course:
+    _check_keys(path, "course", table, {"width_m", "end_strip_m", "start_pad_m", "wall_height_m", "segment"})
+    segments = table.get("segment")
+    if not isinstance(segments, list) or not segments:
+        raise _fail(path, "course.segment", "one or more [[course.segment]] tables (missing)")
+    parsed = []
+    for i, seg in enumerate(segments):
+        prefix = f"course.segment[{i}]"
+        _check_keys(path, prefix, seg, {"terrain", "length_m"})
+        if "terrain" not in seg:
+            raise _fail(path, f"{prefix}.terrain", f"one of {', '.join(TERRAIN_TYPES)} (missing)")
+        parsed.append(Segment(_terrain(path, f"{prefix}.terrain", seg["terrain"]),
+                              _positive(path, f"{prefix}.length_m", seg, 3.0)))
+    return Course(
+        tuple(parsed),
+        width_m=_positive(path, "course.width_m", table, 0.8),
+        end_strip_m=_positive(path, "course.end_strip_m", table, 0.3),
+        start_pad_m=_positive(path, "course.start_pad_m", table, 0.6),
+        wall_height_m=_positive(path, "course.wall_height_m", table, 0.10),
+    )
+
+
+def _load_patch_map(path: Path, table: dict) -> PatchMap:
+    _check_keys(path, "patch_map", table, {"cell_m", "rows", "wall_height_m", "start_pad_m"})
+    rows = table.get("rows")
+    if not isinstance(rows, list) or not rows or not all(isinstance(r, list) and r for r in rows):
+        raise _fail(path, "patch_map.rows", "a non-empty list of non-empty lists of terrain names", rows)
+    parsed = tuple(
+        tuple(_terrain(path, f"patch_map.rows[{r}][{k}]", name) for k, name in enumerate(row))
+        for r, row in enumerate(rows)
+    )
+    return PatchMap(
+        parsed,
+        cell_m=_positive(path, "patch_map.cell_m", table, 1.0),
+        wall_height_m=_positive(path, "patch_map.wall_height_m", table, 0.10),
+        start_pad_m=_positive(path, "patch_map.start_pad_m", table, 0.6),
+    )
+
+
+# --------------------------------------------------------------------------- label map
+
+LABEL_RESOLUTION_M = 0.01
+NO_TERRAIN = 255  # label outside every patch
+
+
+def label_map(layout: Layout, resolution_m: float = LABEL_RESOLUTION_M) -> tuple[np.ndarray, dict[str, Any]]:
+    """Terrain id per cell (uint8, row 0 at the lowest y) and its georeference."""
+    (x0, x1), (y0, y1) = layout.bounds_m
+    nx, ny = int(np.ceil((x1 - x0) / resolution_m)), int(np.ceil((y1 - y0) / resolution_m))
+    labels = np.full((ny, nx), NO_TERRAIN, dtype=np.uint8)
+    for p in layout.patches():
+        i0, i1 = (np.round((np.array(p.x_m) - x0) / resolution_m)).astype(int)
+        j0, j1 = (np.round((np.array(p.y_m) - y0) / resolution_m)).astype(int)
+        labels[j0:j1, i0:i1] = TERRAIN_TYPES.index(p.terrain)
+    georef = {
+        "origin_m": [x0, y0],
+        "resolution_m": resolution_m,
+        "shape": [ny, nx],
+        "row_axis": "+y",
+        "column_axis": "+x",
+        "classes": {str(i): name for i, name in enumerate(TERRAIN_TYPES)},
+        "no_terrain": NO_TERRAIN,
+    }
+    return labels, georef
+
+
+def write_label_map(layout: Layout, png_path: str | Path) -> None:
+    """``terrain_labels.png`` (ids, 8-bit) and a ``.json`` beside it with the georeference."""
+    labels, georef = label_map(layout)
+    png_path = Path(png_path)
+    if not cv2.imwrite(str(png_path), labels[::-1]):  # image row 0 = highest y, as seen from above
+        raise OSError(f"could not write {png_path}")
+    georef["image_row_0"] = "highest y"
+    png_path.with_suffix(".json").write_text(json.dumps(georef, indent=2))
+
+
+def terrain_at(layout: Layout, xy_m: np.ndarray) -> list[str]:
+    """Terrain name at each (x, y) point (``"none"`` outside the layout)."""
+    labels, g = label_map(layout)
+    ij = np.floor((np.asarray(xy_m) - g["origin_m"]) / g["resolution_m"]).astype(int)
+    out = []
+    for i, j in ij:
+        inside = 0 <= j < labels.shape[0] and 0 <= i < labels.shape[1]
+        label = labels[j, i] if inside else NO_TERRAIN
+        out.append(TERRAIN_TYPES[label] if label != NO_TERRAIN else "none")
+    return out

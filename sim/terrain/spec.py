@@ -1,0 +1,194 @@
+"""Typed, seeded specifications of the six thesis terrains.
+
+A :class:`TerrainSpec` holds *ranges* (every one with its unit); :meth:`TerrainSpec.draw`
+turns them into concrete values with a passed ``np.random.Generator``. Contact physics
+is MuJoCo's: friction, and ``solref`` = (time constant s, damping ratio) / ``solimp`` =
+(dmin, dmax, width m) for the softness of a layer. Rigid surfaces use MuJoCo's defaults.
+
+Physics per type (see ``sim/terrain/README.md`` for sources and the reasoning):
+
+- ``flat``   PVC floor: rigid, rubber-on-PVC friction.
+- ``grass``  turf carpet on the floor: a thin, slightly compliant, high-friction layer.
+- ``black``  soft fabric on the floor: a soft, slippery layer lying in random folds.
+- ``blocks`` 10 x 10 cm wooden blocks, random heights and top slopes, plateaus and
+  rugged areas.
+- ``grass_rough`` blocks under turf that bridges the gaps (drape over the highest block
+  at each corner) and carries the robot.
+- ``black_rough`` blocks under fabric that sags (drape at the mean of the neighbouring
+  blocks), yields until the feet reach the blocks, and slips (fabric-on-wood friction).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, replace
+from typing import Any
+
+import numpy as np
+
+TERRAIN_TYPES: tuple[str, ...] = ("flat", "grass", "black", "blocks", "grass_rough", "black_rough")
+
+
+@dataclass(frozen=True)
+class Range:
+    """A closed interval [low, high], drawn uniformly."""
+
+    low: float
+    high: float
+
+    def __post_init__(self) -> None:
+        if not self.low <= self.high:
+            raise ValueError(f"range low {self.low} > high {self.high}")
+
+    def draw(self, rng: np.random.Generator) -> float:
+        return float(rng.uniform(self.low, self.high)) if self.high > self.low else float(self.low)
+
+
+@dataclass(frozen=True)
+class Contact:
+    """A surface's contact: sliding friction and MuJoCo softness."""
+
+    friction: Range
+    timeconst_s: Range = Range(0.02, 0.02)  # solref[0]; MuJoCo default = rigid
+    dampratio: float = 1.0  # solref[1]
+    dmin: float = 0.9  # solimp[0]
+    dmax: float = 0.95  # solimp[1]
+    width_m: float = 0.001  # solimp[2]: penetration over which impedance goes dmin -> dmax
+
+    def draw(self, rng: np.random.Generator) -> dict[str, Any]:
+        return {
+            "friction": self.friction.draw(rng),
+            "solref": [self.timeconst_s.draw(rng), self.dampratio],
+            "solimp": [self.dmin, self.dmax, self.width_m, 0.5, 2.0],
+        }
+
+
+@dataclass(frozen=True)
+class Look:
+    """Appearance: base colour (linear RGB 0-1), procedural texture, opacity."""
+
+    rgb: tuple[float, float, float]
+    texture: str  # "pvc", "turf", "fabric", "wood"
+    alpha: float = 1.0
+
+
+@dataclass(frozen=True)
+class Layer:
+    """A continuous layer lying on the floor (turf carpet, fabric)."""
+
+    thickness_m: float
+    contact: Contact
+    look: Look
+    fold_count_per_m2: Range = Range(0.0, 0.0)  # random folds (fabric)
+    fold_height_m: Range = Range(0.0, 0.0)  # fold ridge height above the layer
+    fold_length_m: Range = Range(0.2, 0.6)
+
+
+@dataclass(frozen=True)
+class Blocks:
+    """Wooden blocks on a square grid; heights combine a smooth field (plateaus) with a
+    per-block jitter that is strong only in 'rugged' areas."""
+
+    pitch_m: float = 0.10  # block size + gap
+    gap_m: float = 0.005
+    base_height_m: Range = Range(0.025, 0.04)  # mean block height of the patch
+    plateau_amplitude_m: Range = Range(0.008, 0.015)  # smooth height variation (std)
+    rugged_amplitude_m: Range = Range(0.012, 0.02)  # per-block jitter in rugged areas
+    rugged_fraction: Range = Range(0.3, 0.6)  # share of the patch that is rugged
+    height_limits_m: tuple[float, float] = (0.01, 0.07)
+    top_slope_deg: Range = Range(0.0, 12.0)
+    contact: Contact = Contact(friction=Range(0.5, 0.6))  # rubber on varnished wood
+    look: Look = Look((0.70, 0.52, 0.32), "wood")
+
+
+@dataclass(frozen=True)
+class Cover:
+    """A cover draped over blocks: 'bridge' lies on the highest neighbour at each block
+    corner (stiff turf spans the gaps); 'sag' at their mean (loose fabric)."""
+
+    drape: str
+    thickness_m: float
+    contact: Contact
+    look: Look
+    underlying_friction: Range | None = None  # what the feet meet on the blocks beneath
+
+
+@dataclass(frozen=True)
+class TerrainSpec:
+    name: str
+    floor: Contact = Contact(friction=Range(0.75, 0.85))  # rubber on PVC
+    floor_look: Look = Look((0.80, 0.78, 0.74), "pvc")
+    layer: Layer | None = None
+    blocks: Blocks | None = None
+    cover: Cover | None = None
+
+    def draw(self, rng: np.random.Generator) -> dict[str, Any]:
+        """Concrete values of every range, as a JSON-serialisable dict (goes to metadata)."""
+        out: dict[str, Any] = {"name": self.name, "floor": self.floor.draw(rng)}
+        if self.layer is not None:
+            lay = self.layer
+            out["layer"] = {
+                "thickness_m": lay.thickness_m,
+                "contact": lay.contact.draw(rng),
+                "fold_count_per_m2": lay.fold_count_per_m2.draw(rng),
+                "fold_height_m": [lay.fold_height_m.low, lay.fold_height_m.high],
+                "fold_length_m": [lay.fold_length_m.low, lay.fold_length_m.high],
+            }
+        if self.blocks is not None:
+            b = self.blocks
+            contact = b.contact
+            if self.cover is not None and self.cover.underlying_friction is not None:
+                contact = replace(contact, friction=self.cover.underlying_friction)
+            out["blocks"] = {
+                "pitch_m": b.pitch_m,
+                "gap_m": b.gap_m,
+                "base_height_m": b.base_height_m.draw(rng),
+                "plateau_amplitude_m": b.plateau_amplitude_m.draw(rng),
+                "rugged_amplitude_m": b.rugged_amplitude_m.draw(rng),
+                "rugged_fraction": b.rugged_fraction.draw(rng),
+                "height_limits_m": list(b.height_limits_m),
+                "top_slope_deg": [b.top_slope_deg.low, b.top_slope_deg.high],
+                "contact": contact.draw(rng),
+            }
+        if self.cover is not None:
+            c = self.cover
+            out["cover"] = {"drape": c.drape, "thickness_m": c.thickness_m, "contact": c.contact.draw(rng)}
+        return out
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+_TURF = Contact(friction=Range(1.0, 1.2), timeconst_s=Range(0.03, 0.04), dmin=0.8, dmax=0.95, width_m=0.004)
+_FABRIC = Contact(friction=Range(0.25, 0.35), timeconst_s=Range(0.06, 0.08), dmin=0.3, dmax=0.9, width_m=0.012)
+_TURF_LOOK = Look((0.18, 0.45, 0.12), "turf")
+_FABRIC_LOOK = Look((0.05, 0.05, 0.06), "fabric", alpha=0.85)
+
+SPECS: dict[str, TerrainSpec] = {
+    "flat": TerrainSpec("flat"),
+    "grass": TerrainSpec("grass", layer=Layer(0.008, _TURF, _TURF_LOOK)),
+    "black": TerrainSpec(
+        "black",
+        layer=Layer(
+            0.005,
+            _FABRIC,
+            _FABRIC_LOOK,
+            fold_count_per_m2=Range(3.0, 6.0),
+            fold_height_m=Range(0.008, 0.02),
+        ),
+    ),
+    "blocks": TerrainSpec("blocks", blocks=Blocks()),
+    "grass_rough": TerrainSpec("grass_rough", blocks=Blocks(), cover=Cover("bridge", 0.008, _TURF, _TURF_LOOK)),
+    "black_rough": TerrainSpec(
+        "black_rough",
+        blocks=Blocks(),
+        cover=Cover("sag", 0.006, _FABRIC, _FABRIC_LOOK, underlying_friction=Range(0.3, 0.4)),
+    ),
+}
+
+
+def spec_for(name: str) -> TerrainSpec:
+    """The default spec of terrain type ``name``."""
+    try:
+        return SPECS[name]
+    except KeyError:
+        raise ValueError(f"unknown terrain {name!r}; expected one of {', '.join(TERRAIN_TYPES)}") from None
