@@ -21,7 +21,8 @@ PHYSICS_SIM_S = 20.0  # simulated seconds per measured walk
 
 
 def _walk_rtf(terrain: str, gait: str) -> dict[str, float]:
-    walk = Walk(WalkConfig(terrain=terrain, gait=gait, distance_m=100.0, max_time_s=PHYSICS_SIM_S))
+    """A walk of PHYSICS_SIM_S simulated seconds from the start pad onto ``terrain``."""
+    walk = Walk(WalkConfig(terrain=terrain, gait=gait, distance_m=3.0, max_time_s=PHYSICS_SIM_S))
     start = time.perf_counter()
     for _ in walk:
         pass
@@ -46,14 +47,18 @@ def bench_physics() -> dict[str, Any]:
     """Real-time factor (simulated s per wall s) of an adaptive walk vs bare ``mj_step``."""
     walk = _walk_rtf("flat", "adaptive")
     bare = _bare_rtf(walk["steps"])
-    return {
+    out = {
         "timestep_s": Walk(WalkConfig()).robot.timestep_s,
+        "sim_s_per_walk": PHYSICS_SIM_S,
         "walk_flat_adaptive_rtf": round(walk["rtf"], 1),
         "bare_mj_step_rtf": round(bare["rtf"], 1),
         "walk_over_bare": round(walk["rtf"] / bare["rtf"], 3),
         "walk_steps_per_s": round(walk["steps"] / walk["wall_s"]),
         "bare_steps_per_s": round(walk["steps"] / bare["wall_s"]),
     }
+    for terrain in ("blocks", "black_rough"):
+        out[f"walk_{terrain}_adaptive_rtf"] = round(_walk_rtf(terrain, "adaptive")["rtf"], 1)
+    return out
 
 
 def _stream(n: int, d_in: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:

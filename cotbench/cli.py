@@ -37,15 +37,53 @@ def _print(result: dict[str, Any], as_json: bool) -> None:
 
 def _cmd_walk(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from cotbench.summary import walk_summary
-    from sim.episode import WalkConfig, walk
+    from sim.episode import Walk, WalkConfig
 
+    distance = args.distance if args.distance is not None or args.course else 1.0
     try:
-        config = WalkConfig(terrain=args.terrain, gait=args.gait, distance_m=args.distance, seed=args.seed)
-    except ValueError as exc:
+        walk = Walk(WalkConfig(terrain=args.terrain, gait=args.gait, distance_m=distance, seed=args.seed,
+                               course=args.course))
+    except ValueError as exc:  # bad arguments, or a LayoutError naming file and key
         parser.error(str(exc))
-    summary = walk_summary(walk(config))
+    summary = walk_summary(walk.run())
     _print(summary, args.json)
     return 0 if summary["status"] == "ok" else 3
+
+
+def _layout(args: argparse.Namespace, parser: argparse.ArgumentParser):
+    from sim.terrain import TERRAIN_TYPES, Course, load_layout
+
+    try:
+        if args.course:
+            return load_layout(args.course)
+        if args.terrain not in TERRAIN_TYPES:
+            parser.error(f"unknown terrain {args.terrain!r}; expected one of {', '.join(TERRAIN_TYPES)}")
+        return Course.single(args.terrain, args.length)
+    except ValueError as exc:
+        parser.error(str(exc))
+
+
+def _cmd_terrain_preview(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from sim.terrain.preview import render_preview
+
+    layout = _layout(args, parser)
+    try:
+        path = render_preview(layout, args.seed, args.out)
+    except OSError as exc:
+        parser.error(str(exc))
+    print(path)
+    return 0
+
+
+def _cmd_terrain_labels(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from sim.terrain.layout import write_label_map
+
+    try:
+        write_label_map(_layout(args, parser), args.out)
+    except OSError as exc:
+        parser.error(str(exc))
+    print(args.out)
+    return 0
 
 
 def _cmd_bench(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
@@ -67,11 +105,25 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("walk", help="walk the hexapod and print a summary")
     p.add_argument("--terrain", default="flat", help="terrain type (default: flat)")
+    p.add_argument("--course", help="course or patch-map TOML file (instead of --terrain)")
     p.add_argument("--gait", default="adaptive", help="adaptive, tripod or wave (default: adaptive)")
-    p.add_argument("--distance", type=float, default=1.0, help="distance along +x, m (default: 1.0)")
+    p.add_argument("--distance", type=float, help="distance along +x, m (default: 1.0; the whole course)")
     p.add_argument("--seed", type=int, default=0, help="root seed (default: 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_walk)
+
+    terrain = sub.add_parser("terrain", help="look at terrains").add_subparsers(
+        dest="terrain_command", required=True, parser_class=_Parser)
+    for name, func, help_text in [("preview", _cmd_terrain_preview, "render a top and an oblique view (PNG)"),
+                                  ("labels", _cmd_terrain_labels, "write the terrain label map (PNG + JSON)")]:
+        p = terrain.add_parser(name, help=help_text)
+        source = p.add_mutually_exclusive_group(required=True)
+        source.add_argument("--terrain", help="one segment of this terrain type")
+        source.add_argument("--course", help="course or patch-map TOML file")
+        p.add_argument("--length", type=float, default=3.0, help="segment length with --terrain, m (default: 3)")
+        p.add_argument("--seed", type=int, default=0, help="terrain seed (default: 0)")
+        p.add_argument("--out", required=True, help="output PNG")
+        p.set_defaults(func=func)
 
     p = sub.add_parser("bench", help="performance benchmark")
     p.add_argument("--only", help="comma-separated sections (default: all)")
@@ -84,6 +136,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     sub = parser._subparsers._group_actions[0].choices[args.command]  # type: ignore[union-attr]
+    if args.command == "terrain":
+        sub = sub._subparsers._group_actions[0].choices[args.terrain_command]  # type: ignore[union-attr]
     return args.func(args, sub)
 
 

@@ -1,0 +1,108 @@
+import json
+
+import mujoco
+import numpy as np
+import pytest
+
+from sim.episode import Walk, WalkConfig
+from sim.terrain import TERRAIN_TYPES, Course, LayoutError, PatchMap, Segment, build_scene, load_layout
+from sim.terrain.layout import label_map, terrain_at, write_label_map
+
+
+def _geometry(model: mujoco.MjModel) -> np.ndarray:
+    return np.concatenate([model.geom_pos.ravel(), model.geom_size.ravel(), model.mesh_vert.ravel()])
+
+
+@pytest.mark.parametrize("terrain", TERRAIN_TYPES)
+def test_same_seed_same_terrain(terrain):
+    a, rec_a = build_scene(Course.single(terrain), 3)
+    b, rec_b = build_scene(Course.single(terrain), 3)
+    assert np.array_equal(_geometry(a.compile()), _geometry(b.compile()))
+    assert json.dumps(rec_a) == json.dumps(rec_b)
+
+
+@pytest.mark.parametrize("terrain", ["blocks", "grass_rough", "black_rough", "black"])
+def test_different_seeds_give_different_fields(terrain):
+    a = _geometry(build_scene(Course.single(terrain), 1)[0].compile())
+    b = _geometry(build_scene(Course.single(terrain), 2)[0].compile())
+    assert a.shape != b.shape or not np.array_equal(a, b)
+
+
+def test_blocks_have_heights_and_slopes_in_their_ranges():
+    _, record = build_scene(Course.single("blocks"), 0)
+    values = record["patches"][1]["values"]["blocks"]
+    heights = np.array(values["heights_m"])
+    low, high = values["height_limits_m"]
+    assert heights.shape == (27, 8)  # 2.7 m x 0.8 m of 10 cm blocks
+    assert heights.min() >= low and heights.max() <= high and heights.std() > 0.005
+
+
+def test_covers_lie_over_their_blocks_turf_bridging_fabric_sagging():
+    from sim.terrain.geometry import block_field, cover_prisms
+
+    params = {"pitch_m": 0.1, "gap_m": 0.005, "base_height_m": 0.03, "plateau_amplitude_m": 0.01,
+              "rugged_amplitude_m": 0.02, "rugged_fraction": 0.5, "height_limits_m": [0.01, 0.07],
+              "top_slope_deg": [0.0, 10.0]}
+    field = block_field((0.0, 1.0), (0.0, 0.5), params, np.random.default_rng(0))
+    tops = field.corner_tops_m.reshape(-1, 4)
+    turf = np.array([p[4:, 2] for p in cover_prisms(field, "bridge", 0.008, 0.1)])
+    fabric = np.array([p[4:, 2] for p in cover_prisms(field, "sag", 0.006, 0.1)])
+    assert np.all(turf >= tops + 0.008 - 1e-12) and np.all(fabric >= tops + 0.006 - 1e-12)
+    assert turf.mean() > fabric.mean()  # turf spans over the gaps, fabric hangs into them
+
+
+def test_label_map_is_georeferenced(tmp_path):
+    course = Course((Segment("flat", 1.0), Segment("blocks", 2.0)))
+    labels, georef = label_map(course)
+    assert labels.dtype == np.uint8 and georef["resolution_m"] == 0.01
+    assert terrain_at(course, np.array([[0.5, 0.0], [1.5, 0.1], [2.85, 0.0], [-0.3, 0.0], [5.0, 0.0]])) == [
+        "flat", "blocks", "flat", "flat", "none"]
+    write_label_map(course, tmp_path / "terrain_labels.png")
+    meta = json.loads((tmp_path / "terrain_labels.json").read_text())
+    assert meta["classes"]["3"] == "blocks" and (tmp_path / "terrain_labels.png").stat().st_size > 0
+
+
+def test_patch_map_from_toml(tmp_path):
+    path = tmp_path / "map.toml"
+    path.write_text('[patch_map]\ncell_m = 0.5\nrows = [["flat", "grass"], ["black", "blocks"]]\n')
+    layout = load_layout(path)
+    assert isinstance(layout, PatchMap) and len(layout.patches()) == 5
+    assert terrain_at(layout, np.array([[0.75, 0.25]])) == ["blocks"]
+
+
+@pytest.mark.parametrize(
+    "text, key",
+    [('[course]\n[[course.segment]]\nterrain = "lava"\n', "course.segment[0].terrain"),
+     ('[course]\n[[course.segment]]\nterrain = "flat"\nlength_m = -1\n', "course.segment[0].length_m"),
+     ('[course]\n[[course.segment]]\nlength_m = 2\n', "course.segment[0].terrain"),
+     ('[course]\nwidth_m = 0.8\n', "course.segment"),
+     ('[course]\nwdth_m = 0.8\n[[course.segment]]\nterrain = "flat"\n', "course.wdth_m"),
+     ('[patch_map]\nrows = [["flat", "mud"]]\n', "patch_map.rows[0][1]"),
+     ('[patch_map]\ncell_m = 0\nrows = [["flat"]]\n', "patch_map.cell_m"),
+     ("[track]\n", "course")],
+)
+def test_bad_layout_files_name_file_key_and_expectation(tmp_path, text, key):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(LayoutError) as err:
+        load_layout(path)
+    message = str(err.value)
+    assert str(path) in message and f"'{key}'" in message and "expected" in message
+    assert "\n" not in message
+
+
+def test_no_foot_penetrates_blocks_or_floor_by_more_than_5_mm():
+    walk = Walk(WalkConfig(terrain="blocks", distance_m=0.8, seed=0))
+    model, data = walk.robot.model, walk.robot.data
+    feet = {model.geom(f"{leg}_foot").id for leg in ("lf", "lm", "lr", "rf", "rm", "rr")}
+    rigid = {i for i in range(model.ngeom) if model.geom(i).name.startswith("block") or model.geom(i).name == "floor"}
+    deepest = 0.0
+    on_blocks = 0
+    for _ in walk:
+        for c in data.contact[: data.ncon]:
+            pair = {int(c.geom1), int(c.geom2)}
+            if pair & feet and pair & rigid:
+                deepest = min(deepest, float(c.dist))
+                on_blocks += int(bool(pair & (rigid - {model.geom("floor").id})))
+    assert walk.status == "ok" and on_blocks > 100
+    assert deepest > -0.005
