@@ -11,10 +11,16 @@ from sim.episode import WalkLog
 
 
 def walk_summary(log: WalkLog) -> dict[str, Any]:
-    """Figures of one walk: progress, time, power, speed and the median CoT."""
+    """Figures of one walk: progress, time, power, speed, and CoT (median and inter-quartile
+    range of the valid smoothed CoT while the torso is on the course proper, x >= 0, i.e.
+    past the flat start pad; over the whole walk if it never got there)."""
     c = log.config
     sim_time = float(log.time_s[-1] - log.time_s[0])
     cot = cost_of_transport(log.power_time_s, log.power_w, log.time_s, log.position_m[:, :2], log.mass_kg)
+    x_at_power = np.interp(log.power_time_s, log.time_s, log.position_m[:, 0])
+    on_course = cot.valid & (x_at_power >= 0.0)
+    values = cot.cot[on_course] if on_course.any() else cot.cot[cot.valid]
+    q1, median, q3 = np.percentile(values, [25, 50, 75]) if values.size else (np.nan,) * 3
     rate = (len(log.power_time_s) - 1) / float(log.power_time_s[-1] - log.power_time_s[0])
     return {
         "terrain": c.terrain,
@@ -28,7 +34,8 @@ def walk_summary(log: WalkLog) -> dict[str, Any]:
         "real_time_factor": round(sim_time / log.wall_time_s, 1),
         "mean_power_w": round(float(np.mean(log.power_w)), 3),
         "mean_speed_mps": round(log.distance_m / sim_time, 4),
-        "cot_median": round(cot.median, 3),
+        "cot_median": round(float(median), 3),
+        "cot_iqr": round(float(q3 - q1), 3),
         "mass_kg": round(log.mass_kg, 4),
         "power_rate_hz": round(rate, 3),
         "mujoco_warnings": log.warnings,

@@ -77,29 +77,31 @@ def block_field(
 
 def cover_prisms(field: BlockField, drape: str, thickness_m: float, pitch_m: float) -> list[np.ndarray]:
     """Prisms of a cover over ``field``: one per block, full pitch wide (no gaps), from
-    the block's lowest top corner up to the drape.
+    the block's lowest top corner up to the drape plus ``thickness_m``.
 
     ``bridge``: each grid corner lies on the highest block top that meets there, so the
-    cover spans gaps and steps (stiff turf). ``sag``: each corner lies at the mean of
-    those tops, but never below the block's own top (loose fabric hangs into steps).
+    cover spans gaps and steps (stiff turf). ``follow``: each prism follows its own
+    block's top (loose fabric: it covers the gaps but bridges nothing, and its softness
+    lets the feet down onto the blocks).
     """
     nx, ny, _ = field.corner_tops_m.shape
-    # heights of every block top at each shared grid corner (nx+1, ny+1), up to 4 values
-    stacks = np.full((nx + 1, ny + 1, 4), np.nan)
-    offsets = [(0, 0, 0), (1, 0, 1), (1, 1, 2), (0, 1, 3)]  # grid offset -> block corner id
-    for k, (di, dj, c) in enumerate(offsets):
-        stacks[di : di + nx, dj : dj + ny, k] = field.corner_tops_m[..., c]
-    corner = np.nanmax(stacks, axis=2) if drape == "bridge" else np.nanmean(stacks, axis=2)
+    if drape == "bridge":
+        # every block top meeting at each shared grid corner (nx+1, ny+1, up to 4)
+        stacks = np.full((nx + 1, ny + 1, 4), -np.inf)
+        for k, (di, dj) in enumerate([(0, 0), (1, 0), (1, 1), (0, 1)]):  # block corner k's grid offset
+            stacks[di : di + nx, dj : dj + ny, k] = field.corner_tops_m[..., k]
+        grid = stacks.max(axis=2)
+        tops = np.stack([grid[:-1, :-1], grid[1:, :-1], grid[1:, 1:], grid[:-1, 1:]], axis=-1)
+    elif drape == "follow":
+        tops = field.corner_tops_m
+    else:
+        raise ValueError(f"unknown drape {drape!r}; expected 'bridge' or 'follow'")
     half = pitch_m / 2.0
-    prisms = []
-    for i in range(nx):
-        for j in range(ny):
-            shared = np.array([corner[i + di, j + dj] for di, dj, _ in offsets])
-            own = field.corner_tops_m[i, j]
-            tops = (np.maximum(shared, own) if drape == "sag" else shared) + thickness_m
-            bottoms = np.full(4, own.min() - 0.002)
-            prisms.append(_prism(field.centres_m[i, j], half, tops, bottoms))
-    return prisms
+    return [
+        _prism(field.centres_m[i, j], half, tops[i, j] + thickness_m, np.full(4, field.corner_tops_m[i, j].min() - 0.002))
+        for i in range(nx)
+        for j in range(ny)
+    ]
 
 
 @dataclass(frozen=True)

@@ -14,8 +14,9 @@ Physics per type (see ``sim/terrain/README.md`` for sources and the reasoning):
   rugged areas.
 - ``grass_rough`` blocks under turf that bridges the gaps (drape over the highest block
   at each corner) and carries the robot.
-- ``black_rough`` blocks under fabric that sags (drape at the mean of the neighbouring
-  blocks), yields until the feet reach the blocks, and slips (fabric-on-wood friction).
+- ``black_rough`` blocks under fabric that follows every block (covers the gaps but
+  bridges no step), yields until the feet reach the blocks, and slips (fabric-on-wood
+  friction).
 """
 
 from __future__ import annotations
@@ -88,8 +89,8 @@ class Blocks:
     """Wooden blocks on a square grid; heights combine a smooth field (plateaus) with a
     per-block jitter that is strong only in 'rugged' areas."""
 
-    pitch_m: float = 0.10  # block size + gap
-    gap_m: float = 0.005
+    pitch_m: float = 0.115  # block size + gap
+    gap_m: float = 0.015
     base_height_m: Range = Range(0.025, 0.04)  # mean block height of the patch
     plateau_amplitude_m: Range = Range(0.008, 0.015)  # smooth height variation (std)
     rugged_amplitude_m: Range = Range(0.012, 0.02)  # per-block jitter in rugged areas
@@ -103,7 +104,7 @@ class Blocks:
 @dataclass(frozen=True)
 class Cover:
     """A cover draped over blocks: 'bridge' lies on the highest neighbour at each block
-    corner (stiff turf spans the gaps); 'sag' at their mean (loose fabric)."""
+    corner (stiff turf spans gaps and steps); 'follow' lies on each block (loose fabric)."""
 
     drape: str
     thickness_m: float
@@ -181,7 +182,7 @@ SPECS: dict[str, TerrainSpec] = {
     "black_rough": TerrainSpec(
         "black_rough",
         blocks=Blocks(),
-        cover=Cover("sag", 0.006, _FABRIC, _FABRIC_LOOK, underlying_friction=Range(0.3, 0.4)),
+        cover=Cover("follow", 0.006, _FABRIC, _FABRIC_LOOK, underlying_friction=Range(0.3, 0.4)),
     ),
 }
 

@@ -33,11 +33,12 @@ def test_blocks_have_heights_and_slopes_in_their_ranges():
     values = record["patches"][1]["values"]["blocks"]
     heights = np.array(values["heights_m"])
     low, high = values["height_limits_m"]
-    assert heights.shape == (27, 8)  # 2.7 m x 0.8 m of 10 cm blocks
+    pitch = values["pitch_m"]
+    assert heights.shape == (round(2.7 / pitch), round(0.8 / pitch))  # the 2.7 m x 0.8 m patch
     assert heights.min() >= low and heights.max() <= high and heights.std() > 0.005
 
 
-def test_covers_lie_over_their_blocks_turf_bridging_fabric_sagging():
+def test_covers_lie_over_their_blocks_turf_bridging_fabric_following():
     from sim.terrain.geometry import block_field, cover_prisms
 
     params = {"pitch_m": 0.1, "gap_m": 0.005, "base_height_m": 0.03, "plateau_amplitude_m": 0.01,
@@ -46,9 +47,9 @@ def test_covers_lie_over_their_blocks_turf_bridging_fabric_sagging():
     field = block_field((0.0, 1.0), (0.0, 0.5), params, np.random.default_rng(0))
     tops = field.corner_tops_m.reshape(-1, 4)
     turf = np.array([p[4:, 2] for p in cover_prisms(field, "bridge", 0.008, 0.1)])
-    fabric = np.array([p[4:, 2] for p in cover_prisms(field, "sag", 0.006, 0.1)])
-    assert np.all(turf >= tops + 0.008 - 1e-12) and np.all(fabric >= tops + 0.006 - 1e-12)
-    assert turf.mean() > fabric.mean()  # turf spans over the gaps, fabric hangs into them
+    fabric = np.array([p[4:, 2] for p in cover_prisms(field, "follow", 0.006, 0.1)])
+    assert np.all(turf >= tops + 0.008 - 1e-12) and np.allclose(fabric, tops + 0.006)
+    assert turf.mean() > fabric.mean() + 0.005  # turf spans steps and gaps, fabric follows the blocks
 
 
 def test_label_map_is_georeferenced(tmp_path):

@@ -1,0 +1,133 @@
+"""The locomotion task shared by the gymnasium and dm_env interfaces.
+
+A :class:`HexapodTask` owns one episode: it draws a terrain segment, builds the scene,
+drives the plant (servo model and power included) with joint goals or with the tripod
+gait's parameters, and computes observations and reward terms.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import mujoco
+import numpy as np
+
+from sim.gait import TRIPOD, PeriodicGait
+from sim.kinematics import LegGeometry
+from sim.plant import Plant
+from sim.robot import N_JOINTS, Hexapod
+from sim.terrain import TERRAIN_TYPES, Course, build_scene
+
+G_M_S2 = 9.81
+STATE_SIZE = 2 * N_JOINTS + 4 + 3 + 3 + 1  # positions, loads, quaternion, gyro, velocity, power
+START_X_M = -0.3
+# gait action: [stride, lift, period] in [-1, 1] -> these ranges
+GAIT_RANGES = {"stride_m": (0.02, 0.10), "lift_m": (0.015, 0.06), "period_s": (0.6, 2.0)}
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    terrains: tuple[str, ...] = ("flat",)
+    terrain_probs: tuple[float, ...] | None = None  # uniform when None
+    segment_length_m: float = 3.0
+    action_type: str = "joints"  # "joints" (18 goals) or "gait" (tripod parameters)
+    frame_skip: int = 10  # physics steps per env step (2 ms each)
+    forward_reward_weight: float = 1.0  # per m/s along +x
+    energy_cost_weight: float = 0.05  # per m/s of P / (m g): the energy per distance term
+    healthy_reward: float = 0.01
+    max_tilt_deg: float = 60.0
+    reset_noise_scale: float = 0.02  # rad, uniform noise on the initial joint angles
+
+    def __post_init__(self) -> None:
+        unknown = [t for t in self.terrains if t not in TERRAIN_TYPES]
+        if unknown or not self.terrains:
+            raise ValueError(f"unknown terrain {unknown[:1]}; expected some of {', '.join(TERRAIN_TYPES)}")
+        if self.action_type not in ("joints", "gait"):
+            raise ValueError(f"unknown action_type {self.action_type!r}; expected 'joints' or 'gait'")
+        if self.terrain_probs is not None and len(self.terrain_probs) != len(self.terrains):
+            raise ValueError("terrain_probs must have one probability per terrain")
+
+    @property
+    def action_size(self) -> int:
+        return N_JOINTS if self.action_type == "joints" else len(GAIT_RANGES)
+
+
+class HexapodTask:
+    def __init__(self, config: TaskConfig) -> None:
+        self.config = config
+        self.robot: Hexapod | None = None
+        self.plant: Plant | None = None
+        self.terrain = ""
+        self.terrain_record: dict = {}
+
+    # ------------------------------------------------------------------ episode
+
+    def reset(self, rng: np.random.Generator) -> np.ndarray:
+        c = self.config
+        probs = None if c.terrain_probs is None else np.asarray(c.terrain_probs) / np.sum(c.terrain_probs)
+        self.terrain = str(rng.choice(c.terrains, p=probs))
+        terrain_seed, plant_seed = rng.integers(0, 2**63, size=2)
+        spec, self.terrain_record = build_scene(Course.single(self.terrain, c.segment_length_m), int(terrain_seed))
+        self.robot = Hexapod.from_spec(spec)
+        self.robot.reset_home(xy_m=(START_X_M, 0.0))
+        self.robot.joint_angles_rad[:] += rng.uniform(-c.reset_noise_scale, c.reset_noise_scale, N_JOINTS)
+        mujoco.mj_forward(self.robot.model, self.robot.data)
+        self.plant = Plant(self.robot, np.random.default_rng(int(plant_seed)))
+        self._lo, self._hi = self.robot.model.jnt_range[1:].T
+        self._gait = PeriodicGait(LegGeometry.from_model(self.robot.model), TRIPOD, name="tripod")
+        self._velocity = np.zeros(3)
+        return self.state()
+
+    @property
+    def control_dt_s(self) -> float:
+        return self.config.frame_skip * self.robot.timestep_s
+
+    def goals(self, action: np.ndarray) -> np.ndarray:
+        """Servo goals (18,) for an action in [-1, 1]."""
+        a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
+        if self.config.action_type == "joints":
+            return self._lo + (a + 1.0) / 2.0 * (self._hi - self._lo)
+        values = {k: lo + (v + 1.0) / 2.0 * (hi - lo) for (k, (lo, hi)), v in zip(GAIT_RANGES.items(), a)}
+        self._gait.params = replace(self._gait.params, **values)
+        r = self.robot
+        return self._gait.step(self.plant.sense(r.torso_position_m[:2], r.torso_yaw_rad()), self.control_dt_s)
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, dict[str, float], bool]:
+        """Advance one control step; return the state, the reward terms and whether the
+        torso tipped over."""
+        c, r = self.config, self.robot
+        before = r.torso_position_m.copy()
+        self.plant.advance(self.goals(action), c.frame_skip)
+        self._velocity = (r.torso_position_m - before) / self.control_dt_s
+        power = self.power_w
+        v = float(self._velocity[0])
+        weight = r.mass_kg * G_M_S2
+        terms = {
+            "reward_forward": c.forward_reward_weight * v,
+            "reward_energy": -c.energy_cost_weight * power / weight,
+            "reward_healthy": c.healthy_reward,
+            "x_position": float(r.torso_position_m[0]),
+            "x_velocity": v,
+            "power_w": power,
+            "cot": power / (weight * max(abs(v), 1e-3)),  # capped where the robot hardly moves
+        }
+        fallen = r.torso_up_z() < np.cos(np.deg2rad(c.max_tilt_deg))
+        return self.state(), terms, bool(fallen)
+
+    # ------------------------------------------------------------------ observations
+
+    @property
+    def power_w(self) -> float:
+        log = self.plant.power.log
+        return float(log.voltage_v[-1] * log.current_a[-1]) if log.t else 0.0
+
+    def state(self) -> np.ndarray:
+        r, s = self.robot, self.plant.servos
+        return np.concatenate([
+            s.quantise(r.joint_angles_rad),
+            s.load,
+            r.imu_quat_wxyz(),
+            r.imu_gyro_rad_s(),
+            self._velocity,  # from the localization: pose difference over the last step
+            [self.power_w],
+        ])

@@ -1,0 +1,163 @@
+"""``HexapodTerrain-v0``: the AX-12A hexapod on procedural terrain, as a gymnasium env."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from sim.envs.core import STATE_SIZE, HexapodTask, TaskConfig
+
+DEFAULT_TERRAINS = ("flat", "grass", "black", "blocks", "grass_rough", "black_rough")
+
+
+class HexapodTerrainEnv(gym.Env):
+    """
+    ## Description
+    A PhantomX-like hexapod (18 Dynamixel AX-12A servos, 2.8 kg) walks along +x over a
+    procedurally generated terrain segment (one of the thesis' six types, drawn at every
+    reset). The servos are modelled electrically (PWM duty, back-EMF, stall limits), and
+    the battery power is measured as on the real robot, so energy and Cost of Transport
+    are physical, not proxies.
+
+    ## Action Space
+    ``action_type="joints"`` (default): ``Box(-1, 1, (18,))``, one goal per servo, mapped
+    linearly onto each joint's range (order: legs lf lm lr rf rm rr, each coxa, femur,
+    tibia). ``action_type="gait"``: ``Box(-1, 1, (3,))``, the built-in tripod gait's
+    stride (0.02-0.10 m), swing height (0.015-0.06 m) and period (0.6-2.0 s); the gait
+    steers toward y = 0 on its own.
+
+    ## Observation Space
+    ``Box(-inf, inf, (47,), float64)``: servo position registers (18, rad, 0.29 deg
+    steps), servo load registers (18, PWM duty -1..1), IMU orientation quaternion (4,
+    w x y z), IMU angular velocity (3, rad/s), torso velocity from the localization (3,
+    m/s, world frame), battery power from the 62 Hz current sensor (1, W).
+    With ``depth_observation=True`` a ``Dict`` of ``"state"`` (the above) and ``"depth"``
+    (``camera_height x camera_width`` float32, metres, onboard RGB-D camera, 0 beyond
+    ``depth_max_m``).
+
+    ## Rewards
+    ``reward = forward + energy + healthy`` with
+    ``forward = forward_reward_weight * x_velocity`` (m/s),
+    ``energy = -energy_cost_weight * power_w / (m g)`` (m/s: power per weight, so that
+    forward - energy/v is the CoT trade-off) and ``healthy = healthy_reward`` per step.
+    ``info`` holds every term and ``x_position``, ``x_velocity``, ``power_w``, ``cot``
+    (``P / (m g |v|)``, speed floored at 1 mm/s), and ``terrain``.
+
+    ## Starting State
+    The ``home`` stance on a flat start pad 0.3 m before the segment, joint angles with
+    uniform noise of +-``reset_noise_scale`` rad.
+
+    ## Episode End
+    Termination when the torso tilts more than ``max_tilt_deg``. Truncation after
+    ``max_episode_steps`` (1000 at registration: 20 s at the default 50 Hz).
+
+    ## Arguments
+    ``terrains``, ``terrain_probs`` (the reset distribution), ``segment_length_m``,
+    ``action_type``, ``frame_skip`` (2 ms physics steps per env step), reward weights,
+    ``max_tilt_deg``, ``reset_noise_scale``, ``depth_observation``, ``camera_width``,
+    ``camera_height``, ``depth_max_m``, ``render_mode`` (``rgb_array`` from a tracking
+    camera, ``depth_array`` from the onboard camera).
+
+    ## Version History
+    - v0: initial version.
+    """
+
+    metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 50}
+
+    def __init__(
+        self,
+        terrains: tuple[str, ...] = DEFAULT_TERRAINS,
+        terrain_probs: tuple[float, ...] | None = None,
+        segment_length_m: float = 3.0,
+        action_type: str = "joints",
+        frame_skip: int = 10,
+        forward_reward_weight: float = 1.0,
+        energy_cost_weight: float = 0.05,
+        healthy_reward: float = 0.01,
+        max_tilt_deg: float = 60.0,
+        reset_noise_scale: float = 0.02,
+        depth_observation: bool = False,
+        camera_width: int = 160,
+        camera_height: int = 120,
+        depth_max_m: float = 3.5,
+        render_mode: str | None = None,
+    ) -> None:
+        self.task = HexapodTask(TaskConfig(
+            terrains=tuple(terrains), terrain_probs=terrain_probs, segment_length_m=segment_length_m,
+            action_type=action_type, frame_skip=frame_skip, forward_reward_weight=forward_reward_weight,
+            energy_cost_weight=energy_cost_weight, healthy_reward=healthy_reward, max_tilt_deg=max_tilt_deg,
+            reset_noise_scale=reset_noise_scale))
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"unknown render_mode {render_mode!r}; expected one of {self.metadata['render_modes']}")
+        self.render_mode = render_mode
+        self.depth_observation = depth_observation
+        self.camera_width, self.camera_height, self.depth_max_m = camera_width, camera_height, depth_max_m
+        self.metadata = {**self.metadata, "render_fps": round(1.0 / (frame_skip * 0.002))}
+        self.action_space = spaces.Box(-1.0, 1.0, (self.task.config.action_size,), np.float32)
+        state = spaces.Box(-np.inf, np.inf, (STATE_SIZE,), np.float64)
+        depth = spaces.Box(0.0, depth_max_m, (camera_height, camera_width), np.float32)
+        self.observation_space = spaces.Dict({"state": state, "depth": depth}) if depth_observation else state
+        self._renderers: dict[str, mujoco.Renderer] = {}
+
+    # ------------------------------------------------------------------ gymnasium API
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        self._close_renderers()  # a new terrain is a new model
+        state = self.task.reset(self.np_random)
+        return self._observation(state), {"terrain": self.task.terrain}
+
+    def step(self, action):
+        state, terms, terminated = self.task.step(action)
+        reward = terms["reward_forward"] + terms["reward_energy"] + terms["reward_healthy"]
+        info = {**terms, "terrain": self.task.terrain}
+        return self._observation(state), float(reward), terminated, False, info
+
+    def render(self):
+        if self.render_mode == "rgb_array":
+            return self._render("rgb_array")
+        if self.render_mode == "depth_array":
+            return self._render("depth_array")
+        return None
+
+    def close(self) -> None:
+        self._close_renderers()
+
+    # ------------------------------------------------------------------ helpers
+
+    def _observation(self, state: np.ndarray):
+        if not self.depth_observation:
+            return state
+        depth = self._render("depth_array").astype(np.float32)
+        depth[depth > self.depth_max_m] = 0.0
+        return {"state": state, "depth": depth}
+
+    def _render(self, mode: str) -> np.ndarray:
+        r = self.task.robot
+        if mode not in self._renderers:
+            model = r.model
+            model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.camera_width)
+            model.vis.global_.offheight = max(model.vis.global_.offheight, self.camera_height)
+            renderer = mujoco.Renderer(model, self.camera_height, self.camera_width)
+            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+            if mode == "depth_array":
+                renderer.enable_depth_rendering()
+            self._renderers[mode] = renderer
+        renderer = self._renderers[mode]
+        if mode == "depth_array":
+            renderer.update_scene(r.data, camera="rgbd")
+        else:
+            cam = mujoco.MjvCamera()
+            cam.lookat[:], cam.distance, cam.azimuth, cam.elevation = r.torso_position_m, 1.0, 135.0, -25.0
+            renderer.update_scene(r.data, cam)
+        return renderer.render().copy()
+
+    def _close_renderers(self) -> None:
+        for renderer in self._renderers.values():
+            renderer.close()
+        self._renderers.clear()
