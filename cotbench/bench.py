@@ -20,9 +20,9 @@ from sim.episode import Walk, WalkConfig
 PHYSICS_SIM_S = 20.0  # simulated seconds per measured walk
 
 
-def _walk_rtf(terrain: str, gait: str) -> dict[str, float]:
-    """A walk of PHYSICS_SIM_S simulated seconds from the start pad onto ``terrain``."""
-    walk = Walk(WalkConfig(terrain=terrain, gait=gait, distance_m=3.0, max_time_s=PHYSICS_SIM_S))
+def _walk_rtf(terrain: str, gait: str, max_time_s: float | None = None) -> dict[str, float]:
+    """A 3 m walk onto and over ``terrain`` (or its first ``max_time_s`` simulated seconds)."""
+    walk = Walk(WalkConfig(terrain=terrain, gait=gait, distance_m=3.0, max_time_s=max_time_s))
     start = time.perf_counter()
     for _ in walk:
         pass
@@ -32,10 +32,11 @@ def _walk_rtf(terrain: str, gait: str) -> dict[str, float]:
 
 
 def _bare_rtf(steps: int) -> dict[str, float]:
-    """``mj_step`` alone on the same scene from ``home``, zero torques."""
-    robot = Walk(WalkConfig()).robot
-    robot.reset_home(xy_m=(-0.3, 0.0))
-    model, data = robot.model, robot.data
+    """``mj_step`` alone on the same scene: the robot standing, its joint torques frozen at
+    the servos' holding torques (so the contacts are those of a standing robot)."""
+    walk = Walk(WalkConfig())
+    walk.plant.advance(walk.robot.home_joint_angles_rad, 250)
+    model, data = walk.robot.model, walk.robot.data
     start = time.perf_counter()
     for _ in range(steps):
         mujoco.mj_step(model, data)
@@ -45,7 +46,7 @@ def _bare_rtf(steps: int) -> dict[str, float]:
 
 def bench_physics() -> dict[str, Any]:
     """Real-time factor (simulated s per wall s) of an adaptive walk vs bare ``mj_step``."""
-    walk = _walk_rtf("flat", "adaptive")
+    walk = _walk_rtf("flat", "adaptive", PHYSICS_SIM_S)
     bare = _bare_rtf(walk["steps"])
     out = {
         "timestep_s": Walk(WalkConfig()).robot.timestep_s,
@@ -56,7 +57,7 @@ def bench_physics() -> dict[str, Any]:
         "walk_steps_per_s": round(walk["steps"] / walk["wall_s"]),
         "bare_steps_per_s": round(walk["steps"] / bare["wall_s"]),
     }
-    for terrain in ("blocks", "black_rough"):
+    for terrain in ("blocks", "black_rough"):  # whole 3 m walks: mostly on the terrain
         out[f"walk_{terrain}_adaptive_rtf"] = round(_walk_rtf(terrain, "adaptive")["rtf"], 1)
     return out
 
@@ -106,9 +107,35 @@ def bench_learners() -> dict[str, Any]:
     return out
 
 
+def _env_rate(steps: int = 500, **kwargs: Any) -> float:
+    import gymnasium as gym
+
+    env = gym.make("HexapodTerrain-v0", terrains=("flat",), max_episode_steps=10 * steps, **kwargs)
+    env.reset(seed=0)
+    action = np.zeros(env.action_space.shape, np.float32)
+    start = time.perf_counter()
+    for _ in range(steps):
+        env.step(action)
+    rate = steps / (time.perf_counter() - start)
+    env.close()
+    return rate
+
+
+def bench_env() -> dict[str, Any]:
+    """HexapodTerrain-v0 steps per second (10 physics steps each), one process."""
+    import sim.envs  # noqa: F401  registers the env
+
+    return {
+        "env_steps_per_s": round(_env_rate()),
+        "env_gait_action_steps_per_s": round(_env_rate(action_type="gait")),
+        "env_depth_160x120_steps_per_s": round(_env_rate(200, depth_observation=True)),
+    }
+
+
 SECTIONS: dict[str, Callable[[], dict[str, Any]]] = {
     "physics": bench_physics,
     "learners": bench_learners,
+    "env": bench_env,
 }
 
 

@@ -8,6 +8,7 @@ through joint goals and :class:`~sim.proprioception.Proprioception`.
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 
 from sim.power import PowerSystem
@@ -38,11 +39,13 @@ class Plant:
     def advance(self, goal_rad: np.ndarray, n_steps: int) -> None:
         """Hold the servo goals ``goal_rad`` (18,) for ``n_steps`` physics steps."""
         robot, servos, power = self.robot, self.servos, self.power
-        self.goal_rad = servos.quantise(np.asarray(goal_rad, dtype=float))
+        goal = self.goal_rad = servos.quantise(np.asarray(goal_rad, dtype=float))
+        model, data, torques = robot.model, robot.data, robot.joint_torques_nm
         q, qd, dt = robot.joint_angles_rad, robot.joint_speeds_rad_s, robot.timestep_s
-        for _ in range(n_steps):
-            robot.step(servos.step(self.goal_rad, q, qd, power.bus_voltage_v))
-            power.step(robot.time_s, dt, float(servos.supply_current_a.sum()))
+        for _ in range(n_steps):  # the hot loop: one physics step each
+            torques[:] = servos.step(goal, q, qd, power.bus_voltage_v)
+            mujoco.mj_step(model, data)
+            power.step(data.time, dt, servos.bus_current_a())
 
     def sense(self, base_xy_m: np.ndarray, base_yaw_rad: float) -> Proprioception:
         """The robot's own readings, with the given localization estimate of the base."""

@@ -71,11 +71,6 @@ class Hexapod:
     def home_joint_angles_rad(self) -> np.ndarray:
         return self.model.key_qpos[self._home][_FREE_QPOS:].copy()
 
-    def step(self, torques_nm: np.ndarray) -> None:
-        """One physics step with the given joint torques, N m."""
-        self.joint_torques_nm[:] = torques_nm
-        mujoco.mj_step(self.model, self.data)
-
     @property
     def time_s(self) -> float:
         return float(self.data.time)

@@ -7,7 +7,7 @@ position controller. Per physics step:
     duty    u = 0 inside the compliance margin, else sign(e) * min(1, punch + slope term)
     current I = (u V - k_e omega) / R                 (A, back-EMF from the true speed)
     torque  tau = k_t I                               (N m at the output shaft)
-    supply  I_s = max(u I, 0) + standby              (A drawn from the battery)
+    supply  I_s = u I + standby                       (A drawn from the shared bus)
 
 so the torque-speed limit, stall current and the I^2 R cost of holding a load all come
 out of the electrical model. Output-shaft constants are derived from the datasheet (see
@@ -101,8 +101,11 @@ class ServoBank:
         self._q = params.resolution_rad
         self._inv_q = 1.0 / self._q
         self._margin = params.compliance_margin_units * self._q
-        self._inv_slope = 1.0 / (params.compliance_slope_units * self._q)
+        inv_slope = 1.0 / (params.compliance_slope_units * self._q)
+        self._slope_gain, self._slope_offset = inv_slope, params.punch - self._margin * inv_slope
         self._inv_r = 1.0 / self.resistance_ohm
+        self._emf_over_r = self._k_e / self.resistance_ohm
+        self._standby_total_a = n * params.standby_current_a
         self.duty = np.zeros(n)
         self.motor_current_a = np.zeros(n)
 
@@ -119,9 +122,14 @@ class ServoBank:
 
     @property
     def supply_current_a(self) -> np.ndarray:
-        """Current each servo draws from the supply, A: the H-bridge passes ``duty`` times
-        the motor current (regeneration is not returned to the battery), plus standby."""
-        return np.maximum(self.duty * self.motor_current_a, 0.0) + self.params.standby_current_a
+        """Current each servo draws from the bus, A: the H-bridge passes ``duty`` times the
+        motor current (negative while a servo brakes and regenerates), plus standby."""
+        return self.duty * self.motor_current_a + self.params.standby_current_a
+
+    def bus_current_a(self) -> float:
+        """Net current of all servos from the battery, A. Regenerating servos feed the
+        others on the shared bus; the bank as a whole never charges the battery."""
+        return max(float(np.dot(self.duty, self.motor_current_a)) + self._standby_total_a, 0.0)
 
     def step(
         self, goal_rad: np.ndarray, angle_rad: np.ndarray, speed_rad_s: np.ndarray, supply_v: float
@@ -135,7 +143,7 @@ class ServoBank:
         """
         error = goal_rad - np.rint(angle_rad * self._inv_q) * self._q
         size = np.abs(error)
-        magnitude = np.minimum(1.0, self.params.punch + (size - self._margin) * self._inv_slope)
+        magnitude = np.minimum(1.0, size * self._slope_gain + self._slope_offset)
         self.duty = np.copysign(magnitude * (size > self._margin), error)
-        self.motor_current_a = (self.duty * supply_v - self._k_e * speed_rad_s) * self._inv_r
+        self.motor_current_a = self.duty * (supply_v * self._inv_r) - speed_rad_s * self._emf_over_r
         return self._k_t * self.motor_current_a

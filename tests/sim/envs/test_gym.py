@@ -1,0 +1,67 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import sim  # noqa: F401  registers the env
+
+
+@pytest.mark.parametrize("kwargs", [{}, {"action_type": "gait"}, {"depth_observation": True}])
+def test_passes_gymnasiums_env_checker(kwargs):
+    env = gym.make("HexapodTerrain-v0", **kwargs)
+    check_env(env.unwrapped, skip_render_check=True)  # the "human" mode needs a display
+    env.close()
+
+
+@pytest.mark.parametrize("mode, shape", [("rgb_array", (120, 160, 3)), ("depth_array", (120, 160))])
+def test_render_modes_have_the_documented_shapes(mode, shape):
+    env = gym.make("HexapodTerrain-v0", render_mode=mode, terrains=("blocks",))
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == shape
+    if mode == "depth_array":
+        assert 0.1 < np.median(frame) < 5.0  # metres to the ground ahead
+    else:
+        assert frame.dtype == np.uint8 and frame.std() > 5
+    env.close()
+
+
+def test_reset_with_a_seed_is_reproducible_and_seeds_differ():
+    env = gym.make("HexapodTerrain-v0")
+    a, info_a = env.reset(seed=7)
+    record_a = env.unwrapped.task.terrain_record
+    b, info_b = env.reset(seed=7)
+    assert np.array_equal(a, b) and info_a == info_b and record_a == env.unwrapped.task.terrain_record
+    c, _ = env.reset(seed=8)
+    assert not np.array_equal(a, c) or env.unwrapped.task.terrain_record != record_a
+    env.close()
+
+
+def test_info_holds_every_reward_term():
+    env = gym.make("HexapodTerrain-v0", terrains=("flat",))
+    env.reset(seed=0)
+    _, reward, _, _, info = env.step(np.zeros(18, np.float32))
+    assert reward == pytest.approx(info["reward_forward"] + info["reward_energy"] + info["reward_healthy"])
+    assert info["power_w"] > 5 and np.isfinite(info["cot"]) and "x_velocity" in info
+    env.close()
+
+
+def test_async_vector_env_steps():
+    envs = gym.vector.AsyncVectorEnv([lambda: gym.make("HexapodTerrain-v0", terrains=("flat", "blocks"))] * 2)
+    obs, _ = envs.reset(seed=0)
+    assert obs.shape == (2, 47)
+    for _ in range(100):
+        obs, reward, term, trunc, info = envs.step(envs.action_space.sample())
+    assert np.isfinite(obs).all() and reward.shape == (2,)
+    envs.close()
+
+
+def test_tripod_through_the_gait_action_walks_a_metre_on_flat():
+    env = gym.make("HexapodTerrain-v0", terrains=("flat",), action_type="gait", max_episode_steps=2000)
+    env.reset(seed=0)
+    x0 = env.unwrapped.task.robot.torso_position_m[0]
+    for _ in range(600):  # 12 s
+        _, _, terminated, truncated, info = env.step(np.array([0.5, 0.0, -0.5], np.float32))
+        assert not terminated
+    assert info["x_position"] - x0 >= 1.0
+    env.close()
