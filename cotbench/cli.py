@@ -86,6 +86,34 @@ def _cmd_terrain_labels(args: argparse.Namespace, parser: argparse.ArgumentParse
     return 0
 
 
+def _cmd_generate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from cotbench.generate import GenerateError, generate
+    from cotbench.recipe import load_recipe
+
+    try:
+        recipe = load_recipe(args.recipe)
+    except ValueError as exc:
+        parser.error(str(exc))
+    try:
+        done = generate(recipe, args.out, workers=args.workers, scheduler=args.scheduler,
+                        progress=sys.stderr.isatty())
+    except GenerateError as exc:
+        parser.error(str(exc))
+    print(f"{args.out}: {len(done)} episodes generated, {len(recipe.jobs) - len(done)} already there")
+    return 0
+
+
+def _cmd_validate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from cotbench.dataset import validate
+
+    problems = validate(args.dataset)
+    for line in problems:
+        print(line, file=sys.stderr)
+    if not problems:
+        print(f"{args.dataset}: valid")
+    return 1 if problems else 0
+
+
 def _cmd_bench(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from cotbench import bench
 
@@ -124,6 +152,17 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--seed", type=int, default=0, help="terrain seed (default: 0)")
         p.add_argument("--out", required=True, help="output PNG")
         p.set_defaults(func=func)
+
+    p = sub.add_parser("generate", help="generate a dataset from a recipe")
+    p.add_argument("recipe", help="recipe TOML (see datasets/)")
+    p.add_argument("--out", required=True, help="dataset folder (created; re-run to resume)")
+    p.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    p.add_argument("--scheduler", help="Dask scheduler address (needs the [dask] extra)")
+    p.set_defaults(func=_cmd_generate)
+
+    p = sub.add_parser("validate", help="check a dataset against the format")
+    p.add_argument("dataset", help="dataset folder")
+    p.set_defaults(func=_cmd_validate)
 
     p = sub.add_parser("bench", help="performance benchmark")
     p.add_argument("--only", help="comma-separated sections (default: all)")

@@ -39,6 +39,7 @@ class WalkConfig:
     gait: str = "adaptive"
     distance_m: float | None = 1.0
     course: str | None = None
+    terrain_seed: int | None = None  # None: derived from ``seed``; share it to walk one track twice
     seed: int = 0
     control_hz: float = 50.0
     initial_yaw_jitter_rad: float = 0.03  # std of the start heading
@@ -121,6 +122,8 @@ class Walk:
         start_rng = np.random.default_rng(start_seed)
         self.layout = config.layout()
         self.distance_m = config.distance_on(self.layout)
+        if config.terrain_seed is not None:
+            terrain_seed = np.random.SeedSequence(config.terrain_seed)
         spec, self.terrain_record = build_scene(self.layout, terrain_seed)
         self.robot = Hexapod.from_spec(spec)
         self.robot.reset_home(yaw_rad=config.initial_yaw_jitter_rad * start_rng.standard_normal(), xy_m=(START_X_M, 0.0))

@@ -1,0 +1,203 @@
+"""The on-disk dataset (``datasets/README.md``): writing episodes atomically, validating.
+
+An episode is written into a hidden ``.<name>.partial`` folder beside its final place
+and renamed when complete, so an interrupted generation never leaves a half episode that
+looks whole. Layout per episode is TUM RGB-D's (``rgb/``, ``depth/``, ``rgb.txt``,
+``depth.txt``, ``groundtruth.txt``) plus ``trajectory.txt``, ``power.csv``,
+``joints.csv``, ``meta.json`` and the terrain label map.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from sim.recording import Frame
+
+FORMAT = "cotbench-dataset/1"
+DEPTH_SCALE = 5000.0  # depth PNG units per metre (TUM): 16-bit, 0 = no data
+META_KEYS = ("kind", "name", "seed", "terrain", "camera", "depth_scale", "units", "status", "frames")
+_TUM_HEADER = "# {what}\n# file: '{name}'\n# timestamp {column}\n"
+
+
+def stamp(t: float) -> str:
+    return f"{t:.6f}"
+
+
+class EpisodeWriter:
+    """Streams frames of one episode to ``<root>/.<name>.partial``; :meth:`finish` renames."""
+
+    def __init__(self, root: Path, name: str) -> None:
+        self.root, self.name = Path(root), name
+        self.tmp = self.root / f".{name}.partial"
+        if self.tmp.exists():
+            shutil.rmtree(self.tmp)
+        (self.tmp / "rgb").mkdir(parents=True)
+        (self.tmp / "depth").mkdir()
+        self._files = {n: open(self.tmp / n, "w", newline="") for n in
+                       ("rgb.txt", "depth.txt", "groundtruth.txt", "trajectory.txt", "base_groundtruth.txt",
+                        "power.csv", "joints.csv")}
+        for n, what, column in [("rgb.txt", "color images", "filename"), ("depth.txt", "depth maps", "filename"),
+                                ("groundtruth.txt", "ground truth camera trajectory", "tx ty tz qx qy qz qw"),
+                                ("trajectory.txt", "estimated base trajectory (SLAM-like)", "tx ty tz qx qy qz qw"),
+                                ("base_groundtruth.txt", "ground truth base trajectory", "tx ty tz qx qy qz qw")]:
+            self._files[n].write(_TUM_HEADER.format(what=what, name=name, column=column))
+        self._power = csv.writer(self._files["power.csv"])
+        self._power.writerow(["t", "voltage_v", "current_a"])
+        self._joints = csv.writer(self._files["joints.csv"])
+        self._joints_header = False
+        self.frames = 0
+
+    def write(self, frame: Frame) -> None:
+        ts = stamp(frame.time_s)
+        if not cv2.imwrite(str(self.tmp / "rgb" / f"{ts}.png"), frame.rgb[..., ::-1]):
+            raise OSError(f"could not write {self.tmp / 'rgb'}")
+        depth = np.clip(np.round(frame.depth_m * DEPTH_SCALE), 0, 65535).astype(np.uint16)
+        cv2.imwrite(str(self.tmp / "depth" / f"{ts}.png"), depth)
+        self._files["rgb.txt"].write(f"{ts} rgb/{ts}.png\n")
+        self._files["depth.txt"].write(f"{ts} depth/{ts}.png\n")
+        for n, p, q in [("groundtruth.txt", frame.camera_position_m, frame.camera_quat_xyzw),
+                        ("trajectory.txt", frame.base_estimate_position_m, frame.base_estimate_quat_xyzw),
+                        ("base_groundtruth.txt", frame.base_position_m, frame.base_quat_xyzw)]:
+            self._files[n].write(ts + " " + " ".join(f"{v:.6f}" for v in (*p, *q)) + "\n")
+        for row in zip(*frame.power):
+            self._power.writerow([stamp(row[0]), f"{row[1]:.4f}", f"{row[2]:.4f}"])
+        if frame.joint_angles_rad is not None:
+            if not self._joints_header:
+                from sim.kinematics import JOINT_NAMES
+
+                self._joints.writerow(["t", *(f"{j}_rad" for j in JOINT_NAMES)])
+                self._joints_header = True
+            self._joints.writerow([ts, *(f"{a:.5f}" for a in frame.joint_angles_rad)])
+        self.frames += 1
+
+    def finish(self, meta: dict[str, Any], labels_from: Any = None) -> Path:
+        """Write ``meta.json`` (and the label map of the layout ``labels_from``) and move
+        the episode into place."""
+        for f in self._files.values():
+            f.close()
+        if labels_from is not None:
+            from sim.terrain.layout import write_label_map
+
+            write_label_map(labels_from, self.tmp / "terrain_labels.png")
+        (self.tmp / "meta.json").write_text(json.dumps({**meta, "frames": self.frames}, indent=1))
+        final = self.root / self.name
+        if final.exists():
+            shutil.rmtree(final)
+        self.tmp.rename(final)
+        return final
+
+    def abort(self) -> None:
+        for f in self._files.values():
+            f.close()
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+
+# --------------------------------------------------------------------------- reading
+
+
+def read_tum_list(path: Path) -> list[tuple[float, list[str]]]:
+    """Rows of a TUM text file: (timestamp, the other fields); comments skipped."""
+    rows = []
+    for line in Path(path).read_text().splitlines():
+        if line.strip() and not line.startswith("#"):
+            t, *rest = line.split()
+            rows.append((float(t), rest))
+    return rows
+
+
+def is_complete(episode_dir: Path) -> bool:
+    return (episode_dir / "meta.json").is_file()
+
+
+# --------------------------------------------------------------------------- validation
+
+
+def _check_episode(root: Path, name: str) -> list[str]:
+    ep = root / name
+    problems: list[str] = []
+    if not ep.is_dir():
+        return [f"{ep}: episode listed in dataset.json is missing"]
+    try:
+        meta = json.loads((ep / "meta.json").read_text())
+    except FileNotFoundError:
+        return [f"{ep / 'meta.json'}: missing (incomplete episode)"]
+    except json.JSONDecodeError as exc:
+        return [f"{ep / 'meta.json'}: not valid JSON ({exc.msg})"]
+    problems += [f"{ep / 'meta.json'}: key '{k}' missing" for k in META_KEYS if k not in meta]
+    lists = {}
+    for name_, kind in [("rgb.txt", "rgb"), ("depth.txt", "depth")]:
+        path = ep / name_
+        if not path.is_file():
+            problems.append(f"{path}: missing")
+            continue
+        try:
+            rows = read_tum_list(path)
+        except ValueError:
+            problems.append(f"{path}: a line is not 'timestamp filename'")
+            continue
+        lists[kind] = rows
+        times = [t for t, _ in rows]
+        if any(b <= a for a, b in zip(times, times[1:])):
+            problems.append(f"{path}: timestamps out of order")
+        for t, (fname, *_) in rows:
+            image = cv2.imread(str(ep / fname), cv2.IMREAD_UNCHANGED)
+            if image is None:
+                problems.append(f"{ep / fname}: missing or unreadable PNG")
+            elif kind == "depth" and image.dtype != np.uint16:
+                problems.append(f"{ep / fname}: depth must be 16-bit, got {image.dtype}")
+            elif kind == "rgb" and (image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3):
+                problems.append(f"{ep / fname}: rgb must be 8-bit, 3 channels")
+    n_frames = len(lists.get("rgb", []))
+    if "depth" in lists and len(lists["depth"]) != n_frames:
+        problems.append(f"{ep / 'depth.txt'}: {len(lists['depth'])} depth frames for {n_frames} rgb frames")
+    for pose_file in ("groundtruth.txt", "trajectory.txt"):
+        path = ep / pose_file
+        if not path.is_file():
+            problems.append(f"{path}: missing")
+            continue
+        try:
+            rows = read_tum_list(path)
+            bad = [r for r in rows if len(r[1]) != 7]
+        except ValueError:
+            rows, bad = [], [None]
+        if bad:
+            problems.append(f"{path}: a line is not 'timestamp tx ty tz qx qy qz qw'")
+        elif len(rows) != n_frames:
+            problems.append(f"{path}: {len(rows)} poses for {n_frames} frames")
+    power = ep / "power.csv"
+    if not power.is_file():
+        problems.append(f"{power}: missing")
+    else:
+        with open(power) as f:
+            header = next(csv.reader(f), [])
+        if header != ["t", "voltage_v", "current_a"]:
+            problems.append(f"{power}: header must be t,voltage_v,current_a")
+    for label in ("terrain_labels.png", "terrain_labels.json"):
+        if not (ep / label).is_file():
+            problems.append(f"{ep / label}: missing")
+    return problems
+
+
+def validate(root: str | Path) -> list[str]:
+    """Every problem of the dataset at ``root``, one line each (empty when valid)."""
+    root = Path(root)
+    index = root / "dataset.json"
+    try:
+        meta = json.loads(index.read_text())
+    except FileNotFoundError:
+        return [f"{index}: missing (not a cotbench dataset)"]
+    except json.JSONDecodeError as exc:
+        return [f"{index}: not valid JSON ({exc.msg})"]
+    if meta.get("format") != FORMAT:
+        return [f"{index}: key 'format': expected {FORMAT!r}, got {meta.get('format')!r}"]
+    problems = []
+    for name in meta.get("episodes", []):
+        problems += _check_episode(root, name)
+    return problems

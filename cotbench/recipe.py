@@ -1,0 +1,169 @@
+"""Dataset recipes (TOML): what to record, checked completely before anything runs.
+
+    [dataset]
+    name = "quick"
+    seed = 0                      # root seed: every episode's seeds derive from it
+
+    [recording]                   # optional; defaults in sim.recording.Recording
+    rate_hz = 3.0
+    width_px = 320
+    height_px = 240
+
+    [[walk]]                      # one or more walk scans
+    terrain = "flat"              # or: course = "courses/thesis-track.toml" (relative to the recipe)
+    distance_m = 1.0
+    repeats = 2                   # walks of this entry (same track, different walks)
+    gait = "adaptive"
+
+    [[aerial]]                    # aerial scans of the same tracks
+    terrain = "flat"
+    height_m = 1.35
+
+Every episode gets a seed from ``SeedSequence([root_seed, index])`` and every track (a
+terrain type or a course file) a terrain seed from its name, so walks and aerial scans
+of one track see the same terrain, and nothing depends on the number of workers.
+"""
+
+from __future__ import annotations
+
+import tomllib
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sim.gait import GAITS
+from sim.terrain import TERRAIN_TYPES
+
+
+class RecipeError(ValueError):
+    """A recipe is wrong; the message names the file, the key and what was expected."""
+
+
+@dataclass(frozen=True)
+class EpisodeJob:
+    """One episode to generate; everything a worker needs (picklable)."""
+
+    name: str
+    kind: str  # "walk" or "aerial"
+    track: str  # terrain type, or the course file's stem
+    terrain: str | None
+    course: str | None  # absolute path of a course file
+    seed: int
+    terrain_seed: int
+    distance_m: float | None
+    gait: str
+    recording: dict[str, Any]
+    aerial: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class Recipe:
+    path: Path
+    name: str
+    seed: int
+    recording: dict[str, Any]
+    jobs: tuple[EpisodeJob, ...]
+    raw: dict[str, Any]
+
+
+_TOP = {"dataset", "recording", "walk", "aerial"}
+_RECORDING = {"rate_hz": float, "width_px": int, "height_px": int, "depth_noise": bool}
+_DRIFT = {"drift_m_per_m", "yaw_drift_rad_per_m", "jitter_m"}
+_WALK = {"terrain", "course", "distance_m", "repeats", "gait"}
+_AERIAL = {"terrain", "course", "repeats", "height_m", "speed_m_s", "pitch_deg"}
+
+
+def _err(path: Path, key: str, expected: str, got: Any = None) -> RecipeError:
+    return RecipeError(f"{path}: key '{key}': expected {expected}" + ("" if got is None else f", got {got!r}"))
+
+
+def _keys(path: Path, prefix: str, table: dict, allowed: set[str]) -> None:
+    if not isinstance(table, dict):
+        raise _err(path, prefix, "a table", table)
+    for key in table:
+        if key not in allowed:
+            raise _err(path, f"{prefix}.{key}" if prefix else key, f"one of {', '.join(sorted(allowed))} (unknown key)")
+
+
+def _number(path: Path, key: str, value: Any, kind: type = float, positive: bool = True) -> Any:
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise _err(path, key, "true or false", value)
+        return value
+    if isinstance(value, bool) or not isinstance(value, int | float) or (kind is int and not isinstance(value, int)):
+        raise _err(path, key, f"{'an integer' if kind is int else 'a number'}", value)
+    if positive and not value > 0:
+        raise _err(path, key, "a positive number", value)
+    return kind(value)
+
+
+def _track(path: Path, prefix: str, entry: dict) -> tuple[str, str | None, str | None]:
+    if ("terrain" in entry) == ("course" in entry):
+        raise _err(path, f"{prefix}.terrain", "exactly one of 'terrain' or 'course'")
+    if "terrain" in entry:
+        if entry["terrain"] not in TERRAIN_TYPES:
+            raise _err(path, f"{prefix}.terrain", f"one of {', '.join(TERRAIN_TYPES)}", entry["terrain"])
+        return entry["terrain"], entry["terrain"], None
+    course = (path.parent / str(entry["course"])).resolve()
+    from sim.terrain import load_layout
+
+    try:
+        load_layout(course)
+    except ValueError as exc:
+        raise _err(path, f"{prefix}.course", f"a valid course file ({exc})") from None
+    return course.stem, None, str(course)
+
+
+def _seed(root: int, *key: int) -> int:
+    return int(np.random.SeedSequence([root, *key]).generate_state(1)[0])
+
+
+def load_recipe(path: str | Path) -> Recipe:
+    path = Path(path)
+    try:
+        raw = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise RecipeError(f"{path}: no such recipe file") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise RecipeError(f"{path}: not valid TOML ({exc})") from None
+    _keys(path, "", raw, _TOP)
+    dataset = raw.get("dataset", {})
+    _keys(path, "dataset", dataset, {"name", "seed"})
+    name = str(dataset.get("name", path.stem))
+    seed = _number(path, "dataset.seed", dataset.get("seed", 0), int, positive=False)
+    rec = raw.get("recording", {})
+    _keys(path, "recording", rec, set(_RECORDING) | _DRIFT)
+    recording = {k: _number(path, f"recording.{k}", v, _RECORDING.get(k, float), positive=k not in _DRIFT)
+                 for k, v in rec.items()}
+    jobs: list[EpisodeJob] = []
+    for kind, allowed in (("walk", _WALK), ("aerial", _AERIAL)):
+        entries = raw.get(kind, [])
+        if not isinstance(entries, list):
+            raise _err(path, kind, f"[[{kind}]] tables", entries)
+        counts: dict[str, int] = {}
+        for i, entry in enumerate(entries):
+            prefix = f"{kind}[{i}]"
+            _keys(path, prefix, entry, allowed)
+            track, terrain, course = _track(path, prefix, entry)
+            repeats = _number(path, f"{prefix}.repeats", entry.get("repeats", 1), int)
+            gait = entry.get("gait", "adaptive")
+            if gait not in GAITS:
+                raise _err(path, f"{prefix}.gait", f"one of {', '.join(GAITS)}", gait)
+            distance = entry.get("distance_m", 3.0 if terrain else None)
+            if distance is not None:
+                distance = _number(path, f"{prefix}.distance_m", distance)
+            aerial = {k: _number(path, f"{prefix}.{k}", entry[k]) for k in ("height_m", "speed_m_s", "pitch_deg")
+                      if k in entry}
+            for _ in range(repeats):
+                k = counts.get(track, 0)
+                counts[track] = k + 1
+                jobs.append(EpisodeJob(
+                    name=f"{kind}-{track}-{k}", kind=kind, track=track, terrain=terrain, course=course,
+                    seed=_seed(seed, len(jobs)), terrain_seed=_seed(seed, 1 << 20, zlib.crc32(track.encode())),
+                    distance_m=distance, gait=gait, recording=recording, aerial=aerial))
+    if not jobs:
+        raise _err(path, "walk", "at least one [[walk]] or [[aerial]] entry (missing)")
+    return Recipe(path, name, seed, recording, tuple(jobs), raw)

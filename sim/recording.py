@@ -1,0 +1,130 @@
+"""Recording episodes: walk scans (the onboard camera during a walk) and aerial scans (an
+elevated camera flying over the course, no robot), streamed frame by frame.
+
+Each :class:`Frame` carries the images, the ground-truth camera pose, the base pose and
+its SLAM-like estimate, and the power samples taken since the previous frame, so a
+writer can put everything to disk as it comes and keep memory flat.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from sim.episode import Walk, WalkConfig
+from sim.sensors import DriftingLocalization, DriftSpec, RGBDCamera, XtionSpec, camera_pose
+from sim.terrain import build_scene
+from sim.terrain.layout import Layout
+
+AERIAL_CAMERA = "aerial"
+
+
+@dataclass(frozen=True)
+class Recording:
+    """What to record and how."""
+
+    rate_hz: float = 5.0  # frames per second (the Xtion's native rate is 30 Hz)
+    camera: XtionSpec = XtionSpec()
+    drift: DriftSpec = DriftSpec()
+    depth_noise: bool = True
+
+
+@dataclass(frozen=True)
+class AerialPath:
+    """A straight UAV pass along the course's centre line, camera tilted forward."""
+
+    height_m: float = 1.35
+    speed_m_s: float = 0.25
+    pitch_deg: float = 70.0  # below the horizon: 90 looks straight down
+    margin_m: float = 0.3  # start before and end after the layout
+
+
+@dataclass(frozen=True)
+class Frame:
+    time_s: float
+    rgb: np.ndarray  # (H, W, 3) uint8
+    depth_m: np.ndarray  # (H, W) float32, 0 = no data
+    camera_position_m: np.ndarray  # (3,) optical frame in the world (TUM convention)
+    camera_quat_xyzw: np.ndarray
+    base_position_m: np.ndarray  # (3,) robot torso (aerial: the camera), ground truth
+    base_quat_xyzw: np.ndarray
+    base_estimate_position_m: np.ndarray  # the localization's estimate
+    base_estimate_quat_xyzw: np.ndarray
+    joint_angles_rad: np.ndarray | None = None  # (18,) walk scans only
+    power: tuple[np.ndarray, np.ndarray, np.ndarray] = field(default=(np.empty(0),) * 3)  # t, V, I since last
+
+
+def _xyzw(q_wxyz: np.ndarray) -> np.ndarray:
+    return np.array([q_wxyz[1], q_wxyz[2], q_wxyz[3], q_wxyz[0]])
+
+
+class WalkScan:
+    """A walk recorded by the onboard camera; iterate for frames, then read ``walk``."""
+
+    def __init__(self, config: WalkConfig, recording: Recording = Recording()) -> None:
+        self.walk = Walk(config)
+        self.recording = recording
+        sensor_seed, drift_seed = np.random.SeedSequence(config.seed).spawn(5)[3:]
+        self._noise_rng = np.random.default_rng(sensor_seed)
+        self._localization = DriftingLocalization(recording.drift, np.random.default_rng(drift_seed))
+
+    def __iter__(self) -> Iterator[Frame]:
+        r = self.walk.robot
+        period, next_frame, sent = 1.0 / self.recording.rate_hz, 0.0, 0
+        log = self.walk.plant.power.log
+        with RGBDCamera(r.model, "rgbd", self.recording.camera, self.recording.depth_noise) as camera:
+            for tick in self.walk:
+                if tick.time_s + 1e-9 < next_frame:
+                    continue
+                next_frame += period
+                rgb, depth = camera.capture(r.data, self._noise_rng)
+                cam_p, cam_q = camera_pose(r.model, r.data, "rgbd")
+                base_q = _xyzw(tick.quat_wxyz)
+                est_p, est_q = self._localization.estimate(tick.position_m, base_q)
+                power = tuple(np.asarray(a[sent:]) for a in (log.t, log.voltage_v, log.current_a))
+                sent = len(log.t)
+                yield Frame(tick.time_s, rgb, depth, cam_p, cam_q, tick.position_m, base_q, est_p, est_q,
+                            tick.joint_angles_rad, power)
+
+
+class AerialScan:
+    """An elevated camera flying over ``layout`` built from ``terrain_seed`` (the walks'
+    ``WalkConfig.terrain_seed`` gives the same track), no robot; ``seed`` drives the
+    sensor noise and the localization drift."""
+
+    def __init__(self, layout: Layout, terrain_seed: int, seed: int, recording: Recording = Recording(),
+                 path: AerialPath = AerialPath()) -> None:
+        self.layout, self.recording, self.path = layout, recording, path
+        spec, self.terrain_record = build_scene(layout, np.random.SeedSequence(terrain_seed))
+        spec.delete(spec.body("torso"))
+        spec.delete(spec.key("home"))
+        pitch = np.deg2rad(path.pitch_deg)
+        # looking along +x, pitched down: image right = -y, image up = (sin p, 0, cos p)
+        spec.worldbody.add_camera(name=AERIAL_CAMERA, pos=[0, 0, path.height_m],
+                                  xyaxes=[0, -1, 0, np.sin(pitch), 0, np.cos(pitch)])
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        sensor_seed, drift_seed = np.random.SeedSequence(seed).spawn(5)[3:]
+        self._noise_rng = np.random.default_rng(sensor_seed)
+        self._localization = DriftingLocalization(recording.drift, np.random.default_rng(drift_seed))
+
+    def __iter__(self) -> Iterator[Frame]:
+        (x0, x1), _ = self.layout.bounds_m
+        p = self.path
+        start, end = x0 - p.margin_m, x1 + p.margin_m
+        n = int(np.floor((end - start) / p.speed_m_s * self.recording.rate_hz)) + 1
+        cam = self.model.camera(AERIAL_CAMERA).id
+        body_quat = _xyzw(self.model.cam_quat[cam])
+        with RGBDCamera(self.model, AERIAL_CAMERA, self.recording.camera, self.recording.depth_noise) as camera:
+            for k in range(n):
+                t = k / self.recording.rate_hz
+                self.model.cam_pos[cam] = [start + p.speed_m_s * t, 0.0, p.height_m]
+                mujoco.mj_kinematics(self.model, self.data)
+                mujoco.mj_camlight(self.model, self.data)
+                rgb, depth = camera.capture(self.data, self._noise_rng)
+                cam_p, cam_q = camera_pose(self.model, self.data, AERIAL_CAMERA)
+                est_p, est_q = self._localization.estimate(cam_p, body_quat)
+                yield Frame(t, rgb, depth, cam_p, cam_q, cam_p.copy(), body_quat, est_p, est_q)

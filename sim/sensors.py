@@ -1,0 +1,143 @@
+"""Exteroception and localization: the ASUS Xtion Pro Live RGB-D camera and a SLAM-like
+pose estimate.
+
+The camera renders registered colour and depth from one MuJoCo camera (so a pixel of
+the depth image and of the colour image see the same point). Depth is planar z, made
+realistic in the disparity domain: disparity d = f b / z gets Gaussian noise of
+``sigma_d = noise_z2 * f * b`` px (which is sigma_z = noise_z2 * z^2 m, about 5.7 mm at
+2 m; Khoshelham & Elberink 2012) and is quantised to 1/8 px, as the sensor does; depth
+outside the valid range is 0 (no data).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+# MuJoCo cameras look along -z with +y up; optical frames (OpenCV, ROS, TUM) look along
+# +z with +y down: rotate 180 deg about x.
+_MUJOCO_TO_OPTICAL = np.diag([1.0, -1.0, -1.0])
+
+
+@dataclass(frozen=True)
+class XtionSpec:
+    """ASUS Xtion Pro Live (datasheet values unless marked)."""
+
+    width_px: int = 640
+    height_px: int = 480
+    fovy_deg: float = 45.0
+    rate_hz: float = 30.0  # native; recordings choose their own rate
+    min_range_m: float = 0.8
+    max_range_m: float = 3.5
+    baseline_m: float = 0.075  # projector-camera baseline (estimate, as the Kinect's)
+    noise_z2: float = 1.425e-3  # sigma_z / z^2, 1/m (Khoshelham & Elberink 2012, Kinect v1)
+    disparity_step_px: float = 1.0 / 8.0  # sub-pixel disparity resolution
+
+    @property
+    def focal_px(self) -> float:
+        """fx = fy, px (577-579 for VGA at 45 deg)."""
+        return self.height_px / 2.0 / np.tan(np.deg2rad(self.fovy_deg) / 2.0)
+
+    def intrinsics(self) -> dict[str, float]:
+        f = self.focal_px
+        return {"width": self.width_px, "height": self.height_px, "fx": f, "fy": f,
+                "cx": (self.width_px - 1) / 2.0, "cy": (self.height_px - 1) / 2.0}
+
+
+def depth_noise(depth_m: np.ndarray, spec: XtionSpec, rng: np.random.Generator | None) -> np.ndarray:
+    """The sensor's view of a perfect planar depth image: disparity noise (skipped when
+    ``rng`` is None), disparity quantisation, and 0 outside the valid range."""
+    fb = spec.focal_px * spec.baseline_m
+    with np.errstate(divide="ignore"):
+        disparity = fb / depth_m
+    if rng is not None:
+        disparity = disparity + spec.noise_z2 * fb * rng.standard_normal(depth_m.shape)
+        disparity = np.round(disparity / spec.disparity_step_px) * spec.disparity_step_px
+    with np.errstate(divide="ignore"):
+        z = np.where(disparity > 0, fb / disparity, 0.0)
+    z[(z < spec.min_range_m) | (z > spec.max_range_m) | ~np.isfinite(z)] = 0.0
+    return z.astype(np.float32)
+
+
+class RGBDCamera:
+    """Renders one MuJoCo camera as the Xtion; one per process, close it when done.
+
+    ``noise=False`` gives the exact planar depth (still range-gated) for tests.
+    """
+
+    def __init__(self, model: mujoco.MjModel, camera: str, spec: XtionSpec = XtionSpec(), noise: bool = True):
+        self.spec, self.camera, self.noise = spec, camera, noise
+        model.vis.global_.offwidth = max(model.vis.global_.offwidth, spec.width_px)
+        model.vis.global_.offheight = max(model.vis.global_.offheight, spec.height_px)
+        model.cam_fovy[model.camera(camera).id] = spec.fovy_deg
+        try:
+            self._renderer = mujoco.Renderer(model, spec.height_px, spec.width_px)
+        except Exception as exc:  # no GL: name the fix
+            raise RuntimeError(
+                f"cannot render headless ({exc}); install Mesa's EGL (Debian: libegl1 libgl1-mesa-dri) "
+                "or set MUJOCO_GL=osmesa with libosmesa6 installed"
+            ) from None
+        self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+        self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+
+    def capture(self, data: mujoco.MjData, rng: np.random.Generator | None) -> tuple[np.ndarray, np.ndarray]:
+        """(rgb uint8 HxWx3, depth float32 HxW in m, 0 = no data) of the current state."""
+        r = self._renderer
+        r.disable_depth_rendering()
+        r.update_scene(data, camera=self.camera)
+        rgb = r.render().copy()
+        r.enable_depth_rendering()
+        r.update_scene(data, camera=self.camera)
+        depth = r.render().astype(np.float64)
+        r.disable_depth_rendering()
+        return rgb, depth_noise(depth, self.spec, rng if self.noise else None)
+
+    def close(self) -> None:
+        self._renderer.close()
+
+    def __enter__(self) -> RGBDCamera:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def camera_pose(model: mujoco.MjModel, data: mujoco.MjData, camera: str) -> tuple[np.ndarray, np.ndarray]:
+    """Optical-frame pose of a camera in the world: position (3,), quaternion x y z w."""
+    cam = model.camera(camera).id
+    rot = data.cam_xmat[cam].reshape(3, 3) @ _MUJOCO_TO_OPTICAL
+    return data.cam_xpos[cam].copy(), Rotation.from_matrix(rot).as_quat()
+
+
+@dataclass(frozen=True)
+class DriftSpec:
+    """SLAM-like error of the base pose estimate; all zero gives the ground truth."""
+
+    drift_m_per_m: float = 0.01  # random-walk position drift per metre travelled (std)
+    yaw_drift_rad_per_m: float = 0.005
+    jitter_m: float = 0.002  # white noise on every estimate (std)
+
+
+class DriftingLocalization:
+    """Estimate of a planar base pose that drifts with distance travelled."""
+
+    def __init__(self, spec: DriftSpec, rng: np.random.Generator) -> None:
+        self.spec, self._rng = spec, rng
+        self._offset = np.zeros(2)
+        self._yaw = 0.0
+        self._last: np.ndarray | None = None
+
+    def estimate(self, position_m: np.ndarray, quat_xyzw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Estimated (position, quaternion xyzw) for the true pose."""
+        s, p = self.spec, np.asarray(position_m, dtype=float)
+        step = 0.0 if self._last is None else float(np.linalg.norm(p[:2] - self._last[:2]))
+        self._last = p
+        self._offset += s.drift_m_per_m * np.sqrt(step) * self._rng.standard_normal(2)
+        self._yaw += s.yaw_drift_rad_per_m * np.sqrt(step) * self._rng.standard_normal()
+        yaw_error = Rotation.from_euler("z", self._yaw)
+        estimate = p.copy()
+        estimate[:2] += self._offset + s.jitter_m * self._rng.standard_normal(2)
+        return estimate, (yaw_error * Rotation.from_quat(quat_xyzw)).as_quat()
