@@ -23,6 +23,7 @@ from sim.terrain.layout import Layout
 
 STATUSES = ("ok", "stuck", "fallen")
 START_X_M = -0.3  # torso start, on the flat start pad before the course
+SEGMENT_LENGTH_M = 3.0  # a terrain's track is one segment this long (the thesis' 3 m), or the walk's distance
 
 
 @dataclass(frozen=True)
@@ -62,7 +63,7 @@ class WalkConfig:
         """The course walked (raises ``LayoutError`` for a bad course file)."""
         if self.course is not None:
             return load_layout(self.course)
-        return Course.single(self.terrain, max(self.distance_m, 1.0))
+        return Course.single(self.terrain, max(SEGMENT_LENGTH_M, self.distance_m))
 
     def distance_on(self, layout: Layout) -> float:
         if self.distance_m is not None:

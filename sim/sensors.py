@@ -77,8 +77,8 @@ class RGBDCamera:
             self._renderer = mujoco.Renderer(model, spec.height_px, spec.width_px)
         except Exception as exc:  # no GL: name the fix
             raise RuntimeError(
-                f"cannot render headless ({exc}); install Mesa's EGL (Debian: libegl1 libgl1-mesa-dri) "
-                "or set MUJOCO_GL=osmesa with libosmesa6 installed"
+                f"cannot render headless ({exc}): set MUJOCO_GL=egl before mujoco is imported "
+                "(Debian packages libegl1 libgl1-mesa-dri), or MUJOCO_GL=osmesa (package libosmesa6)"
             ) from None
         self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
         self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False

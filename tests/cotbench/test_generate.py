@@ -1,0 +1,158 @@
+import json
+import re
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cotbench.dataset import read_tum_list, validate
+from cotbench.generate import generate
+from cotbench.recipe import RecipeError, load_recipe
+
+TINY = """[dataset]
+name = "tiny"
+seed = 3
+[recording]
+rate_hz = 1.0
+width_px = 80
+height_px = 60
+[[walk]]
+terrain = "flat"
+distance_m = {distance}
+[[walk]]
+terrain = "blocks"
+distance_m = {distance}
+[[aerial]]
+terrain = "blocks"
+speed_m_s = 1.0
+"""
+
+
+@pytest.fixture(scope="module")
+def tiny_recipe(tmp_path_factory):
+    path = tmp_path_factory.mktemp("recipe") / "tiny.toml"
+    path.write_text(TINY.format(distance=0.15))
+    return path
+
+
+@pytest.fixture(scope="module")
+def dataset(tiny_recipe, tmp_path_factory):
+    out = tmp_path_factory.mktemp("data") / "tiny"
+    generate(load_recipe(tiny_recipe), out, workers=2, progress=False)
+    return out
+
+
+def _arrays(root: Path, episode: str) -> tuple[np.ndarray, np.ndarray]:
+    poses = np.array([[t, *map(float, r)] for t, r in read_tum_list(root / episode / "groundtruth.txt")])
+    power = np.loadtxt(root / episode / "power.csv", delimiter=",", skiprows=1, ndmin=2)
+    return poses, power
+
+
+def test_generated_dataset_validates(dataset):
+    assert validate(dataset) == []
+    index = json.loads((dataset / "dataset.json").read_text())
+    assert index["episodes"] == ["walk-flat-0", "walk-blocks-0", "aerial-blocks-0"]
+    meta = json.loads((dataset / "walk-blocks-0" / "meta.json").read_text())
+    assert meta["depth_scale"] == 5000.0 and meta["camera"]["width"] == 80 and meta["status"] == "ok"
+    power = np.loadtxt(dataset / "walk-flat-0" / "power.csv", delimiter=",", skiprows=1)
+    assert np.mean(np.diff(power[:, 0])) == pytest.approx(1 / 62, rel=0.01)
+
+
+def test_walk_and_aerial_scans_of_a_track_share_the_terrain(dataset):
+    walk = json.loads((dataset / "walk-blocks-0" / "meta.json").read_text())
+    aerial = json.loads((dataset / "aerial-blocks-0" / "meta.json").read_text())
+    heights = [p["values"]["blocks"]["heights_m"] for p in walk["terrain_record"]["patches"] if p["terrain"] == "blocks"]
+    aerial_heights = [p["values"]["blocks"]["heights_m"] for p in aerial["terrain_record"]["patches"]
+                      if p["terrain"] == "blocks"]
+    assert heights == aerial_heights
+
+
+def test_one_and_two_workers_give_identical_datasets(tiny_recipe, dataset, tmp_path):
+    generate(load_recipe(tiny_recipe), tmp_path / "one", workers=1, progress=False)
+    for episode in ("walk-flat-0", "walk-blocks-0", "aerial-blocks-0"):
+        a, b = _arrays(dataset, episode), _arrays(tmp_path / "one", episode)
+        assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+
+
+def test_rerun_skips_complete_episodes(tiny_recipe, dataset):
+    before = (dataset / "walk-flat-0" / "meta.json").stat().st_mtime_ns
+    assert generate(load_recipe(tiny_recipe), dataset, workers=1, progress=False) == []
+    assert (dataset / "walk-flat-0" / "meta.json").stat().st_mtime_ns == before
+
+
+def test_interrupted_generation_resumes_without_partial_episodes(tmp_path):
+    recipe = tmp_path / "slow.toml"
+    recipe.write_text(TINY.format(distance=0.6))
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "cotbench.cli", "generate", str(recipe), "--out", str(out), "--workers", "1"]
+    proc = subprocess.Popen(cmd, start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not any(out.glob(".*.partial")):
+        time.sleep(0.2)
+    time.sleep(1.0)  # mid-episode
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert any(out.glob(".*.partial")), "the kill should have caught an episode half-written"
+    assert validate(out) != []  # incomplete, and validate says so
+    assert subprocess.run(cmd, capture_output=True).returncode == 0
+    assert validate(out) == [] and not list(out.glob(".*.partial"))
+
+
+def test_dask_local_cluster(tiny_recipe, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c:
+        done = generate(load_recipe(tiny_recipe), tmp_path / "dask", scheduler=c.scheduler_address, progress=False)
+    assert len(done) == 3 and validate(tmp_path / "dask") == []
+
+
+@pytest.mark.parametrize("text, key", [
+    ('[dataset]\nseed = 1\n[[walk]]\nterrian = "flat"\n', "walk[0].terrian"),
+    ('[[walk]]\nterrain = "lava"\n', "walk[0].terrain"),
+    ('[recording]\nrate_hz = -1\n[[walk]]\nterrain = "flat"\n', "recording.rate_hz"),
+    ('[dataset]\nname = "x"\n', "walk"),
+])
+def test_bad_recipes_fail_with_one_clear_message_and_write_nothing(tmp_path, text, key):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(RecipeError, match=re.escape(f"'{key}'")):
+        load_recipe(path)
+    proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "generate", str(path), "--out", str(tmp_path / "o")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1 and str(path) in proc.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_unwritable_out_is_one_message(tiny_recipe, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "generate", str(tiny_recipe), "--out",
+                           str(blocker / "data")], capture_output=True, text=True)
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1 and "cannot write" in proc.stderr
+
+
+def test_validate_names_the_damage(dataset, tmp_path):
+    import shutil
+
+    damaged = tmp_path / "damaged"
+    shutil.copytree(dataset, damaged)
+    ep = damaged / "walk-blocks-0"
+    first_rgb = sorted((ep / "rgb").iterdir())[0]
+    first_rgb.write_bytes(b"not a png")
+    depth = sorted((ep / "depth").iterdir())[-1]
+    import cv2
+
+    cv2.imwrite(str(depth), np.zeros((60, 80), np.uint8))
+    lines = (ep / "trajectory.txt").read_text().splitlines()
+    (ep / "trajectory.txt").write_text("\n".join(lines[:-1]) + "\n")
+    rows = (ep / "rgb.txt").read_text().splitlines()
+    (ep / "rgb.txt").write_text("\n".join(rows[:3] + [rows[4], rows[3]] + rows[5:]) + "\n")
+    problems = "\n".join(validate(damaged))
+    assert "unreadable PNG" in problems and "16-bit" in problems and "poses for" in problems
+    assert "out of order" in problems
+    proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "validate", str(damaged)], capture_output=True)
+    assert proc.returncode == 1
