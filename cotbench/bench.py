@@ -132,10 +132,68 @@ def bench_env() -> dict[str, Any]:
     }
 
 
+def _render_pairs(n: int) -> float:
+    """Seconds to capture ``n`` VGA RGB + depth pairs of a walk on blocks (one process)."""
+    from sim.sensors import RGBDCamera
+
+    walk = Walk(WalkConfig(terrain="blocks"))
+    rng = np.random.default_rng(0)
+    with RGBDCamera(walk.robot.model, "rgbd") as camera:
+        camera.capture(walk.robot.data, rng)  # warm-up: context and textures
+        start = time.perf_counter()
+        for _ in range(n):
+            camera.capture(walk.robot.data, rng)
+        return time.perf_counter() - start
+
+
+def bench_render() -> dict[str, Any]:
+    """VGA RGB + depth pairs per second: one process, and one process per core."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    from cotbench.generate import _worker_init
+
+    n, workers = 40, os.cpu_count() or 1
+    single = n / _render_pairs(n)
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"), initializer=_worker_init) as pool:
+        list(pool.map(_render_pairs, [1] * workers))  # start the workers
+        start = time.perf_counter()
+        list(pool.map(_render_pairs, [n] * workers))
+        parallel = n * workers / (time.perf_counter() - start)
+    return {"vga_pairs_per_s_1_process": round(single, 1), f"vga_pairs_per_s_{workers}_processes": round(parallel, 1)}
+
+
+def bench_generate() -> dict[str, Any]:
+    """``datasets/quick.toml`` end to end on the local cores: simulated seconds recorded
+    per wall second (at the recipe's recording rate)."""
+    import json
+    import tempfile
+    from pathlib import Path
+
+    from cotbench.generate import generate
+    from cotbench.recipe import load_recipe
+
+    recipe = load_recipe(Path(__file__).resolve().parent.parent / "datasets" / "quick.toml")
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        generate(recipe, tmp, progress=False)
+        wall = time.perf_counter() - start
+        sim_s = 0.0
+        for job in recipe.jobs:
+            meta = json.loads((Path(tmp) / job.name / "meta.json").read_text())
+            sim_s += meta["frames"] / meta["rate_hz"]
+        size = sum(f.stat().st_size for f in Path(tmp).rglob("*") if f.is_file())
+    return {"recipe": "quick.toml", "episodes": len(recipe.jobs), "wall_s": round(wall, 1),
+            "recorded_sim_s": round(sim_s, 1), "sim_s_per_wall_s": round(sim_s / wall, 2),
+            "dataset_mb": round(size / 1e6, 1), "workers": os.cpu_count()}
+
+
 SECTIONS: dict[str, Callable[[], dict[str, Any]]] = {
     "physics": bench_physics,
     "learners": bench_learners,
     "env": bench_env,
+    "render": bench_render,
+    "generate": bench_generate,
 }
 
 

@@ -114,6 +114,16 @@ def _cmd_validate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     return 1 if problems else 0
 
 
+def _cmd_export_rosbag(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from cotbench.rosbag import ExportError, export_episode
+
+    try:
+        print(export_episode(args.episode, args.out))
+    except ExportError as exc:
+        parser.error(str(exc))
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from cotbench import bench
 
@@ -163,6 +173,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("validate", help="check a dataset against the format")
     p.add_argument("dataset", help="dataset folder")
     p.set_defaults(func=_cmd_validate)
+
+    p = sub.add_parser("export-rosbag", help="export an episode to a ROS 2 bag (needs the [ros] extra)")
+    p.add_argument("episode", help="episode folder of a dataset")
+    p.add_argument("--out", required=True, help="bag folder to create")
+    p.set_defaults(func=_cmd_export_rosbag)
 
     p = sub.add_parser("bench", help="performance benchmark")
     p.add_argument("--only", help="comma-separated sections (default: all)")

@@ -54,7 +54,7 @@ def depth_noise(depth_m: np.ndarray, spec: XtionSpec, rng: np.random.Generator |
     with np.errstate(divide="ignore"):
         disparity = fb / depth_m
     if rng is not None:
-        disparity = disparity + spec.noise_z2 * fb * rng.standard_normal(depth_m.shape)
+        disparity = disparity + spec.noise_z2 * fb * rng.standard_normal(depth_m.shape, dtype=np.float32)
         disparity = np.round(disparity / spec.disparity_step_px) * spec.disparity_step_px
     with np.errstate(divide="ignore"):
         z = np.where(disparity > 0, fb / disparity, 0.0)
@@ -73,6 +73,7 @@ class RGBDCamera:
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, spec.width_px)
         model.vis.global_.offheight = max(model.vis.global_.offheight, spec.height_px)
         model.cam_fovy[model.camera(camera).id] = spec.fovy_deg
+        model.vis.quality.offsamples = 0  # no multisampling: a real sensor has none, and it halves the CPU cost
         try:
             self._renderer = mujoco.Renderer(model, spec.height_px, spec.width_px)
         except Exception as exc:  # no GL: name the fix
@@ -86,11 +87,9 @@ class RGBDCamera:
     def capture(self, data: mujoco.MjData, rng: np.random.Generator | None) -> tuple[np.ndarray, np.ndarray]:
         """(rgb uint8 HxWx3, depth float32 HxW in m, 0 = no data) of the current state."""
         r = self._renderer
-        r.disable_depth_rendering()
         r.update_scene(data, camera=self.camera)
         rgb = r.render().copy()
-        r.enable_depth_rendering()
-        r.update_scene(data, camera=self.camera)
+        r.enable_depth_rendering()  # same scene, same camera: registered by construction
         depth = r.render().astype(np.float64)
         r.disable_depth_rendering()
         return rgb, depth_noise(depth, self.spec, rng if self.noise else None)

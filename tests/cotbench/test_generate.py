@@ -156,3 +156,17 @@ def test_validate_names_the_damage(dataset, tmp_path):
     assert "out of order" in problems
     proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "validate", str(damaged)], capture_output=True)
     assert proc.returncode == 1
+
+
+def test_episode_exports_to_a_ros2_bag(dataset, tmp_path):
+    pytest.importorskip("rosbags")
+    from rosbags.rosbag2 import Reader
+
+    from cotbench.rosbag import export_episode
+
+    export_episode(dataset / "walk-blocks-0", tmp_path / "bag")
+    frames = json.loads((dataset / "walk-blocks-0" / "meta.json").read_text())["frames"]
+    with Reader(tmp_path / "bag") as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert counts["/camera/color/image_raw"] == counts["/camera/depth/image_raw"] == frames
+    assert counts["/battery"] > 10 * frames and counts["/joint_states"] == frames
