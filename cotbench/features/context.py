@@ -1,0 +1,78 @@
+"""What the features look at: a cloud (with a KD-tree and a ground-plane frame) and,
+for walk scans, the image of the step and where each sampled point falls in it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+MAX_NEIGHBOURS = 2000  # statistics use a random subset of larger neighbourhoods
+MIN_NEIGHBOURS = 5  # fewer: a documented fallback instead of a statistic
+
+
+@dataclass(frozen=True)
+class GroundFrame:
+    """Rows of ``axes`` are the frame's x, y, z (z = plane normal, up) in the world."""
+
+    origin: np.ndarray
+    axes: np.ndarray
+
+    @classmethod
+    def fit(cls, points: np.ndarray, rng: np.random.Generator, max_points: int = 20_000) -> GroundFrame:
+        """One plane through the whole cloud (least squares), normal turned up."""
+        if len(points) > max_points:
+            points = points[rng.choice(len(points), max_points, replace=False)]
+        centre = points.mean(axis=0)
+        normal = np.linalg.svd(points - centre, full_matrices=False)[2][-1]
+        return cls.from_normal(centre, normal)
+
+    @classmethod
+    def from_normal(cls, origin: np.ndarray, normal: np.ndarray) -> GroundFrame:
+        z = np.asarray(normal, float) / np.linalg.norm(normal)
+        z = -z if z[2] < 0 else z
+        x = np.array([1.0, 0.0, 0.0]) - z[0] * z
+        x = x / np.linalg.norm(x) if np.linalg.norm(x) > 1e-9 else np.array([0.0, 1.0, 0.0])
+        return cls(np.asarray(origin, float), np.stack([x, np.cross(z, x), z]))
+
+    def local(self, points: np.ndarray) -> np.ndarray:
+        return (points - self.origin) @ self.axes.T
+
+
+@dataclass
+class FeatureContext:
+    points: np.ndarray  # (n, 3) world
+    colours: np.ndarray  # (n, 3) RGB 0-1
+    rng: np.random.Generator
+    ground: GroundFrame | None = None  # fitted when None
+    image: np.ndarray | None = None  # (H, W, 3) uint8 RGB of the step (walk scans)
+    pixels: np.ndarray | None = None  # (k, 2) (u, v) of the sampled points in ``image``
+    cache: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.ground is None:
+            self.ground = GroundFrame.fit(self.points, self.rng)
+
+    @cached_property
+    def tree(self) -> cKDTree:
+        return cKDTree(self.points, balanced_tree=False, compact_nodes=False)
+
+    @cached_property
+    def local_points(self) -> np.ndarray:
+        return self.ground.local(self.points)
+
+    def neighbourhoods(self, centres: np.ndarray, radius_m: float) -> list[np.ndarray]:
+        """Indices of the cloud points within ``radius_m`` of each centre (a random subset
+        of MAX_NEIGHBOURS when there are more)."""
+        key = ("ball", radius_m, centres.tobytes())
+        if key not in self.cache:
+            out = []
+            for idx in self.tree.query_ball_point(centres, radius_m, return_sorted=False):
+                idx = np.asarray(idx, int)
+                if len(idx) > MAX_NEIGHBOURS:
+                    idx = self.rng.choice(idx, MAX_NEIGHBOURS, replace=False)
+                out.append(idx)
+            self.cache[key] = out
+        return self.cache[key]

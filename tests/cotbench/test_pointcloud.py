@@ -1,0 +1,87 @@
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from cotbench.pointcloud import MergedCloud, back_project, frame_cloud, in_view, sample_points, to_world, write_ply
+
+K = {"width": 64, "height": 48, "fx": 60.0, "fy": 60.0, "cx": 31.5, "cy": 23.5}
+
+
+def test_plane_at_known_depth_back_projects_exactly():
+    depth = np.full((48, 64), 1.7)
+    points, flat = back_project(depth, K, max_range_m=2.0)
+    assert len(points) == 64 * 48 and np.allclose(points[:, 2], 1.7)
+    v, u = divmod(int(flat[100]), 64)
+    assert points[100, 0] == pytest.approx((u - 31.5) * 1.7 / 60.0)
+    assert points[100, 1] == pytest.approx((v - 23.5) * 1.7 / 60.0)
+    assert len(back_project(depth, K, max_range_m=1.5)[0]) == 0  # range cut
+
+
+def test_known_pose_moves_points_to_the_world():
+    q = Rotation.from_euler("x", 90, degrees=True).as_quat()
+    world = to_world(np.array([[0.0, 0.0, 2.0]]), np.array([1.0, 2.0, 3.0]), q)
+    assert np.allclose(world, [[1.0, 0.0, 3.0]])  # optical z turned onto -y
+
+
+def test_frame_cloud_carries_colours():
+    rgb = np.zeros((48, 64, 3), np.uint8)
+    rgb[..., 0] = 255
+    points, colours = frame_cloud(rgb, np.full((48, 64), 1.0), K, np.zeros(3), np.array([0, 0, 0, 1.0]), 2.0)
+    assert np.allclose(colours, [1.0, 0.0, 0.0]) and len(points) == len(colours)
+
+
+def _grid(spacing, n, z=0.0, offset=0.0):
+    g = (np.arange(n) * spacing) + offset
+    x, y = np.meshgrid(g, g)
+    return np.column_stack([x.ravel(), y.ravel(), np.full(x.size, z)])
+
+
+def test_density_gate_adds_only_where_the_cloud_is_sparse():
+    cloud = MergedCloud()
+    cloud.add(_grid(0.002, 20), np.zeros((400, 3)))  # 4 cm square, 2 mm spacing: dense
+    n0 = len(cloud)
+    assert n0 == 400
+    kept = cloud.add(_grid(0.002, 20, offset=0.001), np.zeros((400, 3)))  # the same area again
+    assert kept == 0 and len(cloud) == n0
+    far = _grid(0.002, 20, offset=1.0)  # a new area: all added
+    assert cloud.add(far, np.zeros((400, 3))) == 400
+
+
+def test_outlier_gate_drops_isolated_points():
+    cloud = MergedCloud()
+    lonely = np.array([[5.0, 5.0, 5.0], [6.0, 6.0, 6.0]])
+    assert cloud.add(np.vstack([_grid(0.003, 10), lonely]), np.zeros((102, 3))) == 100
+    assert not np.any(np.all(np.isclose(cloud.points, lonely[0]), axis=1))
+
+
+def test_caps_remove_random_thirds():
+    rng = np.random.default_rng(0)
+    cloud = MergedCloud(build_cap=1000, feature_cap=300, rng=rng)
+    cloud.add(_grid(0.004, 40), np.zeros((1600, 3)))  # a third goes until under: 1600, 1067, 712
+    assert len(cloud) == 712
+    points, _ = cloud.for_features()  # 712, 475, 317, 212
+    assert len(points) == 212 and len(cloud) == 712  # the built cloud is untouched
+
+
+def test_sampling_spreads_points_and_respects_the_count():
+    rng = np.random.default_rng(1)
+    candidates = np.vstack([rng.normal(0, 0.01, (1000, 3)), rng.normal(1, 0.01, (10, 3))])
+    idx = sample_points(candidates, 30, rng)
+    assert len(idx) == 30 and len(set(idx.tolist())) == 30
+    assert (idx >= 1000).sum() >= 3  # the small far cluster is not drowned by the big one
+    assert len(sample_points(candidates[:5], 30, rng)) == 5
+
+
+def test_in_view_selects_points_in_front_within_range():
+    points = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0], [0.0, 0.0, 5.0], [3.0, 0.0, 1.0]])
+    mask = in_view(points, np.zeros(3), np.array([0, 0, 0, 1.0]), K, 0.3, 2.0)
+    assert mask.tolist() == [True, False, False, False]
+
+
+def test_ply_export_reads_back(tmp_path):
+    import trimesh
+
+    points = _grid(0.01, 5)
+    path = write_ply(tmp_path / "c.ply", points, np.tile([0.0, 1.0, 0.0], (25, 1)))
+    back = trimesh.load(path)
+    assert np.allclose(np.asarray(back.vertices), points) and np.all(back.colors[:, 1] == 255)
