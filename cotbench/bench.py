@@ -188,12 +188,48 @@ def bench_generate() -> dict[str, Any]:
             "dataset_mb": round(size / 1e6, 1), "workers": os.cpu_count()}
 
 
+def bench_features() -> dict[str, Any]:
+    """On a 500,000-point bumpy track cloud: merging one frame (40,000 new points over a
+    third of the cloud) and each feature group for 30 sampled points, one core."""
+    from cotbench import features
+    from cotbench.features import FeatureContext, GroundFrame
+    from cotbench.pointcloud import MergedCloud
+
+    from cotbench.features.colour import to_lab
+
+    to_lab(np.zeros((1, 3)))  # OpenCV's first conversion initialises tables: not a step's cost
+    rng = np.random.default_rng(0)
+    n, new = 500_000, 40_000
+    xy = np.column_stack([rng.uniform(0, 3, n), rng.uniform(-0.4, 0.4, n)])
+    points = np.column_stack([xy, 0.03 * np.sin(20 * xy[:, 0]) * np.cos(15 * xy[:, 1])])
+    cloud = MergedCloud(rng=rng, points=points, colours=rng.uniform(0, 1, (n, 3)).astype(np.float32))
+    frame = np.column_stack([rng.uniform(2.0, 3.0, new), rng.uniform(-0.4, 0.4, new), rng.uniform(0, 0.03, new)])
+    start = time.perf_counter()
+    cloud.add(frame, np.zeros((new, 3), np.float32))
+    out: dict[str, Any] = {"cloud_points": n, "merge_frame_ms": round(1000 * (time.perf_counter() - start), 1)}
+    start = time.perf_counter()
+    index = rng.choice(len(cloud), 30, replace=False)
+    ctx = FeatureContext(cloud.points, cloud.colours, rng, ground=GroundFrame.from_normal(np.zeros(3), [0, 0, 1]),
+                         centre_colours=cloud.colours[index])
+    ctx.tree  # noqa: B018  built once per step
+    out["context_ms"] = round(1000 * (time.perf_counter() - start), 1)
+    total = out["merge_frame_ms"] + out["context_ms"]
+    for name in ("RGB-P", "Lab-P", "RGB-M", "Lab-M", "Height", "Shape", "Ori"):
+        start = time.perf_counter()
+        features.extract(name, ctx, cloud.points[index])
+        out[f"{name}_ms"] = round(1000 * (time.perf_counter() - start), 1)
+        total += out[f"{name}_ms"]
+    out["step_ms_merge_plus_all_cloud_features"] = round(total, 1)
+    return out
+
+
 SECTIONS: dict[str, Callable[[], dict[str, Any]]] = {
     "physics": bench_physics,
     "learners": bench_learners,
     "env": bench_env,
     "render": bench_render,
     "generate": bench_generate,
+    "features": bench_features,
 }
 
 

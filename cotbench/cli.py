@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 from collections.abc import Sequence
 from typing import Any, NoReturn
 
@@ -114,6 +115,39 @@ def _cmd_validate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     return 1 if problems else 0
 
 
+def _cmd_features(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    import csv
+
+    from cotbench import features
+    from cotbench.dataset import DatasetError
+    from cotbench.descriptors import episode_descriptors
+
+    try:
+        dims = {n: features.dimension(n) for n in args.features}
+    except ValueError as exc:
+        parser.error(str(exc))
+    out = Path(args.out)
+    tmp = out.with_name(f".{out.name}.partial")
+    rows = 0
+    try:
+        with open(tmp, "w", newline="") as f:
+            writer = csv.writer(f)
+            writer.writerow(["t", "frame", "x_m", "y_m", "z_m",
+                             *(f"{n}[{i}]" for n, d in dims.items() for i in range(d))])
+            for step in episode_descriptors(args.episode, args.features, seed=args.seed, samples=args.samples):
+                for k, point in enumerate(step.points_m):
+                    values = [v for n in dims for v in step.values[n][k]]
+                    writer.writerow([f"{step.time_s:.6f}", step.frame, *(f"{c:.5f}" for c in point),
+                                     *(f"{v:.6g}" for v in values)])
+                    rows += 1
+    except (ValueError, OSError) as exc:  # DatasetError, aerial image features, unwritable
+        tmp.unlink(missing_ok=True)
+        parser.error(str(exc))
+    tmp.rename(out)
+    print(f"{out}: {rows} descriptors")
+    return 0
+
+
 def _cmd_export_rosbag(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from cotbench.rosbag import ExportError, export_episode
 
@@ -173,6 +207,14 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("validate", help="check a dataset against the format")
     p.add_argument("dataset", help="dataset folder")
     p.set_defaults(func=_cmd_validate)
+
+    p = sub.add_parser("features", help="terrain descriptors of an episode (CSV)")
+    p.add_argument("episode", help="episode folder of a dataset")
+    p.add_argument("--features", nargs="+", required=True, help='feature names, e.g. "Lab-M Ori" Wave')
+    p.add_argument("--samples", type=int, default=30, help="points of interest per step (default: 30)")
+    p.add_argument("--seed", type=int, default=0, help="sampling seed (default: 0)")
+    p.add_argument("--out", required=True, help="output CSV")
+    p.set_defaults(func=_cmd_features)
 
     p = sub.add_parser("export-rosbag", help="export an episode to a ROS 2 bag (needs the [ros] extra)")
     p.add_argument("episode", help="episode folder of a dataset")

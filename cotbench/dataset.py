@@ -201,3 +201,54 @@ def validate(root: str | Path) -> list[str]:
     for name in meta.get("episodes", []):
         problems += _check_episode(root, name)
     return problems
+
+
+# --------------------------------------------------------------------------- episodes
+
+
+class DatasetError(ValueError):
+    """A dataset or episode cannot be read; the message names the file."""
+
+
+def read_meta(episode_dir: str | Path) -> dict[str, Any]:
+    path = Path(episode_dir) / "meta.json"
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise DatasetError(f"{path}: missing (not a complete episode)") from None
+    except json.JSONDecodeError as exc:
+        raise DatasetError(f"{path}: damaged ({exc.msg})") from None
+
+
+def read_poses(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t (n,), position (n, 3), quaternion xyzw (n, 4)) of a TUM trajectory file."""
+    try:
+        rows = np.array([[t, *map(float, r)] for t, r in read_tum_list(path)]).reshape(-1, 8)
+    except (FileNotFoundError, ValueError):
+        raise DatasetError(f"{path}: missing or not 'timestamp tx ty tz qx qy qz qw'") from None
+    return rows[:, 0], rows[:, 1:4], rows[:, 4:8]
+
+
+def read_power(episode_dir: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    path = Path(episode_dir) / "power.csv"
+    try:
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    except (FileNotFoundError, ValueError):
+        raise DatasetError(f"{path}: missing or damaged") from None
+    return data[:, 0], data[:, 1], data[:, 2]
+
+
+def iter_frames(episode_dir: str | Path):
+    """(t, rgb uint8 HxWx3, depth m float32, camera position, camera quaternion xyzw) per
+    frame, read as needed."""
+    ep = Path(episode_dir)
+    _, positions, quats = read_poses(ep / "groundtruth.txt")
+    rgbs, depths = read_tum_list(ep / "rgb.txt"), read_tum_list(ep / "depth.txt")
+    if not len(rgbs) == len(depths) == len(positions):
+        raise DatasetError(f"{ep}: rgb, depth and groundtruth counts differ")
+    for (t, (rgb_file,)), (_, (depth_file,)), p, q in zip(rgbs, depths, positions, quats):
+        rgb = cv2.imread(str(ep / rgb_file), cv2.IMREAD_COLOR)
+        depth = cv2.imread(str(ep / depth_file), cv2.IMREAD_UNCHANGED)
+        if rgb is None or depth is None or depth.dtype != np.uint16:
+            raise DatasetError(f"{ep / (rgb_file if rgb is None else depth_file)}: missing or unreadable")
+        yield t, rgb[..., ::-1], depth.astype(np.float32) / DEPTH_SCALE, p, q

@@ -23,6 +23,15 @@ def _tree(points: np.ndarray) -> cKDTree:
     return cKDTree(points, balanced_tree=False, compact_nodes=False)
 
 
+def _has_neighbours(tree: cKDTree, points: np.ndarray, count: int, radius_m: float) -> np.ndarray:
+    """Whether each point has at least ``count`` tree points within ``radius_m`` (the
+    count-th nearest is that close; cheaper than counting whole balls)."""
+    if tree.n < count:
+        return np.zeros(len(points), bool)
+    distance, _ = tree.query(points, k=[count], distance_upper_bound=radius_m)
+    return np.isfinite(distance[:, 0])
+
+
 def back_project(depth_m: np.ndarray, intrinsics: dict, max_range_m: float) -> tuple[np.ndarray, np.ndarray]:
     """Camera-frame points (n, 3) of the valid pixels (0 < z <= max_range_m) and their
     flat pixel indices (n,)."""
@@ -68,20 +77,25 @@ class MergedCloud:
         """Merge new points; return how many were kept."""
         if len(points) == 0:
             return 0
-        if len(self.points):
-            crowded = _tree(self.points).query_ball_point(points, self.radius_m, return_length=True)
-            sparse = crowded < self.dense_count
+        nearby = self._near(points)
+        if len(nearby) >= self.dense_count:
+            sparse = ~_has_neighbours(_tree(nearby), points, self.dense_count, self.radius_m)
             points, colours = points[sparse], colours[sparse]
         if len(points) == 0:
             return 0
-        both = np.vstack([self.points, points])
-        # neighbours of each candidate, itself excluded
-        support = _tree(both).query_ball_point(points, self.radius_m, return_length=True) - 1
-        kept = support >= self.outlier_count
+        both = np.vstack([self._near(points), points])
+        # at least outlier_count neighbours besides the point itself
+        kept = _has_neighbours(_tree(both), points, self.outlier_count + 1, self.radius_m)
         self.points = np.vstack([self.points, points[kept]])
         self.colours = np.vstack([self.colours, colours[kept]])
         self._cap(self.build_cap)
         return int(kept.sum())
+
+    def _near(self, points: np.ndarray) -> np.ndarray:
+        """The merged points that can be within ``radius_m`` of ``points`` (their bounding
+        box grown by the radius): the trees are built over these only."""
+        lo, hi = points.min(axis=0) - self.radius_m, points.max(axis=0) + self.radius_m
+        return self.points[np.all((self.points >= lo) & (self.points <= hi), axis=1)]
 
     def _cap(self, cap: int) -> None:
         while len(self.points) > cap:

@@ -19,6 +19,9 @@ def to_lab(rgb: np.ndarray) -> np.ndarray:
 
 
 def _nearest_colour(ctx: FeatureContext, centres: np.ndarray) -> np.ndarray:
+    """The sampled points' own colours when known, else those of their nearest points."""
+    if ctx.centre_colours is not None:
+        return np.asarray(ctx.centre_colours, np.float64)
     _, idx = ctx.tree.query(centres)
     return ctx.colours[idx].astype(np.float64)
 
@@ -33,10 +36,15 @@ def lab_p(ctx: FeatureContext, centres: np.ndarray) -> np.ndarray:
 
 def _means(ctx: FeatureContext, centres: np.ndarray, lab: bool) -> np.ndarray:
     own = _nearest_colour(ctx, centres)
+    if lab:
+        if "lab" not in ctx.cache:
+            ctx.cache["lab"] = to_lab(ctx.colours)
+        table, own = ctx.cache["lab"], to_lab(own)
+    else:
+        table = ctx.colours
     out = np.empty((len(centres), 3))
     for k, idx in enumerate(ctx.neighbourhoods(centres, MEAN_RADIUS_M)):
-        colours = ctx.colours[idx] if len(idx) else own[k : k + 1]  # fallback: the point's own
-        out[k] = (to_lab(colours) if lab else colours).mean(axis=0)
+        out[k] = table[idx].mean(axis=0) if len(idx) else own[k]  # fallback: the point's own
     return out
 
 

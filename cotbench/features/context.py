@@ -9,7 +9,8 @@ from functools import cached_property
 import numpy as np
 from scipy.spatial import cKDTree
 
-MAX_NEIGHBOURS = 2000  # statistics use a random subset of larger neighbourhoods
+STATISTICS_POINTS = 50_000  # neighbourhood statistics use a random subset of the cloud this big
+MAX_NEIGHBOURS = 2000  # and a random subset of larger neighbourhoods
 MIN_NEIGHBOURS = 5  # fewer: a documented fallback instead of a statistic
 
 
@@ -43,17 +44,25 @@ class GroundFrame:
 
 @dataclass
 class FeatureContext:
+    """The cloud the features see. Sphere statistics (means, spreads, covariances,
+    normals) are computed on a random subset of STATISTICS_POINTS points: unbiased, and
+    bounded in cost on a 500,000-point cloud."""
+
     points: np.ndarray  # (n, 3) world
     colours: np.ndarray  # (n, 3) RGB 0-1
     rng: np.random.Generator
     ground: GroundFrame | None = None  # fitted when None
     image: np.ndarray | None = None  # (H, W, 3) uint8 RGB of the step (walk scans)
     pixels: np.ndarray | None = None  # (k, 2) (u, v) of the sampled points in ``image``
+    centre_colours: np.ndarray | None = None  # (k, 3) colours of the sampled points, if known
     cache: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.ground is None:
             self.ground = GroundFrame.fit(self.points, self.rng)
+        if len(self.points) > STATISTICS_POINTS:
+            keep = self.rng.choice(len(self.points), STATISTICS_POINTS, replace=False)
+            self.points, self.colours = self.points[keep], self.colours[keep]
 
     @cached_property
     def tree(self) -> cKDTree:

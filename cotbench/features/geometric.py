@@ -22,7 +22,7 @@ from cotbench.features.context import MIN_NEIGHBOURS, FeatureContext
 
 SPHERE_RADIUS_M = 0.3
 NORMAL_NEIGHBOURS = 5
-MAX_NORMALS = 200  # normals per neighbourhood (a random subset of larger ones)
+MAX_NORMALS = 64  # normals per neighbourhood (a random subset of larger ones)
 
 
 def _own_height(ctx: FeatureContext, centres: np.ndarray) -> np.ndarray:

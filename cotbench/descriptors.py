@@ -1,0 +1,71 @@
+"""Terrain descriptors along an episode (thesis 4.2.1): per step, the cloud seen so far,
+up to ``samples`` points of interest in the camera's view, and their features.
+
+Walk scans build their cloud incrementally (a step sees only what the robot has seen);
+an aerial scan builds one cloud first. The ground plane is the world's z = 0 (the
+track's floor), so geometric features use it as given.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from cotbench import features
+from cotbench.dataset import iter_frames, read_meta
+from cotbench.features import FeatureContext, GroundFrame
+from cotbench.pointcloud import MergedCloud, frame_cloud, in_view, sample_points
+
+WALK_RANGE_M = 2.0
+AERIAL_RANGE_M = 1.5
+VIEW_MIN_RANGE_M = 0.3
+TRACK_GROUND = GroundFrame.from_normal(np.zeros(3), np.array([0.0, 0.0, 1.0]))
+
+
+@dataclass(frozen=True)
+class StepDescriptors:
+    time_s: float
+    frame: int
+    camera_position_m: np.ndarray
+    points_m: np.ndarray  # (k, 3) sampled points, world
+    values: dict[str, np.ndarray]  # feature name -> (k, dim)
+
+
+def _pixels(points: np.ndarray, position: np.ndarray, quat: np.ndarray, k: dict) -> np.ndarray:
+    local = (points - position) @ Rotation.from_quat(quat).as_matrix()
+    return np.column_stack([k["fx"] * local[:, 0] / local[:, 2] + k["cx"], k["fy"] * local[:, 1] / local[:, 2] + k["cy"]])
+
+
+def episode_descriptors(episode: str | Path, names: Sequence[str], seed: int = 0, samples: int = 30,
+                        cloud: MergedCloud | None = None) -> Iterator[StepDescriptors]:
+    """Descriptors ``names`` (feature names, combinations allowed) at each frame."""
+    episode = Path(episode)
+    meta = read_meta(episode)
+    walk = meta["kind"] == "walk"
+    for name in names:
+        if features.needs_image(name) and not walk:
+            raise ValueError(f"feature {name!r} needs walk-scan images; {episode} is an aerial scan")
+    rng = np.random.default_rng(seed)
+    intrinsics = meta["camera"]
+    cloud = cloud if cloud is not None else MergedCloud(rng=rng)
+    max_range = WALK_RANGE_M if walk else AERIAL_RANGE_M
+    if not walk:  # one cloud from the whole scan
+        for _, rgb, depth, p, q in iter_frames(episode):
+            cloud.add(*frame_cloud(rgb, depth, intrinsics, p, q, max_range))
+    for k, (t, rgb, depth, p, q) in enumerate(iter_frames(episode)):
+        if walk:
+            cloud.add(*frame_cloud(rgb, depth, intrinsics, p, q, max_range))
+        points, colours = cloud.for_features()
+        visible = np.flatnonzero(in_view(points, p, q, intrinsics, VIEW_MIN_RANGE_M, max_range))
+        if len(visible) == 0:
+            continue
+        index = visible[sample_points(points[visible], samples, rng)]
+        chosen = points[index]
+        ctx = FeatureContext(points, colours, rng, ground=TRACK_GROUND, image=rgb if walk else None,
+                             pixels=_pixels(chosen, p, q, intrinsics) if walk else None,
+                             centre_colours=colours[index])
+        yield StepDescriptors(t, k, p, chosen, {n: features.extract(n, ctx, chosen) for n in names})
