@@ -148,6 +148,42 @@ def _cmd_features(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     return 0
 
 
+def _cmd_benchmark(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from cotbench.benchmark import run_benchmark
+
+    try:
+        cells = run_benchmark(args.dataset, args.scenario, args.out, learners=args.learners,
+                              feature_names=args.features, workers=args.workers, seed=args.seed,
+                              progress=sys.stderr.isatty())
+    except (ValueError, OSError) as exc:  # unknown names, missing or damaged data
+        parser.error(str(exc))
+    best = min((c for c in cells if c["mean_abs_error"] == c["mean_abs_error"]), key=lambda c: c["mean_abs_error"])
+    print(f"{args.out}: {len(cells)} cells; best {best['learner']} with {best['feature']}: "
+          f"mean absolute error {best['mean_abs_error']:.3f}")
+    return 0
+
+
+def _cmd_reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from cotbench.reproduce import reproduce
+
+    try:
+        report = reproduce(args.out, quick=args.quick, workers=args.workers, progress=sys.stderr.isatty())
+    except (ValueError, OSError, RuntimeError) as exc:
+        parser.error(str(exc))
+    print(report)
+    return 0
+
+
+def _cmd_report(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from cotbench.report import write_report
+
+    try:
+        print(write_report(args.results))
+    except (ValueError, OSError, KeyError) as exc:
+        parser.error(f"{args.results}: cannot rebuild the report ({exc})")
+    return 0
+
+
 def _cmd_export_rosbag(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from cotbench.rosbag import ExportError, export_episode
 
@@ -215,6 +251,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="sampling seed (default: 0)")
     p.add_argument("--out", required=True, help="output CSV")
     p.set_defaults(func=_cmd_features)
+
+    p = sub.add_parser("benchmark", help="learner x feature grid on one scenario")
+    p.add_argument("dataset", help="dataset folder")
+    p.add_argument("--scenario", required=True, help="walk-to-flight, walk-to-walk, flight-to-flight, "
+                   "exploration-walk or exploration-flight")
+    p.add_argument("--learners", nargs="+", help="learner names (default: igmn hoeffding svr tree mean)")
+    p.add_argument("--features", nargs="+", help='feature names (default: the thesis grid), e.g. "Lab-M Ori"')
+    p.add_argument("--workers", type=int, help="processes (default: all cores)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", required=True, help="results folder (re-run to resume)")
+    p.set_defaults(func=_cmd_benchmark)
+
+    p = sub.add_parser("reproduce", help="generate the thesis dataset and run all five scenarios")
+    p.add_argument("--out", required=True, help="results folder: dataset, scenarios, REPORT.md")
+    p.add_argument("--quick", action="store_true", help="a small dataset and grid (minutes)")
+    p.add_argument("--workers", type=int, help="processes (default: all cores)")
+    p.set_defaults(func=_cmd_reproduce)
+
+    p = sub.add_parser("report", help="rebuild REPORT.md, tables and figures from saved results")
+    p.add_argument("results", help="a reproduce folder")
+    p.set_defaults(func=_cmd_report)
 
     p = sub.add_parser("export-rosbag", help="export an episode to a ROS 2 bag (needs the [ros] extra)")
     p.add_argument("episode", help="episode folder of a dataset")

@@ -16,7 +16,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from cotbench import features
-from cotbench.dataset import iter_frames, read_meta
+from cotbench.dataset import iter_frames, read_meta, read_poses
 from cotbench.features import FeatureContext, GroundFrame
 from cotbench.pointcloud import MergedCloud, frame_cloud, in_view, sample_points
 
@@ -41,31 +41,41 @@ def _pixels(points: np.ndarray, position: np.ndarray, quat: np.ndarray, k: dict)
 
 
 def episode_descriptors(episode: str | Path, names: Sequence[str], seed: int = 0, samples: int = 30,
-                        cloud: MergedCloud | None = None) -> Iterator[StepDescriptors]:
-    """Descriptors ``names`` (feature names, combinations allowed) at each frame."""
+                        views: str | Path | None = None) -> Iterator[StepDescriptors]:
+    """Descriptors ``names`` (feature names, combinations allowed) at each step.
+
+    Without ``views`` the steps are the episode's own frames. With ``views`` (a walk
+    episode), the steps are that walk's frames and its camera's view selects the points:
+    an aerial scan's cloud seen along the robot's walk (walk-to-flight, flight-to-flight).
+    """
     episode = Path(episode)
     meta = read_meta(episode)
-    walk = meta["kind"] == "walk"
+    walk = meta["kind"] == "walk" and views is None
     for name in names:
         if features.needs_image(name) and not walk:
-            raise ValueError(f"feature {name!r} needs walk-scan images; {episode} is an aerial scan")
+            raise ValueError(f"feature {name!r} needs walk-scan images; {episode} gives none here")
     rng = np.random.default_rng(seed)
     intrinsics = meta["camera"]
-    cloud = cloud if cloud is not None else MergedCloud(rng=rng)
-    max_range = WALK_RANGE_M if walk else AERIAL_RANGE_M
+    view_intrinsics = read_meta(views)["camera"] if views is not None else intrinsics
+    cloud = MergedCloud(rng=rng)
+    max_range = WALK_RANGE_M if meta["kind"] == "walk" else AERIAL_RANGE_M
     if not walk:  # one cloud from the whole scan
         for _, rgb, depth, p, q in iter_frames(episode):
             cloud.add(*frame_cloud(rgb, depth, intrinsics, p, q, max_range))
-    for k, (t, rgb, depth, p, q) in enumerate(iter_frames(episode)):
+    if views is None:
+        steps = iter_frames(episode)
+    else:  # only the walk's camera poses are needed
+        steps = ((t, None, None, p, q) for t, p, q in zip(*read_poses(Path(views) / "groundtruth.txt")))
+    for k, (t, rgb, depth, p, q) in enumerate(steps):
         if walk:
             cloud.add(*frame_cloud(rgb, depth, intrinsics, p, q, max_range))
         points, colours = cloud.for_features()
-        visible = np.flatnonzero(in_view(points, p, q, intrinsics, VIEW_MIN_RANGE_M, max_range))
+        visible = np.flatnonzero(in_view(points, p, q, view_intrinsics, VIEW_MIN_RANGE_M, WALK_RANGE_M))
         if len(visible) == 0:
             continue
         index = visible[sample_points(points[visible], samples, rng)]
         chosen = points[index]
         ctx = FeatureContext(points, colours, rng, ground=TRACK_GROUND, image=rgb if walk else None,
-                             pixels=_pixels(chosen, p, q, intrinsics) if walk else None,
+                             pixels=_pixels(chosen, p, q, view_intrinsics) if walk else None,
                              centre_colours=colours[index])
         yield StepDescriptors(t, k, p, chosen, {n: features.extract(n, ctx, chosen) for n in names})

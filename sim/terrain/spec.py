@@ -49,7 +49,7 @@ class Contact:
     """A surface's contact: sliding friction and MuJoCo softness."""
 
     friction: Range
-    timeconst_s: Range = Range(0.02, 0.02)  # solref[0]; MuJoCo default = rigid
+    timeconst_s: Range = Range(0.01, 0.01)  # solref[0]: rigid (MuJoCo default 0.02; >= 2 timesteps)
     dampratio: float = 1.0  # solref[1]
     dmin: float = 0.9  # solimp[0]
     dmax: float = 0.95  # solimp[1]

@@ -1,0 +1,163 @@
+"""``cotbench benchmark``: a learner x feature grid on one scenario.
+
+Pairs are built once per part (in parallel over parts, cached in ``<out>/cache``); each
+cell (learner, feature) runs the protocol (in parallel over cells) and is saved on its
+own, so an interrupted benchmark re-run reuses the finished cells and parts.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import multiprocessing
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from cotbench import features
+from cotbench.scenarios import Part, Plan, plan, run_protocol
+from cotbench.streams import Pairs, walk_pairs
+from models import registry
+
+DEFAULT_LEARNERS = ("igmn", "hoeffding", "svr", "tree", "mean")
+CLOUD_FEATURES = ("RGB-M", "Lab-M", "Lab-P", "RGB-M Shape", "Lab-M Shape", "Lab-M Ori", "Lab-M Height",
+                  "Shape", "Ori", "Height", "Set")
+IMAGE_FEATURES = ("Lab-S", "ab-S", "Lab-S Shape", "Wave")
+
+
+def default_features(p: Plan) -> tuple[str, ...]:
+    """The thesis' grid for the scenario: image features only where walk images exist."""
+    return CLOUD_FEATURES + (IMAGE_FEATURES if p.uses_images else ())
+
+
+def _part_key(part: Part, names: tuple[str, ...], seed: int) -> str:
+    text = json.dumps([asdict(part), sorted(names), seed])
+    return hashlib.sha1(text.encode()).hexdigest()[:16]
+
+
+def _part_features(part: Part, requested: tuple[str, ...]) -> tuple[str, ...]:
+    """Features computed for a part: the requested ones plus the default grid of its
+    view, so parts shared by several scenarios are computed (and cached) once."""
+    base = CLOUD_FEATURES + (IMAGE_FEATURES if part.aerial is None else ())
+    return tuple(sorted(set(base) | set(requested)))
+
+
+def _part_seed(part: Part, seed: int) -> int:
+    """Sampling seed of a part: the same part gets the same seed in every scenario."""
+    return int(hashlib.sha1(f"{part.walk}|{part.aerial}|{seed}".encode()).hexdigest()[:8], 16)
+
+
+def _pairs_job(args: tuple[Part, tuple[str, ...], int, str]) -> str:
+    part, names, seed, cache = args
+    path = Path(cache) / f"{_part_key(part, names, seed)}.npz"
+    if not path.exists():
+        os.environ["LP_NUM_THREADS"] = "1"
+        p = walk_pairs(part.walk, list(names), views_from=part.aerial, seed=seed)
+        tmp = path.with_name(path.stem + ".partial.npz")
+        np.savez(tmp, y=p.y, time_s=p.time_s, robot_xy_m=p.robot_xy_m, position_m=p.position_m,
+                 terrain=p.terrain.astype(str), **{f"X:{n}": p.X[n] for n in names})
+        tmp.rename(path)
+    return str(path)
+
+
+def _load_pairs(path: str, names: tuple[str, ...]) -> Pairs:
+    d = np.load(path)
+    return Pairs({n: d[f"X:{n}"] for n in names}, d["y"], d["time_s"], d["robot_xy_m"], d["position_m"], d["terrain"])
+
+
+def _cell_job(args: tuple[str, str, np.ndarray, np.ndarray, np.ndarray, int]) -> dict:
+    learner, feature, X, y, learn, seed = args
+    start = time.perf_counter()
+    pred = run_protocol(learner, X, y, learn, seed)
+    wall = time.perf_counter() - start
+    infer = ~learn & np.isfinite(pred)
+    err = np.abs(pred[infer] - y[infer])
+    return {"learner": learner, "feature": feature, "mean_abs_error": float(err.mean()) if err.size else np.nan,
+            "var_abs_error": float(err.var()) if err.size else np.nan, "n_learn": int(learn.sum()),
+            "n_infer": int(infer.sum()), "wall_s": round(wall, 3), "prediction": pred.tolist()}
+
+
+def _pool(workers: int) -> ProcessPoolExecutor:
+    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+
+
+def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners: tuple[str, ...] | None = None,
+                  feature_names: tuple[str, ...] | None = None, workers: int | None = None, seed: int = 0,
+                  progress: bool = True, cache: str | Path | None = None) -> list[dict]:
+    """Run the grid; write results.csv, predictions.csv, tables.md and figures to ``out``."""
+    from cotbench.report import write_scenario_report
+
+    p = plan(dataset, scenario)
+    learners = tuple(learners or DEFAULT_LEARNERS)
+    for name in learners:
+        registry.make(name)  # unknown names fail here, listing the known ones
+    names = tuple(feature_names or default_features(p))
+    for name in names:
+        features.parse(name)
+        if features.needs_image(name) and not p.uses_images:
+            raise ValueError(f"feature {name!r} needs walk-scan images; scenario {scenario} uses aerial scans")
+    out = Path(out)
+    cache = Path(cache) if cache is not None else out / "cache"
+    cache.mkdir(parents=True, exist_ok=True)
+    (out / "cells").mkdir(parents=True, exist_ok=True)
+    workers = workers or os.cpu_count() or 1
+    parts = p.learn + p.infer
+    jobs = [(part, _part_features(part, names), _part_seed(part, seed), str(cache)) for part in parts]
+    with _pool(workers) as pool:
+        paths = list(tqdm(pool.map(_pairs_job, jobs), total=len(jobs), desc=f"{scenario}: pairs",
+                          disable=not progress))
+    loaded = [_load_pairs(path, names) for path in paths]
+    stream = Pairs.concatenate(loaded)
+    if len(stream) == 0:
+        raise ValueError(f"{dataset}: scenario {scenario} gave no (descriptor, CoT) pairs; walks too short?")
+    learn = np.concatenate([np.full(len(lp), i < len(p.learn)) for i, lp in enumerate(loaded)])
+    part_index = np.concatenate([np.full(len(lp), i) for i, lp in enumerate(loaded)])
+    cells, todo = [], []
+    for learner in learners:
+        for feature in names:
+            cell = out / "cells" / f"{learner}__{feature.replace(' ', '_')}.json"
+            if cell.exists():
+                cells.append(json.loads(cell.read_text()))
+            else:
+                todo.append((learner, feature, stream.X[feature], stream.y, learn, seed))
+    with _pool(workers) as pool:
+        for result in tqdm(pool.map(_cell_job, todo), total=len(todo), desc=f"{scenario}: cells",
+                           disable=not progress):
+            path = out / "cells" / f"{result['learner']}__{result['feature'].replace(' ', '_')}.json"
+            tmp = path.with_suffix(".partial")
+            tmp.write_text(json.dumps(result))
+            tmp.rename(path)
+            cells.append(result)
+    _write_results(out, scenario, p, cells, stream, learn, part_index)
+    write_scenario_report(out)
+    return cells
+
+
+def _write_results(out: Path, scenario: str, p: Plan, cells: list[dict], stream: Pairs, learn: np.ndarray,
+                   part_index: np.ndarray) -> None:
+    keys = ("learner", "feature", "mean_abs_error", "var_abs_error", "n_learn", "n_infer", "wall_s")
+    with open(out / "results.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, keys, extrasaction="ignore")
+        writer.writeheader()
+        for cell in sorted(cells, key=lambda c: (c["learner"], c["feature"])):
+            writer.writerow(cell)
+    with open(out / "predictions.csv", "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["learner", "feature", "pair", "part", "phase", "terrain", "time_s", "robot_x_m", "robot_y_m",
+                         "seen_x_m", "seen_y_m", "truth_cot", "predicted_cot"])
+        for cell in cells:
+            for i, pred in enumerate(cell["prediction"]):
+                writer.writerow([cell["learner"], cell["feature"], i, int(part_index[i]),
+                                 "learn" if learn[i] else "infer", stream.terrain[i], f"{stream.time_s[i]:.3f}",
+                                 f"{stream.robot_xy_m[i, 0]:.4f}", f"{stream.robot_xy_m[i, 1]:.4f}",
+                                 f"{stream.position_m[i, 0]:.4f}", f"{stream.position_m[i, 1]:.4f}",
+                                 f"{stream.y[i]:.4f}", "" if not np.isfinite(pred) else f"{pred:.4f}"])
+    (out / "scenario.json").write_text(json.dumps({
+        "scenario": scenario, "learn": [asdict(x) for x in p.learn], "infer": [asdict(x) for x in p.infer],
+        "pairs": len(stream), "learn_pairs": int(learn.sum())}, indent=1))

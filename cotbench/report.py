@@ -1,0 +1,146 @@
+"""Tables (Markdown) and figures (PNG) from saved benchmark results; ``REPORT.md``.
+
+Everything here reads only the files a benchmark wrote (``results.csv``,
+``predictions.csv``, ``scenario.json``), so ``cotbench report R`` rebuilds it all.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from models import registry  # noqa: E402
+
+TERRAIN_COLOURS = {"flat": "#d9d4c7", "grass": "#8fc97a", "black": "#555555", "blocks": "#d8a46a",
+                   "grass_rough": "#4f9a3a", "black_rough": "#222222", "none": "#ffffff"}
+
+
+def _results(out: Path) -> list[dict]:
+    with open(out / "results.csv") as f:
+        rows = list(csv.DictReader(f))
+    for r in rows:
+        for k in ("mean_abs_error", "var_abs_error", "wall_s"):
+            r[k] = float(r[k])
+    return rows
+
+
+def table(rows: list[dict]) -> str:
+    """The thesis' table shape: Learning | Feature | Mean | Var, best row in bold."""
+    finite = [r for r in rows if np.isfinite(r["mean_abs_error"])]
+    best = min(finite, key=lambda r: r["mean_abs_error"]) if finite else None
+    lines = ["| Learning | Feature | Mean | Var | pairs (learn / infer) |", "|---|---|---|---|---|"]
+    for r in sorted(rows, key=lambda r: (r["learner"], r["feature"])):
+        cells = [registry.label(r["learner"]), r["feature"], f"{r['mean_abs_error']:.3f}", f"{r['var_abs_error']:.3f}"]
+        if r is best:
+            cells = [f"**{c}**" for c in cells]
+        lines.append("| " + " | ".join(cells) + f" | {r['n_learn']} / {r['n_infer']} |")
+    return "\n".join(lines)
+
+
+def _predictions(out: Path) -> dict[tuple[str, str], dict[str, np.ndarray]]:
+    series: dict[tuple[str, str], dict[str, list]] = {}
+    with open(out / "predictions.csv") as f:
+        for row in csv.DictReader(f):
+            s = series.setdefault((row["learner"], row["feature"]), {k: [] for k in ("truth", "pred", "phase", "terrain")})
+            s["truth"].append(float(row["truth_cot"]))
+            s["pred"].append(float(row["predicted_cot"]) if row["predicted_cot"] else np.nan)
+            s["phase"].append(row["phase"])
+            s["terrain"].append(row["terrain"])
+    return {k: {n: np.asarray(v) for n, v in s.items()} for k, s in series.items()}
+
+
+def _trajectory_figure(path: Path, title: str, curves: dict[str, np.ndarray], truth: np.ndarray,
+                       terrain: np.ndarray, phase: np.ndarray) -> None:
+    fig, ax = plt.subplots(figsize=(11, 3.6))
+    x = np.arange(len(truth))
+    start = 0
+    for i in range(1, len(terrain) + 1):  # shade runs of the same terrain
+        if i == len(terrain) or terrain[i] != terrain[start]:
+            ax.axvspan(start, i, color=TERRAIN_COLOURS.get(str(terrain[start]), "#ffffff"), alpha=0.25, lw=0)
+            ax.text((start + i) / 2, 1.0, str(terrain[start]), transform=ax.get_xaxis_transform(), ha="center",
+                    va="bottom", fontsize=7)
+            start = i
+    infer = np.flatnonzero(phase == "infer")
+    if infer.size:
+        ax.axvline(infer[0], color="k", ls="--", lw=1)
+    ax.plot(x, truth, color="k", lw=1.2, label="CoT ground truth")
+    for label, pred in curves.items():
+        ax.plot(x, pred, lw=0.9, label=label)
+    ax.set_xlabel("pair (in the order the robot met them); dashed: learning | inference")
+    ax.set_ylabel("CoT")
+    ax.set_title(title, fontsize=9, pad=14)
+    ax.legend(fontsize=7, ncols=3, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _heatmap(path: Path, rows: list[dict], title: str) -> None:
+    learners = sorted({r["learner"] for r in rows})
+    feats = sorted({r["feature"] for r in rows})
+    grid = np.full((len(learners), len(feats)), np.nan)
+    for r in rows:
+        grid[learners.index(r["learner"]), feats.index(r["feature"])] = r["mean_abs_error"]
+    fig, ax = plt.subplots(figsize=(1.0 + 0.75 * len(feats), 1.2 + 0.45 * len(learners)))
+    im = ax.imshow(grid, cmap="viridis_r", aspect="auto")
+    ax.set_xticks(range(len(feats)), feats, rotation=45, ha="right", fontsize=7)
+    ax.set_yticks(range(len(learners)), [registry.label(n) for n in learners], fontsize=8)
+    for i in range(len(learners)):
+        for j in range(len(feats)):
+            if np.isfinite(grid[i, j]):
+                ax.text(j, i, f"{grid[i, j]:.1f}", ha="center", va="center", fontsize=6, color="w")
+    fig.colorbar(im, ax=ax, label="mean absolute CoT error")
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_scenario_report(out: str | Path) -> Path:
+    """``tables.md``, ``heatmap.png`` and ``best_<learner>.png`` of one scenario folder."""
+    out = Path(out)
+    meta = json.loads((out / "scenario.json").read_text())
+    rows = _results(out)
+    series = _predictions(out)
+    name = meta["scenario"]
+    _heatmap(out / "heatmap.png", rows, f"{name}: mean absolute error")
+    figures = []
+    for learner in sorted({r["learner"] for r in rows}):
+        mine = [r for r in rows if r["learner"] == learner and np.isfinite(r["mean_abs_error"])]
+        if not mine:
+            continue
+        best = min(mine, key=lambda r: r["mean_abs_error"])
+        s = series[(learner, best["feature"])]
+        path = out / f"best_{learner}.png"
+        _trajectory_figure(path, f"{name}: {registry.label(learner)} with {best['feature']} "
+                           f"(mean error {best['mean_abs_error']:.2f})", {registry.label(learner): s["pred"]},
+                           s["truth"], s["terrain"], s["phase"])
+        figures.append(path.name)
+    text = [f"# {name}", "", table(rows), "", "![heat map](heatmap.png)", ""]
+    text += [f"![{f}]({f})" for f in figures]
+    (out / "tables.md").write_text("\n".join(text) + "\n")
+    return out / "tables.md"
+
+
+def write_report(root: str | Path) -> Path:
+    """``REPORT.md`` over every scenario folder under ``root``, with the run's commands."""
+    root = Path(root)
+    run = json.loads((root / "run.json").read_text()) if (root / "run.json").exists() else {}
+    lines = ["# cotbench report", ""]
+    if run:
+        lines += ["Made by:", "", "```", *run.get("commands", []), "```", "",
+                  f"Versions: `{json.dumps(run.get('software', {}))}`; wall time {run.get('wall_s', '?')} s.", ""]
+    for folder in sorted(p.parent for p in root.glob("*/scenario.json")):
+        write_scenario_report(folder)
+        body = (folder / "tables.md").read_text().splitlines()
+        lines += [f"## {body[0].lstrip('# ')}", ""]
+        lines += [line.replace("](", f"]({folder.name}/") if line.startswith("![") else line for line in body[1:]]
+    (root / "REPORT.md").write_text("\n".join(lines) + "\n")
+    return root / "REPORT.md"

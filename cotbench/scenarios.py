@@ -1,0 +1,128 @@
+"""The thesis' experiment setups (section 5.2) and the predict-then-learn protocol.
+
+A scenario is a learning part and an inference part, each a sequence of walks (in the
+track's terrain order) with the view their descriptors come from:
+
+- ``walk-to-walk``: learn from the first walk of every terrain (its own scan), infer on
+  the second walk (its own scan).
+- ``flight-to-flight``: the same walks, descriptors from the aerial scans seen along them.
+- ``walk-to-flight``: learn from the first walks' scans, infer from the aerial scans
+  along the second walks.
+- ``exploration-walk`` / ``exploration-flight``: learn on flat, grass, black, blocks;
+  infer on grass_rough, black_rough and flat (a second flat walk where there is one),
+  from walk or aerial scans.
+
+Incremental learners predict every pair before learning it, over the whole stream
+(learning part, then inference part); batch learners fit on the learning part and
+predict the inference part. Errors are reported on the inference part for every learner.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from cotbench.dataset import DatasetError
+from models import registry
+
+TRACK_ORDER = ("flat", "grass", "black", "blocks", "grass_rough", "black_rough")
+EXPLORATION_LEARN = ("flat", "grass", "black", "blocks")
+EXPLORATION_INFER = ("grass_rough", "black_rough", "flat")
+# CoT classes of the binned Hoeffding tree: nine even intervals over this range + overflow
+HOEFFDING_BOUNDS = (0.0, 150.0)
+
+
+@dataclass(frozen=True)
+class Part:
+    walk: str  # walk episode: trajectory, CoT and (view "walk") the descriptors
+    aerial: str | None  # aerial episode whose cloud gives the descriptors, or None
+    terrain: str
+
+
+@dataclass(frozen=True)
+class Plan:
+    scenario: str
+    learn: tuple[Part, ...]
+    infer: tuple[Part, ...]
+
+    @property
+    def uses_images(self) -> bool:
+        return all(p.aerial is None for p in self.learn + self.infer)
+
+
+SCENARIOS = ("walk-to-flight", "walk-to-walk", "flight-to-flight", "exploration-walk", "exploration-flight")
+
+
+def _episodes(root: Path) -> dict[str, list[str]]:
+    import json
+
+    try:
+        names = json.loads((root / "dataset.json").read_text())["episodes"]
+    except FileNotFoundError:
+        raise DatasetError(f"{root / 'dataset.json'}: missing (not a cotbench dataset)") from None
+    except (json.JSONDecodeError, KeyError):
+        raise DatasetError(f"{root / 'dataset.json'}: damaged") from None
+    out: dict[str, list[str]] = {}
+    for name in names:
+        if not (root / name / "meta.json").is_file():
+            raise DatasetError(f"{root / name}: incomplete episode (re-run cotbench generate)")
+        kind, rest = name.split("-", 1)  # <kind>-<track>-<k>
+        track = rest.rsplit("-", 1)[0]
+        out.setdefault(f"{kind}:{track}", []).append(name)
+    return out
+
+
+def plan(root: str | Path, scenario: str) -> Plan:
+    """The parts of ``scenario`` on the dataset at ``root``; a clear error when the data
+    the scenario needs is not there."""
+    if scenario not in SCENARIOS:
+        raise ValueError(f"unknown scenario {scenario!r}; expected one of {', '.join(SCENARIOS)}")
+    root = Path(root)
+    eps = _episodes(root)
+    walks = {t: sorted(eps.get(f"walk:{t}", [])) for t in TRACK_ORDER}
+    aerials = {t: sorted(eps.get(f"aerial:{t}", [])) for t in TRACK_ORDER}
+    flight_learn = scenario in ("flight-to-flight", "exploration-flight")
+    flight_infer = scenario in ("walk-to-flight", "flight-to-flight", "exploration-flight")
+
+    def part(terrain: str, k: int, aerial: bool) -> Part:
+        if not walks[terrain]:
+            raise DatasetError(f"{root}: scenario {scenario} needs a walk over {terrain}; the dataset has none")
+        if aerial and not aerials[terrain]:
+            raise DatasetError(f"{root}: scenario {scenario} needs an aerial scan of {terrain}; the dataset has none")
+        walk = walks[terrain][min(k, len(walks[terrain]) - 1)]
+        return Part(str(root / walk), str(root / aerials[terrain][0]) if aerial else None, terrain)
+
+    if scenario.startswith("exploration"):
+        learn_t, infer_t = EXPLORATION_LEARN, EXPLORATION_INFER
+        learn = tuple(part(t, 0, flight_learn) for t in learn_t)
+        infer = tuple(part(t, 1, flight_infer) for t in infer_t)
+    else:
+        present = [t for t in TRACK_ORDER if walks[t]]
+        if not present:
+            raise DatasetError(f"{root}: scenario {scenario} needs walks; the dataset has none")
+        learn = tuple(part(t, 0, flight_learn) for t in present)
+        infer = tuple(part(t, 1, flight_infer) for t in present)
+    return Plan(scenario, learn, infer)
+
+
+def run_protocol(learner: str, X: np.ndarray, y: np.ndarray, learn: np.ndarray, seed: int = 0) -> np.ndarray:
+    """Predictions for every pair. Incremental learners: predict then learn, pair by pair
+    (the first pair has no prediction: NaN). Batch learners: fit on ``learn`` pairs,
+    predict all (the learning part's predictions are in-sample)."""
+    params = {"bounds": HOEFFDING_BOUNDS} if learner == "hoeffding" else {}
+    if learner in ("tree", "forest", "hgb"):
+        params["random_state"] = seed
+    model = registry.make(learner, **params)
+    pred = np.full(len(y), np.nan)
+    if registry.is_incremental(learner):
+        for i in range(len(y)):
+            if i > 0:
+                pred[i] = model.predict(X[i : i + 1])[0]
+            model.partial_fit(X[i : i + 1], y[i : i + 1])
+        return pred
+    if learn.sum() < 2:
+        raise ValueError(f"{learner} needs at least 2 learning pairs, got {int(learn.sum())}")
+    model.fit(X[learn], y[learn])
+    return model.predict(X)

@@ -1,0 +1,101 @@
+"""(descriptor, CoT) pairs along a walk (thesis 4.2.2).
+
+At every step of a walk the descriptors sampled in view go into the feature store; the
+robot's location at that time (the localization's estimate) pairs the stored
+descriptors within 0.2 m with the CoT measured there. Descriptors come from the walk's
+own scan, or from an aerial scan of the same track seen along the walk.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from cotbench.cot import cost_of_transport
+from cotbench.dataset import read_meta, read_poses, read_power
+from cotbench.descriptors import episode_descriptors
+from cotbench.storage import FeatureStore
+
+
+@dataclass(frozen=True)
+class Pairs:
+    """Pairs of one part of a scenario, in the order the robot met them."""
+
+    X: dict[str, np.ndarray]  # feature name -> (n, dim)
+    y: np.ndarray  # (n,) CoT at the robot's location when paired
+    time_s: np.ndarray  # (n,) when paired
+    robot_xy_m: np.ndarray  # (n, 2) where the robot was
+    position_m: np.ndarray  # (n, 3) where the descriptor was seen
+    terrain: np.ndarray  # (n,) terrain under the robot (str)
+
+    def __len__(self) -> int:
+        return len(self.y)
+
+    @classmethod
+    def concatenate(cls, parts: list[Pairs]) -> Pairs:
+        names = parts[0].X.keys()
+        return cls({n: np.vstack([p.X[n] for p in parts]) for n in names},
+                   *(np.concatenate([getattr(p, f) for p in parts]) for f in
+                     ("y", "time_s", "robot_xy_m", "position_m", "terrain")))
+
+
+def _labels(episode: Path):
+    labels = cv2.imread(str(episode / "terrain_labels.png"), cv2.IMREAD_UNCHANGED)[::-1]
+    geo = json.loads((episode / "terrain_labels.json").read_text())
+
+    def at(xy: np.ndarray) -> np.ndarray:
+        ij = np.floor((xy - geo["origin_m"]) / geo["resolution_m"]).astype(int)
+        i = np.clip(ij[:, 0], 0, labels.shape[1] - 1)
+        j = np.clip(ij[:, 1], 0, labels.shape[0] - 1)
+        return np.array([geo["classes"].get(str(int(c)), "none") for c in labels[j, i]])
+
+    return at
+
+
+def walk_pairs(walk: str | Path, names: list[str], views_from: str | Path | None = None, seed: int = 0,
+               samples: int = 30, capacity: int = 5000) -> Pairs:
+    """Pairs of one walk; descriptors from the walk's scan, or from the aerial scan
+    ``views_from`` seen along this walk."""
+    walk = Path(walk)
+    meta = read_meta(walk)
+    t_traj, p_traj, _ = read_poses(walk / "trajectory.txt")
+    pt, volts, amps = read_power(walk)
+    cot = cost_of_transport(pt, volts * amps, t_traj, p_traj[:, :2], meta["robot"]["mass_kg"])
+    stores = {n: None for n in names}
+    out: dict[str, list] = {k: [] for k in ("y", "t", "robot", "pos")}
+    values: dict[str, list] = {n: [] for n in names}
+    rng = np.random.default_rng(seed)
+    source = views_from if views_from is not None else walk
+    for step in episode_descriptors(source, names, seed=seed, samples=samples,
+                                    views=walk if views_from is not None else None):
+        for n in names:
+            if stores[n] is None:
+                stores[n] = FeatureStore(step.values[n].shape[1], capacity, rng=np.random.default_rng(rng.integers(2**32)))
+            stores[n].add(step.points_m, step.values[n], step.time_s)
+        robot = np.array([np.interp(step.time_s, t_traj, p_traj[:, k]) for k in range(3)])
+        k = int(np.clip(np.searchsorted(pt, step.time_s), 0, len(pt) - 1))
+        batches = {n: stores[n].pair(robot) for n in names}
+        if not cot.valid[k]:  # not moving: no CoT here, the paired descriptors are dropped
+            continue
+        first = batches[names[0]]
+        m = len(first.values)
+        out["y"].append(np.full(m, cot.cot[k]))
+        out["t"].append(np.full(m, step.time_s))
+        out["robot"].append(np.tile(robot[:2], (m, 1)))
+        out["pos"].append(first.positions_m)
+        for n in names:
+            values[n].append(batches[n].values)
+    dims = {n: (stores[n].dim if stores[n] is not None else 0) for n in names}
+    robot_xy = np.vstack(out["robot"]) if out["robot"] else np.empty((0, 2))
+    return Pairs(
+        {n: np.vstack(values[n]) if values[n] else np.empty((0, dims[n])) for n in names},
+        np.concatenate(out["y"]) if out["y"] else np.empty(0),
+        np.concatenate(out["t"]) if out["t"] else np.empty(0),
+        robot_xy,
+        np.vstack(out["pos"]) if out["pos"] else np.empty((0, 3)),
+        _labels(walk)(robot_xy) if len(robot_xy) else np.empty(0, str),
+    )
