@@ -1,0 +1,159 @@
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from cotbench import scenarios
+from cotbench.reproduce import reproduce
+from cotbench.scenarios import plan, run_protocol
+from cotbench.storage import FeatureStore
+
+# the merge gates (10 mm) need about this resolution: coarser clouds are all "outliers"
+CI_RECIPE = """[dataset]
+name = "ci"
+seed = 2
+[recording]
+rate_hz = 0.5
+width_px = 320
+height_px = 240
+""" + "".join(f'[[walk]]\nterrain = "{t}"\ndistance_m = 1.0\nrepeats = 2\n[[aerial]]\nterrain = "{t}"\n'
+              for t in ("flat", "grass", "black", "blocks", "grass_rough", "black_rough"))
+
+
+pytestmark = pytest.mark.slow  # one end-to-end reproduce (about 3 minutes on 2 cores) serves every test here
+
+
+@pytest.fixture(scope="module")
+def reproduced(tmp_path_factory):
+    root = tmp_path_factory.mktemp("reproduce")
+    recipe = root / "ci.toml"
+    recipe.write_text(CI_RECIPE)
+    report = reproduce(root / "out", quick=True, workers=2, progress=False, recipe=recipe)
+    return root / "out", report
+
+
+class Spy:
+    """A learner that checks it is always asked to predict a pair before learning it."""
+
+    def __init__(self):
+        self.learned: list[float] = []
+        self.asked = 0
+
+    def predict(self, X):
+        self.asked += 1
+        assert len(self.learned) == self.asked  # it has learned exactly the pairs before this one
+        return np.zeros(len(X))
+
+    def partial_fit(self, X, y):
+        self.learned.extend(y.tolist())
+        return self
+
+
+def test_incremental_learners_predict_each_pair_before_learning_it(monkeypatch):
+    spy = Spy()
+    monkeypatch.setattr(scenarios.registry, "make", lambda name, **kw: spy)
+    y = np.arange(50.0)
+    pred = run_protocol("igmn", np.zeros((50, 2)), y, np.arange(50) < 25)
+    assert spy.asked == 49 and spy.learned == y.tolist() and np.isnan(pred[0])
+
+
+def test_batch_learners_learn_only_the_learning_part():
+    X = np.linspace(0, 1, 100)[:, None]
+    y = np.where(np.arange(100) < 50, 10.0, 90.0)  # the inference part is unlike anything learned
+    pred = run_protocol("tree", X, y, np.arange(100) < 50)
+    assert np.allclose(pred[50:], 10.0)
+
+
+def test_storage_pairs_only_within_0_2_m_and_keeps_its_capacity():
+    store = FeatureStore(dim=1, capacity=100, rng=np.random.default_rng(0))
+    rng = np.random.default_rng(1)
+    points = np.column_stack([rng.uniform(0, 2, 60), rng.uniform(-0.5, 0.5, 60), np.zeros(60)])
+    store.add(points, np.arange(60.0)[:, None], seen_s=0.0)
+    here = np.array([1.0, 0.0, 0.0])
+    batch = store.pair(here)
+    paired = batch.values[:, 0].astype(int)
+    distance = np.linalg.norm(points[:, :2] - here[:2], axis=1)
+    assert np.all(distance[paired] <= 0.2) and len(paired) == int((distance <= 0.2).sum()) > 0
+    assert len(store.pair(here).values) == 0  # paired once, then gone
+    assert len(store) == 60 - len(paired)
+    store.add(np.zeros((500, 3)), np.zeros((500, 1)), seen_s=1.0)
+    assert len(store) == 100
+
+
+def test_exploration_learns_on_four_terrains_and_tests_on_three(reproduced):
+    out, _ = reproduced
+    p = plan(out / "dataset", "exploration-walk")
+    assert [x.terrain for x in p.learn] == ["flat", "grass", "black", "blocks"]
+    assert [x.terrain for x in p.infer] == ["grass_rough", "black_rough", "flat"]
+    assert p.infer[-1].walk != p.learn[0].walk  # the second flat walk
+    meta = json.loads((out / "exploration-walk" / "scenario.json").read_text())
+    assert [x["terrain"] for x in meta["learn"]] == ["flat", "grass", "black", "blocks"]
+
+
+def test_reproduce_quick_writes_every_table_and_figure(reproduced):
+    out, report = reproduced
+    text = report.read_text()
+    for scenario in scenarios.SCENARIOS:
+        assert f"## {scenario}" in text
+        assert (out / scenario / "results.csv").exists() and (out / scenario / "heatmap.png").exists()
+        rows = (out / scenario / "results.csv").read_text().splitlines()
+        assert len(rows) > 10 and "igmn" in text.lower()
+    assert "cotbench reproduce" in text and "**" in text  # commands, best rows marked
+
+
+def test_report_rebuilds_from_saved_results(reproduced):
+    out, report = reproduced
+    report.unlink()
+    proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "report", str(out)], capture_output=True, text=True)
+    assert proc.returncode == 0 and report.exists()
+
+
+def test_interrupted_benchmark_reuses_finished_cells(reproduced):
+    out, _ = reproduced
+    from cotbench.benchmark import run_benchmark
+
+    cells = sorted((out / "walk-to-walk" / "cells").glob("*.json"))
+    stamps = {c.name: c.stat().st_mtime_ns for c in cells}
+    cells[0].unlink()  # as if killed before this cell finished
+    run_benchmark(out / "dataset", "walk-to-walk", out / "walk-to-walk", progress=False, cache=out / "cache",
+                  feature_names=("Lab-M", "RGB-M", "Lab-M Ori", "RGB-M Shape", "Shape", "Lab-S"))
+    again = {c.name: c.stat().st_mtime_ns for c in (out / "walk-to-walk" / "cells").glob("*.json")}
+    assert again.keys() == stamps.keys()
+    assert all(again[n] == stamps[n] for n in stamps if n != cells[0].name)
+
+
+@pytest.mark.parametrize("args, word", [
+    (["--scenario", "walk-to-mars"], "scenario"),
+    (["--scenario", "walk-to-walk", "--learners", "perceptron"], "learner"),
+    (["--scenario", "walk-to-walk", "--features", "Lab-X"], "feature"),
+    (["--scenario", "walk-to-flight", "--features", "Wave"], "images"),
+])
+def test_bad_benchmark_requests_fail_with_one_line(reproduced, tmp_path, args, word):
+    out, _ = reproduced
+    proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "benchmark", str(out / "dataset"), *args,
+                           "--out", str(tmp_path / "r")], capture_output=True, text=True)
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1 and word in proc.stderr
+
+
+def test_missing_or_damaged_data_fails_with_one_line(tmp_path):
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    for dataset in (empty, tmp_path / "nowhere"):
+        proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "benchmark", str(dataset), "--scenario",
+                               "walk-to-walk", "--out", str(tmp_path / "r")], capture_output=True, text=True)
+        assert proc.returncode == 2 and "dataset.json" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_scenario_without_aerial_scans_is_refused(tmp_path, reproduced):
+    import shutil
+
+    out, _ = reproduced
+    walks_only = tmp_path / "walks"
+    shutil.copytree(out / "dataset", walks_only)
+    index = json.loads((walks_only / "dataset.json").read_text())
+    index["episodes"] = [e for e in index["episodes"] if e.startswith("walk")]
+    (walks_only / "dataset.json").write_text(json.dumps(index))
+    with pytest.raises(Exception, match="aerial scan"):
+        plan(walks_only, "walk-to-flight")
