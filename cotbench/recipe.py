@@ -26,7 +26,6 @@ of one track see the same terrain, and nothing depends on the number of workers.
 
 from __future__ import annotations
 
-import tomllib
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,11 +33,12 @@ from typing import Any
 
 import numpy as np
 
+from sim.config import ConfigError, check_keys, key_error, number, read_toml
 from sim.gait import GAITS
 from sim.terrain import TERRAIN_TYPES
 
 
-class RecipeError(ValueError):
+class RecipeError(ConfigError):
     """A recipe is wrong; the message names the file, the key and what was expected."""
 
 
@@ -77,27 +77,15 @@ _AERIAL = {"terrain", "course", "repeats", "height_m", "speed_m_s", "pitch_deg"}
 
 
 def _err(path: Path, key: str, expected: str, got: Any = None) -> RecipeError:
-    return RecipeError(f"{path}: key '{key}': expected {expected}" + ("" if got is None else f", got {got!r}"))
+    return key_error(RecipeError, path, key, expected, got)
 
 
-def _keys(path: Path, prefix: str, table: dict, allowed: set[str]) -> None:
-    if not isinstance(table, dict):
-        raise _err(path, prefix, "a table", table)
-    for key in table:
-        if key not in allowed:
-            raise _err(path, f"{prefix}.{key}" if prefix else key, f"one of {', '.join(sorted(allowed))} (unknown key)")
+def _keys(path: Path, prefix: str, table: Any, allowed: set[str]) -> None:
+    check_keys(RecipeError, path, prefix, table, allowed)
 
 
 def _number(path: Path, key: str, value: Any, kind: type = float, positive: bool = True) -> Any:
-    if kind is bool:
-        if not isinstance(value, bool):
-            raise _err(path, key, "true or false", value)
-        return value
-    if isinstance(value, bool) or not isinstance(value, int | float) or (kind is int and not isinstance(value, int)):
-        raise _err(path, key, f"{'an integer' if kind is int else 'a number'}", value)
-    if positive and not value > 0:
-        raise _err(path, key, "a positive number", value)
-    return kind(value)
+    return number(RecipeError, path, key, value, kind, positive)
 
 
 def _track(path: Path, prefix: str, entry: dict) -> tuple[str, str | None, str | None]:
@@ -123,12 +111,7 @@ def _seed(root: int, *key: int) -> int:
 
 def load_recipe(path: str | Path) -> Recipe:
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise RecipeError(f"{path}: no such recipe file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise RecipeError(f"{path}: not valid TOML ({exc})") from None
+    raw = read_toml(RecipeError, path, "recipe")
     _keys(path, "", raw, _TOP)
     dataset = raw.get("dataset", {})
     _keys(path, "dataset", dataset, {"name", "seed"})

@@ -17,7 +17,6 @@ expected.
 from __future__ import annotations
 
 import json
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,10 +24,11 @@ from typing import Any
 import cv2
 import numpy as np
 
+from sim.config import ConfigError, check_keys, key_error, number, read_toml
 from sim.terrain.spec import TERRAIN_TYPES
 
 
-class LayoutError(ValueError):
+class LayoutError(ConfigError):
     """A course or patch-map description is wrong; the message names file, key, expectation."""
 
 
@@ -114,61 +114,39 @@ Layout = Course | PatchMap
 # --------------------------------------------------------------------------- TOML
 
 
-def _fail(path: Path, key: str, expected: str, got: Any = None) -> LayoutError:
-    tail = "" if got is None else f", got {got!r}"
-    return LayoutError(f"{path}: key '{key}': expected {expected}{tail}")
-
-
-def _positive(path: Path, key: str, table: dict, default: float | None = None) -> float:
-    if key.split(".")[-1] not in table:
-        if default is None:
-            raise _fail(path, key, "a positive number (missing)")
-        return default
-    value = table[key.split(".")[-1]]
-    if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
-        raise _fail(path, key, "a positive number", value)
-    return float(value)
+def _positive(path: Path, key: str, table: dict, default: float) -> float:
+    name = key.split(".")[-1]
+    return default if name not in table else number(LayoutError, path, key, table[name])
 
 
 def _terrain(path: Path, key: str, value: Any) -> str:
     if value not in TERRAIN_TYPES:
-        raise _fail(path, key, f"one of {', '.join(TERRAIN_TYPES)}", value)
+        raise key_error(LayoutError, path, key, f"one of {', '.join(TERRAIN_TYPES)}", value)
     return value
-
-
-def _check_keys(path: Path, prefix: str, table: dict, allowed: set[str]) -> None:
-    for key in table:
-        if key not in allowed:
-            raise _fail(path, f"{prefix}.{key}", f"one of the keys {', '.join(sorted(allowed))} (unknown key)")
 
 
 def load_layout(path: str | Path) -> Layout:
     """Read a course or patch map from a TOML file."""
     path = Path(path)
-    try:
-        doc = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise LayoutError(f"{path}: no such file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise LayoutError(f"{path}: not valid TOML ({exc})") from None
+    doc = read_toml(LayoutError, path, "course")
     if "course" in doc:
         return _load_course(path, doc["course"])
     if "patch_map" in doc:
         return _load_patch_map(path, doc["patch_map"])
-    raise _fail(path, "course", "a [course] or [patch_map] table (missing)")
+    raise key_error(LayoutError, path, "course", "a [course] or [patch_map] table (missing)")
 
 
 def _load_course(path: Path, table: dict) -> Course:
-    _check_keys(path, "course", table, {"width_m", "end_strip_m", "start_pad_m", "wall_height_m", "segment"})
+    check_keys(LayoutError, path, "course", table, {"width_m", "end_strip_m", "start_pad_m", "wall_height_m", "segment"})
     segments = table.get("segment")
     if not isinstance(segments, list) or not segments:
-        raise _fail(path, "course.segment", "one or more [[course.segment]] tables (missing)")
+        raise key_error(LayoutError, path, "course.segment", "one or more [[course.segment]] tables (missing)")
     parsed = []
     for i, seg in enumerate(segments):
         prefix = f"course.segment[{i}]"
-        _check_keys(path, prefix, seg, {"terrain", "length_m"})
+        check_keys(LayoutError, path, prefix, seg, {"terrain", "length_m"})
         if "terrain" not in seg:
-            raise _fail(path, f"{prefix}.terrain", f"one of {', '.join(TERRAIN_TYPES)} (missing)")
+            raise key_error(LayoutError, path, f"{prefix}.terrain", f"one of {', '.join(TERRAIN_TYPES)} (missing)")
         parsed.append(Segment(_terrain(path, f"{prefix}.terrain", seg["terrain"]),
                               _positive(path, f"{prefix}.length_m", seg, 3.0)))
     return Course(
@@ -181,10 +159,11 @@ def _load_course(path: Path, table: dict) -> Course:
 
 
 def _load_patch_map(path: Path, table: dict) -> PatchMap:
-    _check_keys(path, "patch_map", table, {"cell_m", "rows", "wall_height_m", "start_pad_m"})
+    check_keys(LayoutError, path, "patch_map", table, {"cell_m", "rows", "wall_height_m", "start_pad_m"})
     rows = table.get("rows")
     if not isinstance(rows, list) or not rows or not all(isinstance(r, list) and r for r in rows):
-        raise _fail(path, "patch_map.rows", "a non-empty list of non-empty lists of terrain names", rows)
+        raise key_error(LayoutError, path, "patch_map.rows", "a non-empty list of non-empty lists of terrain names",
+                        rows)
     parsed = tuple(
         tuple(_terrain(path, f"patch_map.rows[{r}][{k}]", name) for k, name in enumerate(row))
         for r, row in enumerate(rows)
