@@ -54,7 +54,8 @@ def episode_descriptors(episode: str | Path, names: Sequence[str], seed: int = 0
     for name in names:
         if features.needs_image(name) and not walk:
             raise ValueError(f"feature {name!r} needs walk-scan images; {episode} gives none here")
-    rng = np.random.default_rng(seed)
+    # separate streams: which points are sampled does not depend on which features are asked
+    rng, feature_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
     intrinsics = meta["camera"]
     view_intrinsics = read_meta(views)["camera"] if views is not None else intrinsics
     cloud = MergedCloud(rng=rng)
@@ -75,7 +76,7 @@ def episode_descriptors(episode: str | Path, names: Sequence[str], seed: int = 0
             continue
         index = visible[sample_points(points[visible], samples, rng)]
         chosen = points[index]
-        ctx = FeatureContext(points, colours, rng, ground=TRACK_GROUND, image=rgb if walk else None,
+        ctx = FeatureContext(points, colours, feature_rng, ground=TRACK_GROUND, image=rgb if walk else None,
                              pixels=_pixels(chosen, p, q, view_intrinsics) if walk else None,
                              centre_colours=colours[index])
         yield StepDescriptors(t, k, p, chosen, {n: features.extract(n, ctx, chosen) for n in names})

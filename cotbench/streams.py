@@ -19,6 +19,7 @@ from cotbench.cot import cost_of_transport
 from cotbench.dataset import read_meta, read_poses, read_power
 from cotbench.descriptors import episode_descriptors
 from cotbench.storage import FeatureStore
+from sim.terrain.layout import labels_at
 
 
 @dataclass(frozen=True)
@@ -43,17 +44,11 @@ class Pairs:
                      ("y", "time_s", "robot_xy_m", "position_m", "terrain")))
 
 
-def _labels(episode: Path):
-    labels = cv2.imread(str(episode / "terrain_labels.png"), cv2.IMREAD_UNCHANGED)[::-1]
-    geo = json.loads((episode / "terrain_labels.json").read_text())
-
-    def at(xy: np.ndarray) -> np.ndarray:
-        ij = np.floor((xy - geo["origin_m"]) / geo["resolution_m"]).astype(int)
-        i = np.clip(ij[:, 0], 0, labels.shape[1] - 1)
-        j = np.clip(ij[:, 1], 0, labels.shape[0] - 1)
-        return np.array([geo["classes"].get(str(int(c)), "none") for c in labels[j, i]])
-
-    return at
+def _terrain_under(episode: Path, xy_m: np.ndarray) -> np.ndarray:
+    """Terrain names at the points, from the episode's saved label map."""
+    labels = cv2.imread(str(episode / "terrain_labels.png"), cv2.IMREAD_UNCHANGED)[::-1]  # row 0 = lowest y
+    georef = json.loads((episode / "terrain_labels.json").read_text())
+    return np.array(labels_at(labels, georef, xy_m))
 
 
 def walk_pairs(walk: str | Path, names: list[str], views_from: str | Path | None = None, seed: int = 0,
@@ -97,5 +92,5 @@ def walk_pairs(walk: str | Path, names: list[str], views_from: str | Path | None
         np.concatenate(out["t"]) if out["t"] else np.empty(0),
         robot_xy,
         np.vstack(out["pos"]) if out["pos"] else np.empty((0, 3)),
-        _labels(walk)(robot_xy) if len(robot_xy) else np.empty(0, str),
+        _terrain_under(walk, robot_xy) if len(robot_xy) else np.empty(0, str),
     )

@@ -21,7 +21,6 @@ from sim.robot import Hexapod
 from sim.terrain import TERRAIN_TYPES, Course, build_scene, load_layout
 from sim.terrain.layout import Layout
 
-STATUSES = ("ok", "stuck", "fallen")
 START_X_M = -0.3  # torso start, on the flat start pad before the course
 SEGMENT_LENGTH_M = 3.0  # a terrain's track is one segment this long (the thesis' 3 m), or the walk's distance
 

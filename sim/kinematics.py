@@ -43,11 +43,6 @@ class LegGeometry:
         foot = model.site_pos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "lf_foot")][0]
         return cls(np.array(mounts), np.array(yaws), float(femur), float(tibia), float(foot))
 
-    @property
-    def reach_m(self) -> float:
-        """Longest femur + tibia span, m."""
-        return self.femur_m + self.tibia_m
-
     def forward(self, q: np.ndarray) -> np.ndarray:
         """Foot positions (6, 3) in the torso frame from joint angles (18,) or (6, 3)."""
         q = np.asarray(q, dtype=float).reshape(6, 3)

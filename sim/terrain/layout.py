@@ -78,11 +78,6 @@ class Course:
     def bounds_m(self) -> tuple[tuple[float, float], tuple[float, float]]:
         return (-self.start_pad_m, self.length_m), (-self.width_m / 2.0, self.width_m / 2.0)
 
-    def segment_at(self, x_m: float) -> int:
-        """Index of the segment containing x (the start pad counts as segment 0)."""
-        edges = np.cumsum([s.length_m for s in self.segments])
-        return int(min(np.searchsorted(edges, x_m, side="right"), len(self.segments) - 1))
-
 
 @dataclass(frozen=True)
 class PatchMap:
@@ -213,13 +208,18 @@ def write_label_map(layout: Layout, png_path: str | Path) -> None:
     png_path.with_suffix(".json").write_text(json.dumps(georef, indent=2))
 
 
-def terrain_at(layout: Layout, xy_m: np.ndarray) -> list[str]:
-    """Terrain name at each (x, y) point (``"none"`` outside the layout)."""
-    labels, g = label_map(layout)
-    ij = np.floor((np.asarray(xy_m) - g["origin_m"]) / g["resolution_m"]).astype(int)
+def labels_at(labels: np.ndarray, georef: dict[str, Any], xy_m: np.ndarray) -> list[str]:
+    """Terrain name at each (x, y) point of a label map (row 0 at the lowest y);
+    ``"none"`` outside it."""
+    ij = np.floor((np.asarray(xy_m) - georef["origin_m"]) / georef["resolution_m"]).astype(int)
     out = []
     for i, j in ij:
         inside = 0 <= j < labels.shape[0] and 0 <= i < labels.shape[1]
-        label = labels[j, i] if inside else NO_TERRAIN
-        out.append(TERRAIN_TYPES[label] if label != NO_TERRAIN else "none")
+        label = int(labels[j, i]) if inside else georef["no_terrain"]
+        out.append(georef["classes"].get(str(label), "none"))
     return out
+
+
+def terrain_at(layout: Layout, xy_m: np.ndarray) -> list[str]:
+    """Terrain name at each (x, y) point of a layout (``"none"`` outside it)."""
+    return labels_at(*label_map(layout), xy_m)
