@@ -33,6 +33,13 @@ class Pairs:
     position_m: np.ndarray  # (n, 3) where the descriptor was seen
     terrain: np.ndarray  # (n,) terrain under the robot (str)
 
+    def __post_init__(self) -> None:
+        n = len(self.y)
+        rows = [len(v) for v in self.X.values()] + [len(self.time_s), len(self.robot_xy_m), len(self.position_m),
+                                                      len(self.terrain)]
+        if any(r != n for r in rows):
+            raise ValueError(f"pairs misaligned: {rows} rows for {n} targets")
+
     def __len__(self) -> int:
         return len(self.y)
 
@@ -60,34 +67,32 @@ def walk_pairs(walk: str | Path, names: list[str], views_from: str | Path | None
     t_traj, p_traj, _ = read_poses(walk / "trajectory.txt")
     pt, volts, amps = read_power(walk)
     cot = cost_of_transport(pt, volts * amps, t_traj, p_traj[:, :2], meta["robot"]["mass_kg"])
-    stores = {n: None for n in names}
-    out: dict[str, list] = {k: [] for k in ("y", "t", "robot", "pos")}
-    values: dict[str, list] = {n: [] for n in names}
-    rng = np.random.default_rng(seed)
+    store: FeatureStore | None = None  # one store for all features: they are paired (and pruned) together
+    dims: dict[str, int] = {}
+    out: dict[str, list] = {k: [] for k in ("y", "t", "robot", "pos", "values")}
     source = views_from if views_from is not None else walk
     for step in episode_descriptors(source, names, seed=seed, samples=samples,
                                     views=walk if views_from is not None else None):
-        for n in names:
-            if stores[n] is None:
-                stores[n] = FeatureStore(step.values[n].shape[1], capacity, rng=np.random.default_rng(rng.integers(2**32)))
-            stores[n].add(step.points_m, step.values[n], step.time_s)
+        if store is None:
+            dims = {n: step.values[n].shape[1] for n in names}
+            store = FeatureStore(sum(dims.values()), capacity, rng=np.random.default_rng(seed))
+        store.add(step.points_m, np.hstack([step.values[n] for n in names]), step.time_s)
         robot = np.array([np.interp(step.time_s, t_traj, p_traj[:, k]) for k in range(3)])
         k = int(np.clip(np.searchsorted(pt, step.time_s), 0, len(pt) - 1))
-        batches = {n: stores[n].pair(robot) for n in names}
+        batch = store.pair(robot)
         if not cot.valid[k]:  # not moving: no CoT here, the paired descriptors are dropped
             continue
-        first = batches[names[0]]
-        m = len(first.values)
+        m = len(batch.values)
         out["y"].append(np.full(m, cot.cot[k]))
         out["t"].append(np.full(m, step.time_s))
         out["robot"].append(np.tile(robot[:2], (m, 1)))
-        out["pos"].append(first.positions_m)
-        for n in names:
-            values[n].append(batches[n].values)
-    dims = {n: (stores[n].dim if stores[n] is not None else 0) for n in names}
+        out["pos"].append(batch.positions_m)
+        out["values"].append(batch.values)
+    values = np.vstack(out["values"]) if out["values"] else np.empty((0, sum(dims.values())))
+    splits = np.cumsum([0, *dims.values()]) if dims else np.zeros(len(names) + 1, int)
     robot_xy = np.vstack(out["robot"]) if out["robot"] else np.empty((0, 2))
     return Pairs(
-        {n: np.vstack(values[n]) if values[n] else np.empty((0, dims[n])) for n in names},
+        {n: values[:, splits[i]:splits[i + 1]] for i, n in enumerate(names)},
         np.concatenate(out["y"]) if out["y"] else np.empty(0),
         np.concatenate(out["t"]) if out["t"] else np.empty(0),
         robot_xy,

@@ -82,6 +82,16 @@ def test_storage_pairs_only_within_0_2_m_and_keeps_its_capacity():
     assert len(store) == 100
 
 
+def test_pairs_of_all_features_stay_aligned_when_the_store_prunes(reproduced):
+    from cotbench.streams import walk_pairs
+
+    out, _ = reproduced
+    pairs = walk_pairs(out / "dataset" / "walk-blocks-0", ["Lab-M", "Shape", "Lab-M Ori"], capacity=40)
+    assert len(pairs) > 0
+    assert all(len(v) == len(pairs) for v in pairs.X.values())
+    assert np.array_equal(pairs.X["Lab-M Ori"][:, :3], pairs.X["Lab-M"])  # the same descriptors, row by row
+
+
 def test_exploration_learns_on_four_terrains_and_tests_on_three(reproduced):
     out, _ = reproduced
     p = plan(out / "dataset", "exploration-walk")
