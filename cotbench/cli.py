@@ -119,7 +119,6 @@ def _cmd_features(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     import csv
 
     from cotbench import features
-    from cotbench.dataset import DatasetError
     from cotbench.descriptors import episode_descriptors
 
     try:

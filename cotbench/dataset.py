@@ -146,7 +146,7 @@ def _check_episode(root: Path, name: str) -> list[str]:
         times = [t for t, _ in rows]
         if any(b <= a for a, b in zip(times, times[1:])):
             problems.append(f"{path}: timestamps out of order")
-        for t, (fname, *_) in rows:
+        for _, (fname, *_) in rows:
             image = cv2.imread(str(ep / fname), cv2.IMREAD_UNCHANGED)
             if image is None:
                 problems.append(f"{ep / fname}: missing or unreadable PNG")
