@@ -217,7 +217,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--distance", type=float, help="distance along +x, m (default: 1.0; the whole course)")
     p.add_argument("--seed", type=int, default=0, help="root seed (default: 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=_cmd_walk)
+    p.set_defaults(func=_cmd_walk, parser=p)
 
     terrain = sub.add_parser("terrain", help="look at terrains").add_subparsers(
         dest="terrain_command", required=True, parser_class=_Parser)
@@ -230,18 +230,18 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--length", type=float, default=3.0, help="segment length with --terrain, m (default: 3)")
         p.add_argument("--seed", type=int, default=0, help="terrain seed (default: 0)")
         p.add_argument("--out", required=True, help="output PNG")
-        p.set_defaults(func=func)
+        p.set_defaults(func=func, parser=p)
 
     p = sub.add_parser("generate", help="generate a dataset from a recipe")
     p.add_argument("recipe", help="recipe TOML (see datasets/)")
     p.add_argument("--out", required=True, help="dataset folder (created; re-run to resume)")
     p.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
     p.add_argument("--scheduler", help="Dask scheduler address (needs the [dask] extra)")
-    p.set_defaults(func=_cmd_generate)
+    p.set_defaults(func=_cmd_generate, parser=p)
 
     p = sub.add_parser("validate", help="check a dataset against the format")
     p.add_argument("dataset", help="dataset folder")
-    p.set_defaults(func=_cmd_validate)
+    p.set_defaults(func=_cmd_validate, parser=p)
 
     p = sub.add_parser("features", help="terrain descriptors of an episode (CSV)")
     p.add_argument("episode", help="episode folder of a dataset")
@@ -249,7 +249,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--samples", type=int, default=30, help="points of interest per step (default: 30)")
     p.add_argument("--seed", type=int, default=0, help="sampling seed (default: 0)")
     p.add_argument("--out", required=True, help="output CSV")
-    p.set_defaults(func=_cmd_features)
+    p.set_defaults(func=_cmd_features, parser=p)
 
     p = sub.add_parser("benchmark", help="learner x feature grid on one scenario")
     p.add_argument("dataset", help="dataset folder")
@@ -260,37 +260,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, help="processes (default: all cores)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", required=True, help="results folder (re-run to resume)")
-    p.set_defaults(func=_cmd_benchmark)
+    p.set_defaults(func=_cmd_benchmark, parser=p)
 
     p = sub.add_parser("reproduce", help="generate the thesis dataset and run all five scenarios")
     p.add_argument("--out", required=True, help="results folder: dataset, scenarios, REPORT.md")
     p.add_argument("--quick", action="store_true", help="a small dataset and grid (minutes)")
     p.add_argument("--workers", type=int, help="processes (default: all cores)")
-    p.set_defaults(func=_cmd_reproduce)
+    p.set_defaults(func=_cmd_reproduce, parser=p)
 
     p = sub.add_parser("report", help="rebuild REPORT.md, tables and figures from saved results")
     p.add_argument("results", help="a reproduce folder")
-    p.set_defaults(func=_cmd_report)
+    p.set_defaults(func=_cmd_report, parser=p)
 
     p = sub.add_parser("export-rosbag", help="export an episode to a ROS 2 bag (needs the [ros] extra)")
     p.add_argument("episode", help="episode folder of a dataset")
     p.add_argument("--out", required=True, help="bag folder to create")
-    p.set_defaults(func=_cmd_export_rosbag)
+    p.set_defaults(func=_cmd_export_rosbag, parser=p)
 
     p = sub.add_parser("bench", help="performance benchmark")
     p.add_argument("--only", help="comma-separated sections (default: all)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=_cmd_bench)
+    p.set_defaults(func=_cmd_bench, parser=p)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    sub = parser._subparsers._group_actions[0].choices[args.command]  # type: ignore[union-attr]
-    if args.command == "terrain":
-        sub = sub._subparsers._group_actions[0].choices[args.terrain_command]  # type: ignore[union-attr]
-    return args.func(args, sub)
+    return args.func(args, args.parser)  # errors are reported by the subcommand's own parser
 
 
 if __name__ == "__main__":
