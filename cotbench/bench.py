@@ -234,13 +234,9 @@ SECTIONS: dict[str, Callable[[], dict[str, Any]]] = {
 
 
 def machine() -> dict[str, Any]:
-    return {
-        "cpu": platform.processor() or platform.machine(),
-        "cores": os.cpu_count(),
-        "python": platform.python_version(),
-        "mujoco": mujoco.__version__,
-        "numpy": np.__version__,
-    }
+    from cotbench.generate import software
+
+    return {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(), **software()}
 
 
 def run(only: list[str] | None = None) -> dict[str, Any]:

@@ -27,7 +27,8 @@ class GenerateError(RuntimeError):
     """A user-facing failure of generation (unwritable output, missing extra, ...)."""
 
 
-def _software() -> dict[str, str]:
+def software() -> dict[str, str]:
+    """Versions recorded with every dataset, report and benchmark."""
     import mujoco
     import numpy
 
@@ -84,7 +85,7 @@ def run_episode(job: EpisodeJob, out: str) -> dict[str, Any]:
             "units": {"time": "s", "length": "m", "angle": "rad", "voltage": "V", "current": "A",
                       "quaternion": "x y z w (TUM)", "depth_png": "1/5000 m, 0 = no data"},
             "localization": asdict(recording.drift), "status": status, "terrain_record": record,
-            "software": _software(), **extra,
+            "software": software(), **extra,
         }
         writer.finish(meta, labels_from=layout)
     except BaseException:
@@ -100,7 +101,7 @@ def _worker_init() -> None:
 
 def _write_index(recipe: Recipe, out: Path) -> None:
     index = {"format": FORMAT, "name": recipe.name, "recipe_file": str(recipe.path), "recipe": recipe.raw,
-             "root_seed": recipe.seed, "software": _software(),
+             "root_seed": recipe.seed, "software": software(),
              "episodes": [j.name for j in recipe.jobs],
              "seeds": {j.name: {"seed": j.seed, "terrain_seed": j.terrain_seed} for j in recipe.jobs}}
     tmp = out / ".dataset.json.partial"

@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 from cotbench.benchmark import run_benchmark
-from cotbench.generate import _software, generate
+from cotbench.generate import software, generate
 from cotbench.recipe import load_recipe
 from cotbench.report import write_report
 from cotbench.scenarios import SCENARIOS
@@ -36,5 +36,5 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
         commands.append(f"cotbench benchmark {out / 'dataset'} --scenario {scenario}{grid} --out {out / scenario}")
     (out / "run.json").write_text(json.dumps({
         "commands": [f"cotbench reproduce --out {out}{' --quick' if quick else ''}", "# which runs:", *commands],
-        "software": _software(), "wall_s": round(time.perf_counter() - start, 1), "recipe": str(recipe)}, indent=1))
+        "software": software(), "wall_s": round(time.perf_counter() - start, 1), "recipe": str(recipe)}, indent=1))
     return write_report(out)

@@ -217,14 +217,15 @@ class AdaptiveGait(Gait):
             a = _smoothstep(self._elapsed / p.transfer_s)
             target = neutral[:2] + [p.stride_m / 2.0, 0.0]
             self.feet_m[leg, :2] = start[:2] + a * (target - start[:2])
-            if self._held_back(obs, dt_s) and self._reflex_m < p.max_reflex_lift_m:
+            measured = self.geometry.forward(obs.joint_angles_rad)[leg]
+            if self._held_back(measured[:2], dt_s) and self._reflex_m < p.max_reflex_lift_m:
                 self._elevator_reflex(target)
             elif self._elapsed >= p.transfer_s:
                 self._begin(_Phase.LOWER)
         elif self._phase is _Phase.LOWER:
             self.feet_m[leg, 2] = start[2] - p.lower_speed_m_s * self._elapsed
             measured = self.geometry.forward(obs.joint_angles_rad)[leg]
-            if self._held_back(obs, dt_s) and self._reflex_m < p.max_reflex_lift_m:  # against a face
+            if self._held_back(measured[:2], dt_s) and self._reflex_m < p.max_reflex_lift_m:  # against a face
                 self._elevator_reflex(self.feet_m[leg, :2].copy())
                 return
             touched = measured[2] - self.feet_m[leg, 2] > p.touchdown_error_m
@@ -250,10 +251,10 @@ class AdaptiveGait(Gait):
         self.feet_m[leg, 2] = self._swing_z(self._start_of_swing) + self._reflex_m
         self._begin(_Phase.TRANSFER)
 
-    def _held_back(self, obs: Proprioception, dt_s: float) -> bool:
-        """The swing foot lags its target horizontally and has stopped moving: an obstacle."""
+    def _held_back(self, measured: np.ndarray, dt_s: float) -> bool:
+        """The swing foot (servo-reported xy ``measured``) lags its target horizontally and
+        has stopped moving: an obstacle."""
         p, leg = self.params, self.swing_leg
-        measured = self.geometry.forward(obs.joint_angles_rad)[leg, :2]
         speed = np.linalg.norm(measured - self._last_xy) / dt_s if self._elapsed > dt_s else np.inf
         self._last_xy = measured
         lag = np.linalg.norm(self.feet_m[leg, :2] - measured)
