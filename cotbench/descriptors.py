@@ -63,6 +63,7 @@ def episode_descriptors(episode: str | Path, names: Sequence[str], seed: int = 0
     if not walk:  # one cloud from the whole scan
         for _, rgb, depth, p, q in iter_frames(episode):
             cloud.add(*frame_cloud(rgb, depth, intrinsics, p, q, max_range))
+        points, colours = cloud.for_features()
     if views is None:
         steps = iter_frames(episode)
     else:  # only the walk's camera poses are needed
@@ -70,7 +71,7 @@ def episode_descriptors(episode: str | Path, names: Sequence[str], seed: int = 0
     for k, (t, rgb, depth, p, q) in enumerate(steps):
         if walk:
             cloud.add(*frame_cloud(rgb, depth, intrinsics, p, q, max_range))
-        points, colours = cloud.for_features()
+            points, colours = cloud.for_features()
         visible = np.flatnonzero(in_view(points, p, q, view_intrinsics, VIEW_MIN_RANGE_M, WALK_RANGE_M))
         if len(visible) == 0:
             continue

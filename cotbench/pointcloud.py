@@ -11,12 +11,18 @@ a random third until it fits; at most ``feature_cap`` points go on to the featur
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
+
+
+CELL_PER_RADIUS = 0.999 / np.sqrt(3)  # cell side / radius: two points in one cell are nearer than the radius
+TILE_BITS = 4  # a tile is 2^4 = 16 cells a side (92 mm at 10 mm): neighbours lie in the adjacent tiles
+_COORD_BITS = 21  # cell coordinates within +-2^20 cells of the origin (+-6 km at 10 mm)
+_LOW_BITS = 2 * TILE_BITS + _COORD_BITS  # below: the cell within its tile, and z
+_TILE_Y_BITS = _COORD_BITS - TILE_BITS
 
 
 def _tree(points: np.ndarray) -> cKDTree:
@@ -30,6 +36,31 @@ def _has_neighbours(tree: cKDTree, points: np.ndarray, count: int, radius_m: flo
         return np.zeros(len(points), bool)
     distance, _ = tree.query(points, k=[count], distance_upper_bound=radius_m)
     return np.isfinite(distance[:, 0])
+
+
+def cell_keys(points: np.ndarray, cell_m: float) -> np.ndarray:
+    """Sort keys (int64) of the cells (side ``cell_m``) holding ``points``: equal keys,
+    same cell; sorted keys group the cells by 2-D tile (the key's high bits)."""
+    c = np.floor(points / cell_m).astype(np.int64) + (1 << (_COORD_BITS - 1))
+    if len(c) and (c.min() < 0 or c.max() >= 1 << _COORD_BITS):
+        raise ValueError(f"point cloud reaches farther than {cell_m * (1 << (_COORD_BITS - 1)):.0f} m from the origin")
+    low = (1 << TILE_BITS) - 1
+    return ((c[:, 0] >> TILE_BITS) << (_LOW_BITS + _TILE_Y_BITS) | (c[:, 1] >> TILE_BITS) << _LOW_BITS
+            | (c[:, 0] & low) << (TILE_BITS + _COORD_BITS) | (c[:, 1] & low) << _COORD_BITS | c[:, 2])
+
+
+def _count(sorted_keys: np.ndarray, keys: np.ndarray) -> np.ndarray:
+    """How many of ``sorted_keys`` equal each of ``keys``."""
+    return np.searchsorted(sorted_keys, keys, "right") - np.searchsorted(sorted_keys, keys, "left")
+
+
+def _tiles_around(keys: np.ndarray) -> np.ndarray:
+    """Sorted tiles (key >> _LOW_BITS) of ``keys`` and their eight neighbours."""
+    tiles = np.unique(keys >> _LOW_BITS)
+    x, y = tiles >> _TILE_Y_BITS, tiles & ((1 << _TILE_Y_BITS) - 1)
+    steps = np.array([-1, 0, 1])
+    around = ((x[:, None, None] + steps[:, None]) << _TILE_Y_BITS) | (y[:, None, None] + steps)
+    return np.unique(around)
 
 
 def back_project(depth_m: np.ndarray, intrinsics: dict, max_range_m: float) -> tuple[np.ndarray, np.ndarray]:
@@ -57,59 +88,127 @@ def frame_cloud(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: dict, position
     return to_world(points, position_m, quat_xyzw), colours
 
 
-@dataclass
-class MergedCloud:
-    """A growing world point cloud with colours; see the module docstring for the rules."""
+def random_thirds(n: int, cap: int, rng: np.random.Generator) -> np.ndarray:
+    """Indices (sorted) left of ``n`` points after removing a random third until at most ``cap``."""
+    keep = np.arange(n)
+    while len(keep) > cap:
+        drop = np.zeros(len(keep), bool)
+        drop[rng.choice(len(keep), len(keep) // 3, replace=False)] = True
+        keep = keep[~drop]
+    return keep
 
-    radius_m: float = 0.01
-    dense_count: int = 5
-    outlier_count: int = 3
-    build_cap: int = 2_000_000
-    feature_cap: int = 500_000
-    rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
-    points: np.ndarray = field(default_factory=lambda: np.empty((0, 3)))
-    colours: np.ndarray = field(default_factory=lambda: np.empty((0, 3), np.float32))
+
+class MergedCloud:
+    """A growing world point cloud with colours; see the module docstring for the rules.
+
+    The gates are exact; a cell index makes them cheap. Points are kept in cells of side
+    ``radius_m / sqrt(3)`` (any two in one cell are within the radius), so a new point
+    whose own cell already holds enough points passes or fails a gate without a search;
+    only the others go to a KD-tree, built over the merged points of the tiles around
+    them (the thesis builds each tree over the whole cloud: the same answer, dearer).
+    """
+
+    def __init__(self, radius_m: float = 0.01, dense_count: int = 5, outlier_count: int = 3,
+                 build_cap: int = 2_000_000, feature_cap: int = 500_000, rng: np.random.Generator | None = None,
+                 points: np.ndarray | None = None, colours: np.ndarray | None = None) -> None:
+        self.radius_m, self.dense_count, self.outlier_count = radius_m, dense_count, outlier_count
+        self.build_cap, self.feature_cap = build_cap, feature_cap
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self._cell_m = radius_m * CELL_PER_RADIUS
+        self._points, self._colours, self._n = np.empty((1024, 3)), np.empty((1024, 3), np.float32), 0
+        self._keys, self._order = np.empty(0, np.int64), np.empty(0, np.int64)  # sorted cell keys, point index
+        if points is not None:
+            self._append(np.asarray(points, float), np.asarray(colours, np.float32))
+            self._cap(self.build_cap)
+
+    @property
+    def points(self) -> np.ndarray:
+        """(n, 3) world positions, m."""
+        return self._points[:self._n]
+
+    @property
+    def colours(self) -> np.ndarray:
+        """(n, 3) RGB, 0-1."""
+        return self._colours[:self._n]
 
     def __len__(self) -> int:
-        return len(self.points)
+        return self._n
 
     def add(self, points: np.ndarray, colours: np.ndarray) -> int:
         """Merge new points; return how many were kept."""
         if len(points) == 0:
             return 0
-        nearby = self._near(points)
-        if len(nearby) >= self.dense_count:
-            sparse = ~_has_neighbours(_tree(nearby), points, self.dense_count, self.radius_m)
-            points, colours = points[sparse], colours[sparse]
+        keys = cell_keys(points, self._cell_m)
+        order = np.argsort(keys, kind="stable")  # sorted lookups are several times faster
+        points, colours, keys = points[order], colours[order], keys[order]
+        in_cloud = _count(self._keys, keys)
+        dense = in_cloud >= self.dense_count
+        dense[~dense] = self._search(points[~dense], keys[~dense], self.dense_count)
+        points, colours, keys, in_cloud = points[~dense], colours[~dense], keys[~dense], in_cloud[~dense]
         if len(points) == 0:
             return 0
-        both = np.vstack([self._near(points), points])
         # at least outlier_count neighbours besides the point itself
-        kept = _has_neighbours(_tree(both), points, self.outlier_count + 1, self.radius_m)
-        self.points = np.vstack([self.points, points[kept]])
-        self.colours = np.vstack([self.colours, colours[kept]])
+        kept = in_cloud + _count(keys, keys) > self.outlier_count
+        kept[~kept] = self._search(points[~kept], keys[~kept], self.outlier_count + 1, (points, keys))
+        self._append(points[kept], colours[kept])
         self._cap(self.build_cap)
         return int(kept.sum())
 
-    def _near(self, points: np.ndarray) -> np.ndarray:
-        """The merged points that can be within ``radius_m`` of ``points`` (their bounding
-        box grown by the radius): the trees are built over these only."""
-        lo, hi = points.min(axis=0) - self.radius_m, points.max(axis=0) + self.radius_m
-        return self.points[np.all((self.points >= lo) & (self.points <= hi), axis=1)]
+    def _search(self, points: np.ndarray, keys: np.ndarray, count: int,
+                extra: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+        """Whether each point has ``count`` neighbours within the radius among the merged
+        points (and the ``extra`` points with their keys) of its tile and the adjacent ones."""
+        if len(points) == 0:
+            return np.zeros(0, bool)
+        tiles = _tiles_around(keys)
+        lo = np.searchsorted(self._keys, tiles << _LOW_BITS)
+        hi = np.searchsorted(self._keys, (tiles + 1) << _LOW_BITS)
+        starts = np.repeat(lo - np.cumsum(np.r_[0, (hi - lo)[:-1]]), hi - lo)
+        near = [self.points[self._order[starts + np.arange(len(starts))]]]
+        if extra is not None:
+            extra_points, extra_keys = extra
+            near.append(extra_points[np.isin(extra_keys >> _LOW_BITS, tiles)])
+        near = np.vstack(near)
+        if len(near) < count:
+            return np.zeros(len(points), bool)
+        return _has_neighbours(_tree(near), points, count, self.radius_m)
+
+    def _append(self, points: np.ndarray, colours: np.ndarray) -> None:
+        n = self._n + len(points)
+        if n > len(self._points):
+            size = max(n, 2 * len(self._points))
+            self._points = np.resize(self._points[:self._n], (size, 3))
+            self._colours = np.resize(self._colours[:self._n], (size, 3))
+        self._points[self._n:n], self._colours[self._n:n] = points, colours
+        keys = cell_keys(points, self._cell_m)
+        order = np.argsort(keys, kind="stable")
+        self._insert(keys[order], self._n + order)
+        self._n = n
+
+    def _insert(self, keys: np.ndarray, index: np.ndarray) -> None:
+        """Merge sorted ``keys`` (of points ``index``) into the sorted cell index."""
+        at = np.searchsorted(self._keys, keys, "right") + np.arange(len(keys))
+        old = np.ones(len(self._keys) + len(keys), bool)
+        old[at] = False
+        merged_keys, merged_order = np.empty(len(old), np.int64), np.empty(len(old), np.int64)
+        merged_keys[at], merged_order[at] = keys, index
+        merged_keys[old], merged_order[old] = self._keys, self._order
+        self._keys, self._order = merged_keys, merged_order
 
     def _cap(self, cap: int) -> None:
-        while len(self.points) > cap:
-            keep = np.ones(len(self.points), bool)
-            keep[self.rng.choice(len(self.points), len(self.points) // 3, replace=False)] = False
-            self.points, self.colours = self.points[keep], self.colours[keep]
+        if self._n <= cap:
+            return
+        keep = random_thirds(self._n, cap, self.rng)
+        points, colours = self.points[keep], self.colours[keep]
+        self._n, self._keys, self._order = 0, self._keys[:0], self._order[:0]
+        self._append(points, colours)
 
     def for_features(self) -> tuple[np.ndarray, np.ndarray]:
         """At most ``feature_cap`` points (a random subset, same rule) for the features."""
-        if len(self.points) <= self.feature_cap:
+        if self._n <= self.feature_cap:
             return self.points, self.colours
-        copy = MergedCloud(rng=self.rng, points=self.points, colours=self.colours)
-        copy._cap(self.feature_cap)
-        return copy.points, copy.colours
+        keep = random_thirds(self._n, self.feature_cap, self.rng)
+        return self.points[keep], self.colours[keep]
 
 
 def write_ply(path: str | Path, points: np.ndarray, colours: np.ndarray) -> Path:
@@ -121,21 +220,31 @@ def write_ply(path: str | Path, points: np.ndarray, colours: np.ndarray) -> Path
     return Path(path)
 
 
-def sample_points(candidates: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+def _squared_distances(points: np.ndarray, point: np.ndarray) -> np.ndarray:
+    diff = points - point
+    return np.einsum("ij,ij->i", diff, diff)
+
+
+def sample_points(candidates: np.ndarray, n: int, rng: np.random.Generator,
+                  max_candidates: int = 20_000) -> np.ndarray:
     """Indices of up to ``n`` points of interest: the first uniformly at random, each next
     with probability proportional to its squared distance from those already taken (so
-    a point close to a taken one is discounted, as in k-means++)."""
+    a point close to a taken one is discounted, as in k-means++). Of more than
+    ``max_candidates`` candidates, a uniform random subset that big takes part."""
     if len(candidates) == 0:
         return np.empty(0, int)
+    if len(candidates) > max_candidates:
+        subset = np.sort(rng.choice(len(candidates), max_candidates, replace=False))
+        return subset[sample_points(candidates[subset], n, rng, max_candidates)]
     chosen = [int(rng.integers(len(candidates)))]
-    d2 = np.sum((candidates - candidates[chosen[0]]) ** 2, axis=1)
+    d2 = _squared_distances(candidates, candidates[chosen[0]])
     while len(chosen) < min(n, len(candidates)):
-        total = d2.sum()
-        if total <= 0:
+        cumulative = np.cumsum(d2)
+        if cumulative[-1] <= 0:
             break
-        k = int(rng.choice(len(candidates), p=d2 / total))
+        k = min(int(np.searchsorted(cumulative, rng.random() * cumulative[-1], "right")), len(d2) - 1)
         chosen.append(k)
-        d2 = np.minimum(d2, np.sum((candidates - candidates[k]) ** 2, axis=1))
+        d2 = np.minimum(d2, _squared_distances(candidates, candidates[k]))
     return np.array(chosen)
 
 

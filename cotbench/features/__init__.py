@@ -2,7 +2,8 @@
 
 A name is one feature or several separated by spaces (concatenated in order). Each
 feature declares its dimension and what it needs: the point cloud, or also the step's
-image (walk scans only).
+image (walk scans only). Within one step (one context and point set) each feature is
+computed once, however many names share it (``Set`` is ``Shape Height Ori``).
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ FEATURES: dict[str, Feature] = {f.name: f for f in [
     Feature("Height", 4, False, geometric.height),
     Feature("Shape", 4, False, geometric.shape),
     Feature("Ori", 3, False, geometric.orientation),
-    Feature("Set", 11, False, geometric.full_set),
+    Feature("Set", 11, False, lambda ctx, centres: _values(parse("Shape Height Ori"), ctx, centres)),
 ]}
 
 
@@ -58,12 +59,23 @@ def needs_image(name: str) -> bool:
     return any(f.needs_image for f in parse(name))
 
 
+def _values(features: list[Feature], ctx: FeatureContext, centres: np.ndarray) -> np.ndarray:
+    """The features side by side, each computed once per context and point set."""
+    out = []
+    for f in features:
+        key = ("feature", f.name, centres.tobytes())
+        if key not in ctx.cache:
+            ctx.cache[key] = f.extract(ctx, centres)
+        out.append(ctx.cache[key])
+    return np.hstack(out)
+
+
 def extract(name: str, ctx: FeatureContext, centres: np.ndarray) -> np.ndarray:
     """(k, dimension(name)) descriptors of the points ``centres`` (k, 3); always finite."""
     features = parse(name)
     if any(f.needs_image for f in features) and (ctx.image is None or ctx.pixels is None):
         raise ValueError(f"feature {name!r} needs the walk scan's image, and this data has none")
-    out = np.hstack([f.extract(ctx, np.asarray(centres, float)) for f in features])
+    out = _values(features, ctx, np.asarray(centres, float))
     return np.nan_to_num(out, nan=0.0, posinf=0.0, neginf=0.0)
 
 

@@ -67,6 +67,3 @@ def orientation(ctx: FeatureContext, centres: np.ndarray) -> np.ndarray:
             out[k] = mean / norm
     return out
 
-
-def full_set(ctx: FeatureContext, centres: np.ndarray) -> np.ndarray:
-    return np.hstack([shape(ctx, centres), height(ctx, centres), orientation(ctx, centres)])

@@ -2,7 +2,7 @@
 image (they need the image, so aerial scans have none).
 
 - ``RGB-S`` (3, 0-1), ``Lab-S`` (3, OpenCV Lab), ``ab-S`` (2): channel means of the
-  pixel's SLIC segment; SLIC (scikit-image) segments in Lab, SLIC_SEGMENTS per image.
+  pixel's SLIC segment; SLIC (scikit-image) segments the image in (OpenCV's) Lab, SLIC_SEGMENTS per image.
 - ``Wave`` (3): Daubechies-2 level-1 DWT of the grey image (PyWavelets); the energy
   (mean squared coefficient) of the horizontal, vertical and diagonal detail responses
   over the WAVE_WINDOW_PX x WAVE_WINDOW_PX neighbourhood of the raw image, from integral
@@ -33,8 +33,9 @@ def _pixel_index(ctx: FeatureContext) -> tuple[np.ndarray, np.ndarray]:
 def _segment_means(ctx: FeatureContext) -> tuple[np.ndarray, np.ndarray]:
     """SLIC labels (H, W) and each segment's mean RGB (n_segments, 3), cached per image."""
     if "slic" not in ctx.cache:
-        rgb = ctx.image.astype(np.float64) / 255.0
-        labels = slic(rgb, n_segments=SLIC_SEGMENTS, compactness=SLIC_COMPACTNESS, convert2lab=True,
+        rgb = ctx.image.astype(np.float32) / 255.0
+        lab = to_lab(rgb.reshape(-1, 3)).reshape(rgb.shape)
+        labels = slic(lab, n_segments=SLIC_SEGMENTS, compactness=SLIC_COMPACTNESS, convert2lab=False,
                       start_label=0, channel_axis=-1)
         counts = np.bincount(labels.ravel())
         means = np.stack([np.bincount(labels.ravel(), rgb[..., c].ravel()) for c in range(3)], axis=1)

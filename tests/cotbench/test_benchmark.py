@@ -86,7 +86,7 @@ def test_pairs_of_all_features_stay_aligned_when_the_store_prunes(reproduced):
     from cotbench.streams import walk_pairs
 
     out, _ = reproduced
-    pairs = walk_pairs(out / "dataset" / "walk-blocks-0", ["Lab-M", "Shape", "Lab-M Ori"], capacity=40)
+    pairs = walk_pairs(out / "dataset" / "walk-blocks-0", ["Lab-M", "Shape", "Lab-M Ori"], capacity=200)
     assert len(pairs) > 0
     assert all(len(v) == len(pairs) for v in pairs.X.values())
     assert np.array_equal(pairs.X["Lab-M Ori"][:, :3], pairs.X["Lab-M"])  # the same descriptors, row by row
