@@ -188,35 +188,86 @@ def bench_generate() -> dict[str, Any]:
             "dataset_mb": round(size / 1e6, 1), "workers": os.cpu_count()}
 
 
-def bench_features() -> dict[str, Any]:
-    """On a 500,000-point bumpy track cloud: merging one frame (40,000 new points over a
-    third of the cloud) and each feature group for 30 sampled points, one core."""
-    from cotbench import features
-    from cotbench.features import FeatureContext, GroundFrame
-    from cotbench.pointcloud import MergedCloud
+CAMERA_HEIGHT_M = 0.172  # the Xtion above the ground in the home stance (sim/assets/hexapod/README.md)
+CAMERA_PITCH_DEG = 25.0  # and its downward pitch (the rgbd camera's xyaxes in hexapod.xml)
+WALK_FRAME_STEP_M = 0.01  # the camera's advance between frames of a walk scan (0.017 m/s at 2 Hz)
 
+
+def _camera_quat() -> np.ndarray:
+    """The walking robot's camera orientation (optical frame to world, xyzw): looking
+    along +x, pitched down."""
+    from scipy.spatial.transform import Rotation
+
+    pitch = np.deg2rad(CAMERA_PITCH_DEG)
+    forward = np.array([np.cos(pitch), 0.0, -np.sin(pitch)])  # optical z
+    right = np.array([0.0, -1.0, 0.0])  # optical x
+    return Rotation.from_matrix(np.column_stack([right, np.cross(forward, right), forward])).as_quat()
+
+
+def _ground_frame(x_m: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """World points and colours of the Xtion's VGA frame of bumpy ground (+-1 cm) from
+    the walking robot's camera at ``x_m``, in the walk scans' range (0.8-2.0 m)."""
+    from scipy.spatial.transform import Rotation
+
+    from cotbench.descriptors import WALK_RANGE_M
+    from cotbench.pointcloud import back_project, to_world
+    from sim.sensors import XtionSpec
+
+    spec, quat = XtionSpec(), _camera_quat()
+    k, rotation = spec.intrinsics(), Rotation.from_quat(quat).as_matrix()
+    v, u = np.mgrid[0:spec.height_px, 0:spec.width_px]
+    rays = np.stack([(u - k["cx"]) / k["fx"], (v - k["cy"]) / k["fy"], np.ones(u.shape)], axis=-1) @ rotation.T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        depth = np.where(rays[..., 2] < 0, CAMERA_HEIGHT_M / -rays[..., 2], 0.0)  # planar depth to z = 0
+    depth[(depth < spec.min_range_m)] = 0.0
+    points, _ = back_project(depth, k, WALK_RANGE_M)
+    points = to_world(points, np.array([x_m, 0.0, CAMERA_HEIGHT_M]), quat)
+    points[:, 2] = 0.01 * np.sin(20 * points[:, 0]) * np.cos(15 * points[:, 1])
+    return points, rng.uniform(0, 1, (len(points), 3)).astype(np.float32)
+
+
+def bench_features(cloud_points: int = 500_000, frames: int = 5) -> dict[str, Any]:
+    """One walk-scan step on a ``cloud_points`` cloud, one core: merging a VGA frame of
+    ground the cloud mostly holds already (the camera 1 cm on), then sampling 30 points
+    in view and each cloud feature group for them. The cloud is built with the merge
+    rules from frames 1.2 m apart until it holds ``cloud_points``."""
+    from cotbench import features
+    from cotbench.descriptors import TRACK_GROUND, VIEW_MIN_RANGE_M, WALK_RANGE_M
+    from cotbench.features import FeatureContext
     from cotbench.features.colour import to_lab
+    from cotbench.pointcloud import MergedCloud, in_view, sample_points
+    from sim.sensors import XtionSpec
 
     to_lab(np.zeros((1, 3)))  # OpenCV's first conversion initialises tables: not a step's cost
     rng = np.random.default_rng(0)
-    n, new = 500_000, 40_000
-    xy = np.column_stack([rng.uniform(0, 3, n), rng.uniform(-0.4, 0.4, n)])
-    points = np.column_stack([xy, 0.03 * np.sin(20 * xy[:, 0]) * np.cos(15 * xy[:, 1])])
-    cloud = MergedCloud(rng=rng, points=points, colours=rng.uniform(0, 1, (n, 3)).astype(np.float32))
-    frame = np.column_stack([rng.uniform(2.0, 3.0, new), rng.uniform(-0.4, 0.4, new), rng.uniform(0, 0.03, new)])
+    cloud, x = MergedCloud(rng=rng), 0.0
+    while len(cloud) < cloud_points:
+        cloud.add(*_ground_frame(x, rng))
+        x += 1.2
+    frame_points, merge_s = 0, 0.0
+    for _ in range(frames):
+        x += WALK_FRAME_STEP_M
+        frame = _ground_frame(x, rng)
+        frame_points += len(frame[0])
+        start = time.perf_counter()
+        cloud.add(*frame)
+        merge_s += time.perf_counter() - start
+    out: dict[str, Any] = {"cloud_points": len(cloud), "frame_points": frame_points // frames,
+                           "merge_frame_ms": round(1000 * merge_s / frames, 1)}
+    pose = (np.array([x, 0.0, CAMERA_HEIGHT_M]), _camera_quat())
     start = time.perf_counter()
-    cloud.add(frame, np.zeros((new, 3), np.float32))
-    out: dict[str, Any] = {"cloud_points": n, "merge_frame_ms": round(1000 * (time.perf_counter() - start), 1)}
+    points, colours = cloud.for_features()
+    visible = np.flatnonzero(in_view(points, *pose, XtionSpec().intrinsics(), VIEW_MIN_RANGE_M, WALK_RANGE_M))
+    index = visible[sample_points(points[visible], 30, rng)]
+    out["sample_30_in_view_ms"] = round(1000 * (time.perf_counter() - start), 1)
     start = time.perf_counter()
-    index = rng.choice(len(cloud), 30, replace=False)
-    ctx = FeatureContext(cloud.points, cloud.colours, rng, ground=GroundFrame.from_normal(np.zeros(3), [0, 0, 1]),
-                         centre_colours=cloud.colours[index])
+    ctx = FeatureContext(points, colours, rng, ground=TRACK_GROUND, centre_colours=colours[index])
     ctx.tree  # noqa: B018  built once per step
     out["context_ms"] = round(1000 * (time.perf_counter() - start), 1)
     total = out["merge_frame_ms"] + out["context_ms"]
     for name in ("RGB-P", "Lab-P", "RGB-M", "Lab-M", "Height", "Shape", "Ori"):
         start = time.perf_counter()
-        features.extract(name, ctx, cloud.points[index])
+        features.extract(name, ctx, points[index])
         out[f"{name}_ms"] = round(1000 * (time.perf_counter() - start), 1)
         total += out[f"{name}_ms"]
     out["step_ms_merge_plus_all_cloud_features"] = round(total, 1)

@@ -61,8 +61,8 @@ class FeatureContext:
         if self.ground is None:
             self.ground = GroundFrame.fit(self.points, self.rng)
         if len(self.points) > STATISTICS_POINTS:
-            keep = self.rng.choice(len(self.points), STATISTICS_POINTS, replace=False)
-            self.points, self.colours = self.points[keep], self.colours[keep]
+            keep = np.sort(self.rng.choice(len(self.points), STATISTICS_POINTS, replace=False, shuffle=False))
+            self.points, self.colours = np.take(self.points, keep, axis=0), np.take(self.colours, keep, axis=0)
 
     @cached_property
     def tree(self) -> cKDTree:

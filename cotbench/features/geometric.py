@@ -51,19 +51,19 @@ def shape(ctx: FeatureContext, centres: np.ndarray) -> np.ndarray:
 
 def orientation(ctx: FeatureContext, centres: np.ndarray) -> np.ndarray:
     out = np.tile([0.0, 0.0, 1.0], (len(centres), 1))
-    for k, idx in enumerate(ctx.neighbourhoods(centres, SPHERE_RADIUS_M)):
-        if len(idx) < MIN_NEIGHBOURS:
-            continue
-        if len(idx) > MAX_NORMALS:
-            idx = ctx.rng.choice(idx, MAX_NORMALS, replace=False)
-        _, nn = ctx.tree.query(ctx.points[idx], k=NORMAL_NEIGHBOURS)
-        patches = ctx.local_points[nn]  # (m, 5, 3)
-        centred = patches - patches.mean(axis=1, keepdims=True)
-        normals = np.linalg.svd(centred, full_matrices=False)[2][:, -1, :]  # smallest singular vector
-        normals *= np.where(normals[:, 2:3] < 0, -1.0, 1.0)
-        mean = normals.mean(axis=0)
+    chosen = {k: idx if len(idx) <= MAX_NORMALS else ctx.rng.choice(idx, MAX_NORMALS, replace=False)
+              for k, idx in enumerate(ctx.neighbourhoods(centres, SPHERE_RADIUS_M)) if len(idx) >= MIN_NEIGHBOURS}
+    if not chosen:
+        return out
+    _, nn = ctx.tree.query(ctx.points[np.concatenate(list(chosen.values()))], k=NORMAL_NEIGHBOURS)
+    patches = ctx.local_points[nn]  # (m, 5, 3)
+    centred = patches - patches.mean(axis=1, keepdims=True)
+    normals = np.linalg.eigh(np.einsum("mki,mkj->mij", centred, centred))[1][:, :, 0]  # least-variance axis
+    normals *= np.where(normals[:, 2:3] < 0, -1.0, 1.0)
+    sizes = np.cumsum([len(idx) for idx in chosen.values()])[:-1]
+    for k, group in zip(chosen, np.split(normals, sizes)):
+        mean = group.mean(axis=0)
         norm = np.linalg.norm(mean)
         if norm > 1e-9:
             out[k] = mean / norm
     return out
-
