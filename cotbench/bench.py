@@ -226,11 +226,12 @@ def _ground_frame(x_m: float, rng: np.random.Generator) -> tuple[np.ndarray, np.
     return points, rng.uniform(0, 1, (len(points), 3)).astype(np.float32)
 
 
-def bench_features(cloud_points: int = 500_000, frames: int = 5) -> dict[str, Any]:
+def bench_features(cloud_points: int = 500_000, warm_frames: int = 30, frames: int = 5) -> dict[str, Any]:
     """One walk-scan step on a ``cloud_points`` cloud, one core: merging a VGA frame of
-    ground the cloud mostly holds already (the camera 1 cm on), then sampling 30 points
-    in view and each cloud feature group for them. The cloud is built with the merge
-    rules from frames 1.2 m apart until it holds ``cloud_points``."""
+    ground the cloud mostly holds already, then sampling 30 points in view and each
+    cloud feature group for them. The cloud is built with the merge rules from frames
+    1.2 m apart until it holds ``cloud_points``; then the camera walks on 1 cm a frame,
+    ``warm_frames`` frames (the walk's steady state) and ``frames`` timed ones."""
     from cotbench import features
     from cotbench.descriptors import TRACK_GROUND, VIEW_MIN_RANGE_M, WALK_RANGE_M
     from cotbench.features import FeatureContext
@@ -240,20 +241,23 @@ def bench_features(cloud_points: int = 500_000, frames: int = 5) -> dict[str, An
 
     to_lab(np.zeros((1, 3)))  # OpenCV's first conversion initialises tables: not a step's cost
     rng = np.random.default_rng(0)
-    cloud, x = MergedCloud(rng=rng), 0.0
+    cloud, x = MergedCloud(rng=rng), -1.2
     while len(cloud) < cloud_points:
-        cloud.add(*_ground_frame(x, rng))
         x += 1.2
-    frame_points, merge_s = 0, 0.0
+        cloud.add(*_ground_frame(x, rng))
+    for _ in range(warm_frames):
+        x += WALK_FRAME_STEP_M
+        cloud.add(*_ground_frame(x, rng))
+    frame_points, kept, merge_s = 0, 0, 0.0
     for _ in range(frames):
         x += WALK_FRAME_STEP_M
         frame = _ground_frame(x, rng)
         frame_points += len(frame[0])
         start = time.perf_counter()
-        cloud.add(*frame)
+        kept += cloud.add(*frame)
         merge_s += time.perf_counter() - start
     out: dict[str, Any] = {"cloud_points": len(cloud), "frame_points": frame_points // frames,
-                           "merge_frame_ms": round(1000 * merge_s / frames, 1)}
+                           "kept_points": kept // frames, "merge_frame_ms": round(1000 * merge_s / frames, 1)}
     pose = (np.array([x, 0.0, CAMERA_HEIGHT_M]), _camera_quat())
     start = time.perf_counter()
     points, colours = cloud.for_features()
