@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from cotbench.pointcloud import MergedCloud, back_project, frame_cloud, in_view, sample_points, to_world, write_ply
+from cotbench.pointcloud import CELL_PER_RADIUS, MergedCloud, back_project, frame_cloud, in_view, sample_points, to_world, write_ply
 
 K = {"width": 64, "height": 48, "fx": 60.0, "fy": 60.0, "cx": 31.5, "cy": 23.5}
 
@@ -85,3 +85,42 @@ def test_ply_export_reads_back(tmp_path):
     path = write_ply(tmp_path / "c.ply", points, np.tile([0.0, 1.0, 0.0], (25, 1)))
     back = trimesh.load(path)
     assert np.allclose(np.asarray(back.vertices), points) and np.all(back.colors[:, 1] == 255)
+
+
+def _reference_merge(frames, radius=0.01, dense=5, outlier=3):
+    """The thesis' rule, literally: trees over the whole cloud, balls counted."""
+    from scipy.spatial import cKDTree
+
+    cloud = np.empty((0, 3))
+    for points in frames:
+        if len(cloud):
+            points = points[cKDTree(cloud).query_ball_point(points, radius, return_length=True) < dense]
+        both = np.vstack([cloud, points])
+        kept = cKDTree(both).query_ball_point(points, radius, return_length=True) > outlier  # itself included
+        cloud = np.vstack([cloud, points[kept]])
+    return cloud
+
+
+def test_merge_keeps_exactly_the_points_of_the_literal_rule():
+    rng = np.random.default_rng(3)
+    frames = []
+    for k in range(6):  # overlapping views of dense, sparse and in-between patches across many tiles
+        centre = rng.uniform(-0.2, 0.2, 3) * [1, 1, 0.1]
+        blobs = [centre + rng.normal(0, s, (n, 3)) * [1, 1, 0.2] for s, n in ((0.01, 800), (0.05, 1500), (0.2, 1500))]
+        tiny = rng.uniform(1, 2, (20, 1, 3)) + rng.uniform(0, 0.002, (20, 4, 3))  # isolated 4-point clumps...
+        blobs.append(np.vstack([tiny[:10].reshape(-1, 3), tiny[10:, :3].reshape(-1, 3)]))  # ...and 3-point ones
+        frames.append(np.vstack(blobs))
+    # then edge cases: a dense patch just left of x = 0 (a cell and tile border) seen again
+    # just right of it; 4-point clumps in the middle of a cell, then a point at each
+    side = 0.01 * CELL_PER_RADIUS
+    clumps = (np.floor(rng.uniform(-2, -1, (10, 3)) / side) + 0.5) * side
+    frames.append(np.vstack([_grid(0.001, 4, offset=-0.0045), (clumps[:, None] + rng.uniform(-5e-4, 5e-4, (10, 4, 3)))
+                             .reshape(-1, 3)]))
+    frames.append(np.vstack([_grid(0.001, 4, offset=0.0005), clumps]))
+    cloud = MergedCloud()
+    for points in frames:
+        cloud.add(points, np.zeros((len(points), 3)))
+    expected = _reference_merge(frames)
+    got = cloud.points
+    assert len(got) == len(expected) > 1000
+    assert np.array_equal(got[np.lexsort(got.T)], expected[np.lexsort(expected.T)])
