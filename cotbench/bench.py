@@ -231,7 +231,8 @@ def bench_features(cloud_points: int = 500_000, warm_frames: int = 30, frames: i
     ground the cloud mostly holds already, then sampling 30 points in view and each
     cloud feature group for them. The cloud is built with the merge rules from frames
     1.2 m apart until it holds ``cloud_points``; then the camera walks on 1 cm a frame,
-    ``warm_frames`` frames (the walk's steady state) and ``frames`` timed ones."""
+    ``warm_frames`` frames (the walk's steady state) and ``frames`` timed ones (the
+    median reported)."""
     from cotbench import features
     from cotbench.descriptors import TRACK_GROUND, VIEW_MIN_RANGE_M, WALK_RANGE_M
     from cotbench.features import FeatureContext
@@ -248,16 +249,16 @@ def bench_features(cloud_points: int = 500_000, warm_frames: int = 30, frames: i
     for _ in range(warm_frames):
         x += WALK_FRAME_STEP_M
         cloud.add(*_ground_frame(x, rng))
-    frame_points, kept, merge_s = 0, 0, 0.0
+    frame_points, kept, merge_s = 0, 0, []
     for _ in range(frames):
         x += WALK_FRAME_STEP_M
         frame = _ground_frame(x, rng)
         frame_points += len(frame[0])
         start = time.perf_counter()
         kept += cloud.add(*frame)
-        merge_s += time.perf_counter() - start
+        merge_s.append(time.perf_counter() - start)
     out: dict[str, Any] = {"cloud_points": len(cloud), "frame_points": frame_points // frames,
-                           "kept_points": kept // frames, "merge_frame_ms": round(1000 * merge_s / frames, 1)}
+                           "kept_points": kept // frames, "merge_frame_ms": round(1000 * float(np.median(merge_s)), 1)}
     pose = (np.array([x, 0.0, CAMERA_HEIGHT_M]), _camera_quat())
     start = time.perf_counter()
     points, colours = cloud.for_features()

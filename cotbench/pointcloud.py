@@ -31,11 +31,30 @@ def _tree(points: np.ndarray) -> cKDTree:
 
 def _has_neighbours(tree: cKDTree, points: np.ndarray, count: int, radius_m: float) -> np.ndarray:
     """Whether each point has at least ``count`` tree points within ``radius_m`` (the
-    count-th nearest is that close; cheaper than counting whole balls)."""
+    count-th nearest is that close; cheaper than counting whole balls).
+
+    Points in spatial order (as sorted cell keys give them) are searched every other
+    one; a point between two searched ones is settled by the triangle inequality where
+    it can be (its neighbour's count-th nearest, d, with d + |step| < radius, is within
+    the radius of it too) and searched only where it cannot."""
     if tree.n < count:
         return np.zeros(len(points), bool)
-    distance, _ = tree.query(points, k=[count], distance_upper_bound=radius_m)
-    return np.isfinite(distance[:, 0])
+
+    def kth(p: np.ndarray) -> np.ndarray:
+        return tree.query(p, k=[count], distance_upper_bound=radius_m)[0][:, 0]
+
+    searched = kth(points[::2])
+    out = np.zeros(len(points), bool)
+    out[::2] = np.isfinite(searched)
+    between = np.arange(1, len(points), 2)
+    bound = searched[between // 2] + np.linalg.norm(points[between] - points[between - 1], axis=1)
+    after = between[between + 1 < len(points)]
+    bound[:len(after)] = np.minimum(bound[:len(after)], searched[(after + 1) // 2]
+                                    + np.linalg.norm(points[after] - points[after + 1], axis=1))
+    settled = bound < radius_m * (1 - 1e-12)  # a margin for rounding: unsettled ones are searched
+    out[between[settled]] = True
+    out[between[~settled]] = np.isfinite(kth(points[between[~settled]]))
+    return out
 
 
 def cell_keys(points: np.ndarray, cell_m: float) -> np.ndarray:
