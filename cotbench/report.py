@@ -20,6 +20,7 @@ from models import registry  # noqa: E402
 
 TERRAIN_COLOURS = {"flat": "#d9d4c7", "grass": "#8fc97a", "black": "#555555", "blocks": "#d8a46a",
                    "grass_rough": "#4f9a3a", "black_rough": "#222222", "none": "#ffffff"}
+PLOT_TOP_PER_TRUTH = 1.5  # trajectory figures: the CoT axis ends at 1.5 x the highest true CoT
 
 
 def _results(out: Path) -> list[dict]:
@@ -73,7 +74,11 @@ def _trajectory_figure(path: Path, title: str, curves: dict[str, np.ndarray], tr
     ax.plot(x, truth, color="k", lw=1.2, label="CoT ground truth")
     for label, pred in curves.items():
         ax.plot(x, pred, lw=0.9, label=label)
-    ax.set_xlabel("pair (in the order the robot met them); dashed: learning | inference")
+    top = PLOT_TOP_PER_TRUTH * float(np.nanmax(truth))  # CoT is positive: the axes follow the truth
+    ax.set_ylim(0.0, top)
+    off = sum(int(np.sum((p < 0) | (p > top))) for p in curves.values())
+    ax.set_xlabel("pair (in the order the robot met them); dashed: learning | inference"
+                  + (f"; {off} prediction{'s' * (off != 1)} off the axes" if off else ""))
     ax.set_ylabel("CoT")
     ax.set_title(title, fontsize=9, pad=14)
     ax.legend(fontsize=7, ncols=3, loc="upper left")
