@@ -6,6 +6,7 @@ process, on one core (set the BLAS/llvmpipe thread variables yourself to pin thr
 
 from __future__ import annotations
 
+import functools
 import os
 import platform
 import time
@@ -204,24 +205,32 @@ def _camera_quat() -> np.ndarray:
     return Rotation.from_matrix(np.column_stack([right, np.cross(forward, right), forward])).as_quat()
 
 
-def _ground_frame(x_m: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """World points and colours of the Xtion's VGA frame of bumpy ground (+-1 cm) from
-    the walking robot's camera at ``x_m``, in the walk scans' range (0.8-2.0 m)."""
+@functools.cache
+def _ground_view() -> np.ndarray:
+    """Camera-frame points of the Xtion's VGA view of flat ground from the walking
+    robot's camera, in the walk scans' range (0.8-2.0 m)."""
     from scipy.spatial.transform import Rotation
 
     from cotbench.descriptors import WALK_RANGE_M
-    from cotbench.pointcloud import back_project, to_world
+    from cotbench.pointcloud import back_project
     from sim.sensors import XtionSpec
 
-    spec, quat = XtionSpec(), _camera_quat()
-    k, rotation = spec.intrinsics(), Rotation.from_quat(quat).as_matrix()
+    spec = XtionSpec()
+    k, rotation = spec.intrinsics(), Rotation.from_quat(_camera_quat()).as_matrix()
     v, u = np.mgrid[0:spec.height_px, 0:spec.width_px]
     rays = np.stack([(u - k["cx"]) / k["fx"], (v - k["cy"]) / k["fy"], np.ones(u.shape)], axis=-1) @ rotation.T
     with np.errstate(divide="ignore", invalid="ignore"):
         depth = np.where(rays[..., 2] < 0, CAMERA_HEIGHT_M / -rays[..., 2], 0.0)  # planar depth to z = 0
     depth[(depth < spec.min_range_m)] = 0.0
-    points, _ = back_project(depth, k, WALK_RANGE_M)
-    points = to_world(points, np.array([x_m, 0.0, CAMERA_HEIGHT_M]), quat)
+    return back_project(depth, k, WALK_RANGE_M)[0]
+
+
+def _ground_frame(x_m: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """World points and colours of that view from the camera at ``x_m``, the ground
+    bumpy by +-1 cm."""
+    from cotbench.pointcloud import to_world
+
+    points = to_world(_ground_view(), np.array([x_m, 0.0, CAMERA_HEIGHT_M]), _camera_quat())
     points[:, 2] = 0.01 * np.sin(20 * points[:, 0]) * np.cos(15 * points[:, 1])
     return points, rng.uniform(0, 1, (len(points), 3)).astype(np.float32)
 

@@ -137,7 +137,7 @@ class MergedCloud:
         self._points, self._colours, self._n = np.empty((1024, 3)), np.empty((1024, 3), np.float32), 0
         self._keys, self._order = np.empty(0, np.int64), np.empty(0, np.int64)  # sorted cell keys, point index
         if points is not None:
-            self._append(np.asarray(points, float), np.asarray(colours, np.float32))
+            self._append(*self._by_cell(np.asarray(points, float), np.asarray(colours, np.float32)))
             self._cap(self.build_cap)
 
     @property
@@ -157,9 +157,7 @@ class MergedCloud:
         """Merge new points; return how many were kept."""
         if len(points) == 0:
             return 0
-        keys = cell_keys(points, self._cell_m)
-        order = np.argsort(keys, kind="stable")  # sorted lookups are several times faster
-        points, colours, keys = points[order], colours[order], keys[order]
+        points, colours, keys = self._by_cell(points, colours)  # sorted lookups are several times faster
         in_cloud = _count(self._keys, keys)
         dense = in_cloud >= self.dense_count
         dense[~dense] = self._search(points[~dense], keys[~dense], self.dense_count)
@@ -169,9 +167,15 @@ class MergedCloud:
         # at least outlier_count neighbours besides the point itself
         kept = in_cloud + _count(keys, keys) > self.outlier_count
         kept[~kept] = self._search(points[~kept], keys[~kept], self.outlier_count + 1, (points, keys))
-        self._append(points[kept], colours[kept])
+        self._append(points[kept], colours[kept], keys[kept])
         self._cap(self.build_cap)
         return int(kept.sum())
+
+    def _by_cell(self, points: np.ndarray, colours: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The points and colours in cell-key order, with their keys."""
+        keys = cell_keys(points, self._cell_m)
+        order = np.argsort(keys, kind="stable")
+        return points[order], colours[order], keys[order]
 
     def _search(self, points: np.ndarray, keys: np.ndarray, count: int,
                 extra: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
@@ -192,16 +196,15 @@ class MergedCloud:
             return np.zeros(len(points), bool)
         return _has_neighbours(_tree(near), points, count, self.radius_m)
 
-    def _append(self, points: np.ndarray, colours: np.ndarray) -> None:
+    def _append(self, points: np.ndarray, colours: np.ndarray, keys: np.ndarray) -> None:
+        """Store points given in cell-key order (``keys`` sorted) and index them."""
         n = self._n + len(points)
         if n > len(self._points):
             size = max(n, 2 * len(self._points))
             self._points = np.resize(self._points[:self._n], (size, 3))
             self._colours = np.resize(self._colours[:self._n], (size, 3))
         self._points[self._n:n], self._colours[self._n:n] = points, colours
-        keys = cell_keys(points, self._cell_m)
-        order = np.argsort(keys, kind="stable")
-        self._insert(keys[order], self._n + order)
+        self._insert(keys, np.arange(self._n, n))
         self._n = n
 
     def _insert(self, keys: np.ndarray, index: np.ndarray) -> None:
@@ -220,7 +223,7 @@ class MergedCloud:
         keep = random_thirds(self._n, cap, self.rng)
         points, colours = self.points[keep], self.colours[keep]
         self._n, self._keys, self._order = 0, self._keys[:0], self._order[:0]
-        self._append(points, colours)
+        self._append(*self._by_cell(points, colours))
 
     def for_features(self) -> tuple[np.ndarray, np.ndarray]:
         """At most ``feature_cap`` points (a random subset, same rule) for the features."""
