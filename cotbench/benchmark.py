@@ -37,7 +37,9 @@ def default_features(p: Plan) -> tuple[str, ...]:
 
 
 def _part_key(part: Part, names: tuple[str, ...], seed: int) -> str:
-    text = json.dumps([asdict(part), sorted(names), seed])
+    """Cache key of a part's pairs: its episodes (wherever the dataset lies), features, seed."""
+    episodes = [str(Path(e).resolve()) if e else None for e in (part.walk, part.aerial)]
+    text = json.dumps([episodes, part.terrain, sorted(names), seed])
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 
 
@@ -49,8 +51,10 @@ def _part_features(part: Part, requested: tuple[str, ...]) -> tuple[str, ...]:
 
 
 def _part_seed(part: Part, seed: int) -> int:
-    """Sampling seed of a part: the same part gets the same seed in every scenario."""
-    return int(hashlib.sha1(f"{part.walk}|{part.aerial}|{seed}".encode()).hexdigest()[:8], 16)
+    """Sampling seed of a part: the same part gets the same seed in every scenario, and
+    wherever the dataset lies (episode names, not paths)."""
+    names = [Path(e).name if e else None for e in (part.walk, part.aerial)]
+    return int(hashlib.sha1(f"{names[0]}|{names[1]}|{seed}".encode()).hexdigest()[:8], 16)
 
 
 def _pairs_job(args: tuple[Part, tuple[str, ...], int, str]) -> str:

@@ -167,3 +167,13 @@ def test_scenario_without_aerial_scans_is_refused(tmp_path, reproduced):
     (walks_only / "dataset.json").write_text(json.dumps(index))
     with pytest.raises(Exception, match="aerial scan"):
         plan(walks_only, "walk-to-flight")
+
+
+def test_a_part_samples_alike_wherever_the_dataset_lies():
+    from cotbench.benchmark import _part_seed
+    from cotbench.scenarios import Part
+
+    here = Part("/data/a/walk-flat-0", "/data/a/aerial-flat-0", "flat")
+    moved = Part("elsewhere/walk-flat-0", "elsewhere/aerial-flat-0", "flat")
+    assert _part_seed(here, 0) == _part_seed(moved, 0) != _part_seed(here, 1)
+    assert _part_seed(here, 0) != _part_seed(Part("/data/a/walk-flat-1", "/data/a/aerial-flat-0", "flat"), 0)
