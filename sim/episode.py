@@ -14,11 +14,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.gait import GAITS, make_gait
+from sim.footing import FootingMonitor
+from sim.gait import GAITS, AdaptiveGait, make_gait
 from sim.kinematics import LegGeometry
 from sim.plant import Plant
-from sim.robot import Hexapod
+from sim.robot import FOOT_GEOMS, Hexapod
 from sim.terrain import TERRAIN_TYPES, Course, build_scene, load_layout
+from sim.terrain.ground import DeformableGround, show_soil
 from sim.terrain.layout import Layout
 
 START_X_M = -0.3  # torso start, on the flat start pad before the course
@@ -33,6 +35,8 @@ class WalkConfig:
     ``max_time_s`` defaults to the time the distance takes at 5 mm/s plus a minute; a walk
     that runs out of time or makes less than ``stuck_progress_m`` over ``stuck_window_s``
     ends ``stuck``; one whose torso tips more than ``fall_tilt_deg`` ends ``fallen``.
+    ``deformable_ground=False`` leaves the soft layers out of the physics (the feet meet
+    the rigid floor and blocks beneath them): for comparisons and timing only.
     """
 
     terrain: str = "flat"
@@ -47,6 +51,7 @@ class WalkConfig:
     stuck_window_s: float = 30.0
     stuck_progress_m: float = 0.02
     fall_tilt_deg: float = 60.0
+    deformable_ground: bool = True
 
     def __post_init__(self) -> None:
         if self.terrain not in TERRAIN_TYPES:
@@ -98,6 +103,8 @@ class WalkLog:
     current_a: np.ndarray  # (m,)
     wall_time_s: float
     warnings: dict[str, int]
+    energy_j: dict[str, float]  # battery energy by where it went (``sim.energy.TERMS``)
+    footing: dict[str, float]  # sinkage, slip, touch-down delay (``sim.footing``)
 
     @property
     def power_w(self) -> np.ndarray:
@@ -124,11 +131,14 @@ class Walk:
         self.distance_m = config.distance_on(self.layout)
         if config.terrain_seed is not None:
             terrain_seed = np.random.SeedSequence(config.terrain_seed)
-        spec, self.terrain_record = build_scene(self.layout, terrain_seed)
+        spec, self.terrain_record, grids = build_scene(self.layout, terrain_seed)
         self.robot = Hexapod.from_spec(spec)
+        show_soil(self.robot.model, grids)
         self.robot.reset_home(yaw_rad=config.initial_yaw_jitter_rad * start_rng.standard_normal(), xy_m=(START_X_M, 0.0))
-        self.plant = Plant(self.robot, np.random.default_rng(plant_seed))
+        self.ground = DeformableGround(grids, self.robot.model, FOOT_GEOMS) if config.deformable_ground and grids else None
+        self.plant = Plant(self.robot, np.random.default_rng(plant_seed), ground=self.ground)
         self.gait = make_gait(config.gait, LegGeometry.from_model(self.robot.model))
+        self.footing = FootingMonitor(self.robot, self.ground)
         self.status = "running"
         self._substeps = max(1, round(1.0 / (config.control_hz * self.robot.timestep_s)))
 
@@ -156,6 +166,8 @@ class Walk:
                 return
             obs = self.plant.sense(robot.torso_position_m[:2], robot.torso_yaw_rad())
             self.plant.advance(self.gait.step(obs, control_dt), self._substeps)
+            adaptive = isinstance(self.gait, AdaptiveGait)
+            self.footing.update(self.gait.swings if adaptive else None, self.gait.swing_leg if adaptive else None)
 
     def run(self) -> WalkLog:
         start = time.perf_counter()
@@ -176,6 +188,8 @@ class Walk:
             current_a=i,
             wall_time_s=wall,
             warnings=self.robot.warnings(),
+            energy_j=self.plant.energy_budget_j(),
+            footing=self.footing.summary(),
         )
 
 

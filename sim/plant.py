@@ -11,10 +11,12 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from sim.energy import EnergyBudget
 from sim.power import PowerSystem
 from sim.proprioception import Proprioception
 from sim.robot import N_JOINTS, Hexapod
 from sim.servo import AX12A, ServoBank
+from sim.terrain.ground import DeformableGround
 
 SERVO_RESISTANCE_SPREAD = 0.03  # relative std of winding resistance across servos (estimate)
 
@@ -27,25 +29,40 @@ class Plant:
     robot : the MuJoCo model and data.
     rng : seeds the servo spread and the sensor noise (split internally).
     servo : servo type.
+    ground : the scene's deformable ground (soft layers under the feet), if any.
     """
 
-    def __init__(self, robot: Hexapod, rng: np.random.Generator, servo: AX12A = AX12A()) -> None:
+    def __init__(self, robot: Hexapod, rng: np.random.Generator, servo: AX12A = AX12A(),
+                 ground: DeformableGround | None = None) -> None:
         servo_rng, power_rng = rng.spawn(2)
         self.robot = robot
         self.servos = ServoBank(N_JOINTS, servo, SERVO_RESISTANCE_SPREAD, servo_rng)
         self.power = PowerSystem(power_rng)
+        self.ground = ground
+        self.energy = EnergyBudget(self.power.electronics.battery_power_w, N_JOINTS * servo.standby_current_a,
+                                   self.servos.resistance_ohm)
         self.goal_rad = robot.home_joint_angles_rad
+
+    def energy_budget_j(self) -> dict[str, float]:
+        """Battery energy so far by where it went, J (``sim.energy.TERMS``)."""
+        return self.energy.terms_j(0.0 if self.ground is None else self.ground.work_j)
 
     def advance(self, goal_rad: np.ndarray, n_steps: int) -> None:
         """Hold the servo goals ``goal_rad`` (18,) for ``n_steps`` physics steps."""
-        robot, servos, power = self.robot, self.servos, self.power
+        robot, servos, power, ground, energy = self.robot, self.servos, self.power, self.ground, self.energy
         goal = self.goal_rad = servos.quantise(np.asarray(goal_rad, dtype=float))
         model, data, torques = robot.model, robot.data, robot.joint_torques_nm
         q, qd, dt = robot.joint_angles_rad, robot.joint_speeds_rad_s, robot.timestep_s
         for _ in range(n_steps):  # the hot loop: one physics step each
-            torques[:] = servos.step(goal, q, qd, power.bus_voltage_v)
-            mujoco.mj_step(model, data)
-            power.step(data.time, dt, servos.bus_current_a())
+            bus_v = power.bus_voltage_v
+            mujoco.mj_step1(model, data)  # kinematics of the present state: the soil sees where the feet are now
+            torques[:] = servos.step(goal, q, qd, bus_v)
+            if ground is not None:
+                ground.apply(data, dt)
+            mujoco.mj_step2(model, data)
+            current = servos.bus_current_a()
+            power.step(data.time, dt, current)
+            energy.step(dt, bus_v, current, servos.motor_current_a, qd)
 
     def sense(self, base_xy_m: np.ndarray, base_yaw_rad: float) -> Proprioception:
         """The robot's own readings, with the given localization estimate of the base."""

@@ -18,6 +18,7 @@ ROBOT_XML = ASSETS_DIR / "hexapod.xml"
 SCENE_XML = ASSETS_DIR / "scene.xml"
 
 N_JOINTS = len(JOINT_NAMES)
+FOOT_GEOMS = tuple(f"{leg}_foot" for leg in LEG_NAMES)  # the rubber foot spheres
 _FREE_QPOS = 7  # free joint: position (3) + quaternion wxyz (4)
 _FREE_QVEL = 6
 
@@ -39,6 +40,7 @@ class Hexapod:
         self._torso = model.body("torso").id
         self._imu = model.site("imu").id
         self._feet = np.array([model.site(f"{leg}_foot").id for leg in LEG_NAMES])
+        self.foot_geom_ids = np.array([model.geom(name).id for name in FOOT_GEOMS])
         self._home = model.key("home").id
         self._quat_adr = model.sensor("imu_quat").adr[0]
         self._gyro_adr = model.sensor("imu_gyro").adr[0]

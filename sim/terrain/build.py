@@ -1,8 +1,14 @@
 """Build a MuJoCo scene (robot + terrain + lighting) from a layout and a seed.
 
 Every random draw comes from ``np.random.SeedSequence(seed)``: one child stream per
-patch (its geometry and contact values), one for textures, one for lighting. The
+patch (its geometry, contact and soil values), one for textures, one for lighting. The
 returned record holds every drawn value and goes into episode metadata.
+
+Rigid parts (floor tiles, blocks, walls) are MuJoCo geoms. Each soft layer or cover is a
+:class:`~sim.terrain.ground.SoilGrid` (the deformable ground) drawn as a height field
+that shows its footprints; the rigid tile or blocks beneath it carry the friction of the
+layer's underside, which the feet meet once the layer is compressed. The floor plane
+itself only shows: each patch lies on a collision tile of its own friction.
 """
 
 from __future__ import annotations
@@ -13,7 +19,8 @@ import mujoco
 import numpy as np
 
 from sim.robot import SCENE_XML
-from sim.terrain.geometry import block_field, cover_prisms, fabric_folds
+from sim.terrain.geometry import block_field, cover_surface_m, fabric_folds, layer_surface_m
+from sim.terrain.ground import Soil, SoilGrid
 from sim.terrain.layout import Course, Layout, Patch
 from sim.terrain.lighting import Lighting
 from sim.terrain.spec import Look, spec_for
@@ -21,6 +28,10 @@ from sim.terrain.textures import SIZE_PX, texture
 
 _TEXREPEAT_PER_M = 2.0  # 2-D textures repeat twice per metre
 _WALL_THICKNESS_M = 0.02
+_TILE_DEPTH_M = 0.02  # floor tiles: boxes from z = -depth up to the floor level 0
+_SURROUND_M = 3.0  # PVC tiles this wide around the layout
+SOIL_CELL_M = 0.004  # deformable-ground grid spacing (at most), m
+_HIDDEN_GROUP = 3  # collision-only geoms (floor tiles): not rendered by default
 
 
 def _material(spec: mujoco.MjSpec, name: str, look: Look, rng: np.random.Generator, cube: bool) -> str:
@@ -65,10 +76,24 @@ class _Builder:
         self._n += 1
         return f"{prefix}{self._n}"
 
-    def box(self, centre, half_size, contact: dict, material: str) -> None:
+    def box(self, centre, half_size, contact: dict, material: str = "", group: int = 0) -> None:
         g = self.spec.worldbody.add_geom(name=self.name("box"), type=mujoco.mjtGeom.mjGEOM_BOX, pos=centre,
-                                         size=half_size, material=material)
+                                         size=half_size, material=material, group=group)
         _contact(g, contact)
+
+    def soil_surface(self, grid: SoilGrid, material: str) -> str:
+        """A visual-only height field over ``grid`` (filled after compiling: :func:`show_soil`)."""
+        name = self.name("soil")
+        (x0, x1), (y0, y1) = grid.x_m, grid.y_m
+        hfield = self.spec.add_hfield(name=name, nrow=grid.ny, ncol=grid.nx,
+                                      size=[(x1 - x0) / 2, (y1 - y0) / 2, max(grid.top_m, 1e-3), 1e-3])
+        hfield.userdata = (np.maximum(grid.z0_m, 0.0) / max(grid.top_m, 1e-3)).ravel().tolist()
+        geom = self.spec.worldbody.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_HFIELD,
+                                            pos=[(x0 + x1) / 2, (y0 + y1) / 2, 0.0], material=material,
+                                            contype=0, conaffinity=0)
+        geom.hfieldname = hfield.name
+        grid.hfield = name
+        return name
 
     def prism(self, vertices: np.ndarray, contact: dict, material: str, prefix: str) -> None:
         mesh = self.spec.add_mesh(name=self.name(f"{prefix}_mesh"), uservert=vertices.ravel().tolist())
@@ -77,25 +102,25 @@ class _Builder:
         _contact(g, contact)
 
 
-def _add_patch(b: _Builder, patch: Patch, rng: np.random.Generator) -> dict[str, Any]:
+def _add_patch(b: _Builder, patch: Patch, rng: np.random.Generator, floor_contact: dict
+               ) -> tuple[dict[str, Any], SoilGrid | None]:
     ts = spec_for(patch.terrain)
     drawn = ts.draw(rng)
     (x0, x1), (y0, y1) = patch.x_m, patch.y_m
     if x1 - x0 <= 0 or y1 - y0 <= 0:
-        return drawn
+        return drawn, None
     cx, cy, hx, hy = (x0 + x1) / 2, (y0 + y1) / 2, (x1 - x0) / 2, (y1 - y0) / 2
+    tile = drawn["layer"]["underside"] if ts.layer is not None else floor_contact
+    b.box([cx, cy, -_TILE_DEPTH_M / 2], [hx, hy, _TILE_DEPTH_M / 2], tile, group=_HIDDEN_GROUP)
+    grid = None
     if ts.layer is not None:
         lay = drawn["layer"]
-        mat = b.material(ts.layer.look, cube=False)
-        t = lay["thickness_m"]
-        b.box([cx, cy, t / 2], [hx, hy, t / 2], lay["contact"], mat)
         folds = fabric_folds(patch.x_m, patch.y_m, lay, rng)
-        for fold in folds:
-            g = b.spec.worldbody.add_geom(name=b.name("fold"), type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-                                          fromto=[*fold.start_m, *fold.end_m], size=[fold.radius_m, 0, 0],
-                                          material=mat)
-            _contact(g, lay["contact"])
         lay["folds"] = len(folds)
+        grid = SoilGrid(patch.x_m, patch.y_m, SOIL_CELL_M,
+                        lambda x, y: layer_surface_m(lay["thickness_m"], folds, x, y),
+                        lambda x, y: np.zeros_like(x), Soil(**lay["soil"]))
+        b.soil_surface(grid, b.material(ts.layer.look, cube=False))
     if ts.blocks is not None:
         field = block_field(patch.x_m, patch.y_m, drawn["blocks"], rng)
         wood = b.material(ts.blocks.look, cube=True)
@@ -104,10 +129,11 @@ def _add_patch(b: _Builder, patch: Patch, rng: np.random.Generator) -> dict[str,
         drawn["blocks"]["heights_m"] = np.round(field.heights_m, 4).tolist()
         if ts.cover is not None:
             cov = drawn["cover"]
-            mat = b.material(ts.cover.look, cube=True)
-            for verts in cover_prisms(field, cov["drape"], cov["thickness_m"], drawn["blocks"]["pitch_m"]):
-                b.prism(verts, cov["contact"], mat, "cover")
-    return drawn
+            grid = SoilGrid(patch.x_m, patch.y_m, SOIL_CELL_M,
+                            lambda x, y: cover_surface_m(field, cov["drape"], cov["thickness_m"], x, y),
+                            field.top_m, Soil(**cov["soil"]))
+            b.soil_surface(grid, b.material(ts.cover.look, cube=False))
+    return drawn, grid
 
 
 def _add_walls(b: _Builder, layout: Layout, floor_contact: dict, material: str) -> None:
@@ -131,8 +157,21 @@ def _light(spec: mujoco.MjSpec, drawn: dict[str, Any]) -> None:
     spec.visual.headlight.diffuse = [0.2, 0.2, 0.2]
 
 
-def build_scene(layout: Layout, seed: int | np.random.SeedSequence, lighting: Lighting = Lighting()):
-    """Robot scene with ``layout`` built in. Returns ``(MjSpec, record)``."""
+def _add_surround(b: _Builder, layout: Layout, floor_contact: dict) -> None:
+    """PVC tiles around the layout, so the robot never leaves the collision floor."""
+    (x0, x1), (y0, y1) = layout.bounds_m
+    w, z = _SURROUND_M, -_TILE_DEPTH_M / 2
+    for centre, half in [([x0 - w / 2, (y0 + y1) / 2], [w / 2, (y1 - y0) / 2 + w]),
+                         ([x1 + w / 2, (y0 + y1) / 2], [w / 2, (y1 - y0) / 2 + w]),
+                         ([(x0 + x1) / 2, y0 - w / 2], [(x1 - x0) / 2, w / 2]),
+                         ([(x0 + x1) / 2, y1 + w / 2], [(x1 - x0) / 2, w / 2])]:
+        b.box([*centre, z], [*half, _TILE_DEPTH_M / 2], floor_contact, group=_HIDDEN_GROUP)
+
+
+def build_scene(layout: Layout, seed: int | np.random.SeedSequence, lighting: Lighting = Lighting()
+                ) -> tuple[mujoco.MjSpec, dict[str, Any], list[SoilGrid]]:
+    """Robot scene with ``layout`` built in. Returns ``(MjSpec, record, soil grids)``;
+    after compiling, :func:`sim.terrain.ground.show_soil` fills the soil's height fields."""
     seq = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
     patches = layout.patches()
     children = seq.spawn(len(patches) + 3)
@@ -141,13 +180,16 @@ def build_scene(layout: Layout, seed: int | np.random.SeedSequence, lighting: Li
     b = _Builder(spec, tex_rng)
     floor_contact = spec_for("flat").draw(floor_rng)["floor"]
     floor = spec.geom("floor")
-    _contact(floor, floor_contact)
+    floor.contype = floor.conaffinity = 0  # the floor shows; its tiles collide
     floor.material = b.material(spec_for("flat").floor_look, cube=False)
     n_before = len(spec.geoms)
-    drawn = []
+    drawn, grids = [], []
     for patch, child in zip(patches, children[3:]):
-        values = _add_patch(b, patch, np.random.default_rng(child))
+        values, grid = _add_patch(b, patch, np.random.default_rng(child), floor_contact)
         drawn.append({"terrain": patch.terrain, "x_m": list(patch.x_m), "y_m": list(patch.y_m), "values": values})
+        if grid is not None:
+            grids.append(grid)
+    _add_surround(b, layout, floor_contact)
     _add_walls(b, layout, floor_contact, floor.material)
     light = lighting.draw(light_rng)
     _light(spec, light)
@@ -158,5 +200,6 @@ def build_scene(layout: Layout, seed: int | np.random.SeedSequence, lighting: Li
         "patches": drawn,
         "lighting": light,
         "terrain_geoms": len(spec.geoms) - n_before,
+        "soil_cell_m": SOIL_CELL_M,
     }
-    return spec, record
+    return spec, record, grids

@@ -1,8 +1,9 @@
 """Terrain geometry from drawn parameters: block fields, draped covers, fabric folds.
 
 Blocks are convex prisms: a 10 x 10 cm footprint from the floor up to a planar,
-possibly sloped top. Covers are prisms too, one per block, whose top corners follow a
-drape over the block tops. MuJoCo takes the convex hull of each vertex set.
+possibly sloped top (MuJoCo takes the convex hull of each vertex set). Soft layers are
+height functions z(x, y) for the deformable ground's grids: a layer with its folds, a
+cover whose lower face follows a drape over the block tops.
 """
 
 from __future__ import annotations
@@ -19,12 +20,30 @@ class BlockField:
 
     centres_m: np.ndarray  # (nx, ny, 2) block centres
     half_m: float  # half side of a block's top
+    pitch_m: float  # block size + gap
     corner_tops_m: np.ndarray  # (nx, ny, 4) top heights at corners (-,-) (+,-) (+,+) (-,+)
 
     @property
     def heights_m(self) -> np.ndarray:
         """(nx, ny) height of each block's top centre."""
         return self.corner_tops_m.mean(axis=2)
+
+    def locate(self, x_m: np.ndarray, y_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Block indices (i, j) of the pitch cell holding each point and the point's offset
+        from that block's centre, m."""
+        pitch, nx, ny = self.pitch_m, self.centres_m.shape[0], self.centres_m.shape[1]
+        x0 = self.centres_m[0, 0, 0] - pitch / 2
+        y0 = self.centres_m[0, 0, 1] - pitch / 2
+        i = np.clip(np.floor((x_m - x0) / pitch).astype(int), 0, nx - 1)
+        j = np.clip(np.floor((y_m - y0) / pitch).astype(int), 0, ny - 1)
+        return i, j, x_m - self.centres_m[i, j, 0], y_m - self.centres_m[i, j, 1]
+
+    def top_m(self, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
+        """z of the rigid surface: a block's (planar) top, or the floor (0) in the gaps."""
+        i, j, dx, dy = self.locate(x_m, y_m)
+        on_block = (np.abs(dx) <= self.half_m) & (np.abs(dy) <= self.half_m)
+        u, v = (dx / self.half_m + 1) / 2, (dy / self.half_m + 1) / 2
+        return np.where(on_block, upper_quad(self.corner_tops_m[i, j], u, v), 0.0)
 
     def prisms(self) -> list[np.ndarray]:
         """(8, 3) vertex arrays of the block prisms, from the floor (z = 0) up."""
@@ -72,45 +91,68 @@ def block_field(
     grad = np.tan(slope)[..., None] * np.stack([np.cos(azimuth), np.sin(azimuth)], axis=-1)
     tops = heights[..., None] + half * np.einsum("ijk,ck->ijc", grad, _CORNERS)
     tops = np.clip(tops, low * 0.5, None)
-    return BlockField(centres, half, tops)
+    return BlockField(centres, half, pitch, tops)
 
 
-def cover_prisms(field: BlockField, drape: str, thickness_m: float, pitch_m: float) -> list[np.ndarray]:
-    """Prisms of a cover over ``field``: one per block, full pitch wide (no gaps), from
-    the block's lowest top corner up to the drape plus ``thickness_m``.
+def upper_quad(corners: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Top of the convex hull of four corner heights (..., 4) (order (-,-) (+,-) (+,+)
+    (-,+)) over the unit square at (u, v) in [0, 1]^2: the higher of its two
+    triangulations, as MuJoCo's hull of a prism's vertices."""
+    c0, c1, c2, c3 = np.moveaxis(corners, -1, 0)
+    by_02 = np.where(u >= v, c0 + u * (c1 - c0) + v * (c2 - c1), c0 + u * (c2 - c3) + v * (c3 - c0))
+    by_13 = np.where(u + v <= 1, c0 + u * (c1 - c0) + v * (c3 - c0), c2 + (1 - u) * (c3 - c2) + (1 - v) * (c1 - c2))
+    return np.maximum(by_02, by_13)
+
+
+def drape_tops(field: BlockField, drape: str) -> np.ndarray:
+    """(nx, ny, 4) heights of a cover's lower face at the corners of each pitch cell.
 
     ``bridge``: each grid corner lies on the highest block top that meets there, so the
-    cover spans gaps and steps (stiff turf). ``follow``: each prism follows its own
-    block's top (loose fabric: it covers the gaps but bridges nothing, and its softness
-    lets the feet down onto the blocks).
+    cover spans gaps and steps (stiff turf). ``follow``: each cell follows its own
+    block's top (loose fabric: it covers the gaps but bridges nothing).
     """
     nx, ny, _ = field.corner_tops_m.shape
-    if drape == "bridge":
-        # every block top meeting at each shared grid corner (nx+1, ny+1, up to 4)
-        stacks = np.full((nx + 1, ny + 1, 4), -np.inf)
-        for k, (di, dj) in enumerate([(0, 0), (1, 0), (1, 1), (0, 1)]):  # block corner k's grid offset
-            stacks[di : di + nx, dj : dj + ny, k] = field.corner_tops_m[..., k]
-        grid = stacks.max(axis=2)
-        tops = np.stack([grid[:-1, :-1], grid[1:, :-1], grid[1:, 1:], grid[:-1, 1:]], axis=-1)
-    elif drape == "follow":
-        tops = field.corner_tops_m
-    else:
+    if drape == "follow":
+        return field.corner_tops_m
+    if drape != "bridge":
         raise ValueError(f"unknown drape {drape!r}; expected 'bridge' or 'follow'")
-    half = pitch_m / 2.0
-    return [
-        _prism(field.centres_m[i, j], half, tops[i, j] + thickness_m, np.full(4, field.corner_tops_m[i, j].min() - 0.002))
-        for i in range(nx)
-        for j in range(ny)
-    ]
+    # every block top meeting at each shared grid corner (nx+1, ny+1, up to 4)
+    stacks = np.full((nx + 1, ny + 1, 4), -np.inf)
+    for k, (di, dj) in enumerate([(0, 0), (1, 0), (1, 1), (0, 1)]):  # block corner k's grid offset
+        stacks[di : di + nx, dj : dj + ny, k] = field.corner_tops_m[..., k]
+    grid = stacks.max(axis=2)
+    return np.stack([grid[:-1, :-1], grid[1:, :-1], grid[1:, 1:], grid[:-1, 1:]], axis=-1)
+
+
+def cover_surface_m(field: BlockField, drape: str, thickness_m: float, x_m: np.ndarray, y_m: np.ndarray
+                    ) -> np.ndarray:
+    """z of a cover's undeformed top over ``field`` at (x, y): the drape plus ``thickness_m``,
+    each pitch cell spanning its full width (the cover closes the gaps)."""
+    i, j, dx, dy = field.locate(x_m, y_m)
+    half = field.pitch_m / 2
+    return upper_quad(drape_tops(field, drape)[i, j], (dx / half + 1) / 2, (dy / half + 1) / 2) + thickness_m
 
 
 @dataclass(frozen=True)
 class Fold:
-    """A fold of fabric: a soft ridge lying on the floor (a capsule)."""
+    """A fold of fabric: a ridge of loose fabric on the layer, the upper half of a
+    capsule whose axis lies on the layer top."""
 
     start_m: np.ndarray  # (3,)
     end_m: np.ndarray  # (3,)
     radius_m: float
+
+
+def layer_surface_m(thickness_m: float, folds: list[Fold], x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
+    """z of a layer's undeformed top at (x, y): ``thickness_m`` with the fold ridges on it."""
+    z = np.full(np.shape(x_m), thickness_m)
+    for fold in folds:
+        a, b = fold.start_m[:2], fold.end_m[:2]
+        ab = b - a
+        t = np.clip(((x_m - a[0]) * ab[0] + (y_m - a[1]) * ab[1]) / max(float(ab @ ab), 1e-12), 0.0, 1.0)
+        d2 = (x_m - a[0] - t * ab[0]) ** 2 + (y_m - a[1] - t * ab[1]) ** 2
+        z = np.maximum(z, fold.start_m[2] + np.sqrt(np.maximum(fold.radius_m ** 2 - d2, 0.0)))
+    return z
 
 
 def fabric_folds(

@@ -1,9 +1,11 @@
 """Typed, seeded specifications of the six thesis terrains.
 
 A :class:`TerrainSpec` holds *ranges* (every one with its unit); :meth:`TerrainSpec.draw`
-turns them into concrete values with a passed ``np.random.Generator``. Contact physics
-is MuJoCo's: friction, and ``solref`` = (time constant s, damping ratio) / ``solimp`` =
-(dmin, dmax, width m) for the softness of a layer. Rigid surfaces use MuJoCo's defaults.
+turns them into concrete values with a passed ``np.random.Generator``. Rigid surfaces
+(PVC, wood, walls) are MuJoCo contacts: friction, ``solref`` = (time constant s, damping
+ratio) / ``solimp`` = (dmin, dmax, width m). Soft layers (turf, fabric, their covers) are
+deformable ground (``sim.terrain.ground``): a :class:`SoilSpec` per material, over a
+rigid surface whose friction is that of the layer's underside on it.
 
 Physics per type (see ``sim/terrain/README.md`` for sources and the reasoning):
 
@@ -21,7 +23,7 @@ Physics per type (see ``sim/terrain/README.md`` for sources and the reasoning):
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
@@ -64,6 +66,26 @@ class Contact:
 
 
 @dataclass(frozen=True)
+class SoilSpec:
+    """A soft material's soil parameters (see ``sim.terrain.ground.Soil`` for the model)."""
+
+    bekker_kphi: Range  # N/m^(n+2) (Pa/m for n = 1)
+    bekker_n: float
+    elastic_k_pa_m: float
+    damping_pa_s_m: float
+    cohesion_pa: float
+    friction_deg: Range
+    janosi_m: float
+    bekker_kc: float = 0.0  # N/m^(n+1)
+
+    def draw(self, rng: np.random.Generator) -> dict[str, float]:
+        return {"bekker_kphi": self.bekker_kphi.draw(rng), "bekker_kc": self.bekker_kc, "bekker_n": self.bekker_n,
+                "elastic_k_pa_m": self.elastic_k_pa_m, "damping_pa_s_m": self.damping_pa_s_m,
+                "cohesion_pa": self.cohesion_pa, "friction_deg": self.friction_deg.draw(rng),
+                "janosi_m": self.janosi_m}
+
+
+@dataclass(frozen=True)
 class Look:
     """Appearance: base colour (linear RGB 0-1), procedural texture, opacity."""
 
@@ -77,7 +99,8 @@ class Layer:
     """A continuous layer lying on the floor (turf carpet, fabric)."""
 
     thickness_m: float
-    contact: Contact
+    soil: SoilSpec
+    underside: Contact  # the layer's underside on the floor: friction once it is compressed
     look: Look
     fold_count_per_m2: Range = Range(0.0, 0.0)  # random folds (fabric)
     fold_height_m: Range = Range(0.0, 0.0)  # fold ridge height above the layer
@@ -108,9 +131,9 @@ class Cover:
 
     drape: str
     thickness_m: float
-    contact: Contact
+    soil: SoilSpec
+    underside: Contact  # the cover's underside on the blocks: friction once it is compressed
     look: Look
-    underlying_friction: Range | None = None  # what the feet meet on the blocks beneath
 
 
 @dataclass(frozen=True)
@@ -129,16 +152,15 @@ class TerrainSpec:
             lay = self.layer
             out["layer"] = {
                 "thickness_m": lay.thickness_m,
-                "contact": lay.contact.draw(rng),
+                "soil": lay.soil.draw(rng),
+                "underside": lay.underside.draw(rng),
                 "fold_count_per_m2": lay.fold_count_per_m2.draw(rng),
                 "fold_height_m": [lay.fold_height_m.low, lay.fold_height_m.high],
                 "fold_length_m": [lay.fold_length_m.low, lay.fold_length_m.high],
             }
         if self.blocks is not None:
             b = self.blocks
-            contact = b.contact
-            if self.cover is not None and self.cover.underlying_friction is not None:
-                contact = replace(contact, friction=self.cover.underlying_friction)
+            contact = b.contact if self.cover is None else self.cover.underside
             out["blocks"] = {
                 "pitch_m": b.pitch_m,
                 "gap_m": b.gap_m,
@@ -152,37 +174,45 @@ class TerrainSpec:
             }
         if self.cover is not None:
             c = self.cover
-            out["cover"] = {"drape": c.drape, "thickness_m": c.thickness_m, "contact": c.contact.draw(rng)}
+            out["cover"] = {"drape": c.drape, "thickness_m": c.thickness_m, "soil": c.soil.draw(rng)}
         return out
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
 
 
-_TURF = Contact(friction=Range(1.0, 1.2), timeconst_s=Range(0.03, 0.04), dmin=0.8, dmax=0.95, width_m=0.004)
-_FABRIC = Contact(friction=Range(0.25, 0.35), timeconst_s=Range(0.06, 0.08), dmin=0.3, dmax=0.9, width_m=0.012)
+# Sources and reasoning for every value: sim/terrain/README.md ("Deformable ground").
+_TURF = SoilSpec(bekker_kphi=Range(3.5e7, 4.5e7), bekker_n=1.0, elastic_k_pa_m=5.0e7, damping_pa_s_m=2.0e4,
+                 cohesion_pa=1.0e3, friction_deg=Range(40.0, 44.0), janosi_m=0.006)
+_FABRIC = SoilSpec(bekker_kphi=Range(3.5e6, 4.5e6), bekker_n=1.0, elastic_k_pa_m=1.0e7, damping_pa_s_m=2.0e4,
+                   cohesion_pa=0.0, friction_deg=Range(15.0, 19.0), janosi_m=0.002)
+_TURF_ON_PVC = Contact(friction=Range(0.6, 0.7))  # latex turf backing on PVC
+_FABRIC_ON_PVC = Contact(friction=Range(0.3, 0.4))
+_FABRIC_ON_WOOD = Contact(friction=Range(0.3, 0.4))
+_TURF_ON_WOOD = Contact(friction=Range(0.6, 0.7))
 _TURF_LOOK = Look((0.18, 0.45, 0.12), "turf")
 _FABRIC_LOOK = Look((0.05, 0.05, 0.06), "fabric", alpha=0.85)
 
 SPECS: dict[str, TerrainSpec] = {
     "flat": TerrainSpec("flat"),
-    "grass": TerrainSpec("grass", layer=Layer(0.008, _TURF, _TURF_LOOK)),
+    "grass": TerrainSpec("grass", layer=Layer(0.008, _TURF, _TURF_ON_PVC, _TURF_LOOK)),
     "black": TerrainSpec(
         "black",
         layer=Layer(
             0.005,
             _FABRIC,
+            _FABRIC_ON_PVC,
             _FABRIC_LOOK,
             fold_count_per_m2=Range(3.0, 6.0),
             fold_height_m=Range(0.008, 0.02),
         ),
     ),
     "blocks": TerrainSpec("blocks", blocks=Blocks()),
-    "grass_rough": TerrainSpec("grass_rough", blocks=Blocks(), cover=Cover("bridge", 0.008, _TURF, _TURF_LOOK)),
+    "grass_rough": TerrainSpec("grass_rough", blocks=Blocks(), cover=Cover("bridge", 0.008, _TURF, _TURF_ON_WOOD, _TURF_LOOK)),
     "black_rough": TerrainSpec(
         "black_rough",
         blocks=Blocks(),
-        cover=Cover("follow", 0.006, _FABRIC, _FABRIC_LOOK, underlying_friction=Range(0.3, 0.4)),
+        cover=Cover("follow", 0.006, _FABRIC, _FABRIC_ON_WOOD, _FABRIC_LOOK),
     ),
 }
 

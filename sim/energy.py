@@ -1,0 +1,57 @@
+"""Where a walk's battery energy goes: electronics, servo standby, holding, motion and
+the work done on the deformable ground.
+
+Per physics step, from the same quantities the power model uses (no extra physics):
+
+- electronics: the constant loads (computer, camera, bus controller, converter loss);
+- standby: every servo's quiescent current at the bus voltage;
+- holding: copper loss ``I^2 R`` of the servos turning slower than ``holding_speed``
+  (a servo holding a load at zero speed turns all its power into heat);
+- ground: work the feet do on the soft layers (sinkage, its hysteresis, damping, slip);
+- motion: the rest of the servos' draw (copper loss while moving, mechanical work,
+  gearbox loss), less the ground work that it supplied.
+
+The five terms add up to the energy measured on the battery line (before the sensor's
+noise and quantisation).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+TERMS = ("electronics", "standby", "holding", "motion", "ground")
+
+
+class EnergyBudget:
+    """Running energy budget of one episode, J.
+
+    Parameters
+    ----------
+    electronics_w : battery power of the constant loads, W.
+    standby_a : total quiescent current of the servos, A.
+    resistance_ohm : (n,) winding resistances.
+    holding_speed_rad_s : below this joint speed a servo counts as holding.
+    """
+
+    def __init__(self, electronics_w: float, standby_a: float, resistance_ohm: np.ndarray,
+                 holding_speed_rad_s: float = 0.05) -> None:
+        self._electronics_w, self._standby_a = electronics_w, standby_a
+        self._resistance = np.asarray(resistance_ohm, dtype=float)
+        self._holding_speed = holding_speed_rad_s
+        self.electronics_j = self.standby_j = self.holding_j = self.servo_j = 0.0
+
+    def step(self, dt_s: float, bus_v: float, servo_current_a: float, motor_current_a: np.ndarray,
+             speed_rad_s: np.ndarray) -> None:
+        """Add one step of ``dt_s`` at bus voltage ``bus_v`` with the servos drawing
+        ``servo_current_a`` in total (standby included)."""
+        still = np.abs(speed_rad_s) < self._holding_speed
+        self.electronics_j += self._electronics_w * dt_s
+        self.standby_j += self._standby_a * bus_v * dt_s
+        self.holding_j += float(np.dot(still * motor_current_a * motor_current_a, self._resistance)) * dt_s
+        self.servo_j += servo_current_a * bus_v * dt_s
+
+    def terms_j(self, ground_j: float) -> dict[str, float]:
+        """The five terms, J (``ground_j``: work done on the ground layer)."""
+        motion = self.servo_j - self.standby_j - self.holding_j - ground_j
+        return {"electronics": self.electronics_j, "standby": self.standby_j, "holding": self.holding_j,
+                "motion": motion, "ground": ground_j}

@@ -1,0 +1,68 @@
+"""How the feet meet the ground during a walk: sinkage and slip per stance, touch-down
+delay. Evaluation only, from the simulator's truth; the gait never sees any of it.
+
+A foot is *loaded* while the soft layer pushes it up (more than ``load_n``) or MuJoCo
+reports a contact of its geom with the rigid terrain. A stance runs from loading to
+unloading; its slip is the foot's horizontal travel over the ground in that time and
+its sinkage the deepest the foot went below the undeformed soft surface. The touch-down
+delay is the time from a swing foot's first loading to the adaptive gait's detection of
+it (servo position error).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sim.robot import Hexapod
+from sim.terrain.ground import DeformableGround
+
+
+class FootingMonitor:
+    """Call :meth:`update` once per control tick, with the gait's count of ended swings."""
+
+    def __init__(self, robot: Hexapod, ground: DeformableGround | None, load_n: float = 0.5) -> None:
+        self.robot, self.ground, self.load_n = robot, ground, load_n
+        self._geoms = robot.foot_geom_ids
+        n = len(self._geoms)
+        self._loaded = np.zeros(n, dtype=bool)
+        self._since_s = np.zeros(n)
+        self._start_xy = np.zeros((n, 2))
+        self._sinkage = np.zeros(n)
+        self._swings = 0
+        self.slips_m: list[float] = []
+        self.sinkages_m: list[float] = []
+        self.delays_s: list[float] = []
+
+    def loaded(self) -> np.ndarray:
+        d = self.robot.data
+        touching = np.isin(self._geoms, d.contact.geom[: d.ncon])
+        if self.ground is not None:
+            touching |= self.ground.force_n[:, 2] > self.load_n
+        return touching
+
+    def update(self, swings: int | None, swing_leg: int | None) -> None:
+        """``swings``/``swing_leg``: the adaptive gait's ended swings and its current leg
+        (None for gaits that detect no touch-down)."""
+        t, feet = self.robot.time_s, self.robot.foot_positions_m()
+        now = self.loaded()
+        if self.ground is not None:
+            self._sinkage = np.maximum(self._sinkage, np.where(now, self.ground.sinkage_m, 0.0))
+        for leg in np.flatnonzero(now & ~self._loaded):
+            self._since_s[leg], self._start_xy[leg], self._sinkage[leg] = t, feet[leg, :2], 0.0
+        for leg in np.flatnonzero(self._loaded & ~now):
+            self.slips_m.append(float(np.linalg.norm(feet[leg, :2] - self._start_xy[leg])))
+            self.sinkages_m.append(float(self._sinkage[leg]))
+        if swings is not None and swings > self._swings:
+            self._swings = swings
+            if now[swing_leg]:
+                self.delays_s.append(t - float(self._since_s[swing_leg]))
+        self._loaded = now
+
+    def summary(self) -> dict[str, float]:
+        """Means over the walk: sinkage per stance (mm), slip per stance, i.e. per stride
+        of each foot (mm), touch-down delay (s); NaN where none was recorded."""
+        def mean(values: list[float], scale: float) -> float:
+            return float(np.mean(values)) * scale if values else float("nan")
+
+        return {"sinkage_per_stance_mm": mean(self.sinkages_m, 1e3), "stance_slip_mm": mean(self.slips_m, 1e3),
+                "touchdown_delay_s": mean(self.delays_s, 1.0), "stances": len(self.slips_m)}
