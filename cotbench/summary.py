@@ -39,4 +39,12 @@ def walk_summary(log: WalkLog) -> dict[str, Any]:
         "mass_kg": round(log.mass_kg, 4),
         "power_rate_hz": round(rate, 3),
         "mujoco_warnings": log.warnings,
+        "energy_budget": _budget(log.energy_j),
+        "footing": {k: (None if isinstance(v, float) and np.isnan(v) else round(v, 4)) for k, v in log.footing.items()},
     }
+
+
+def _budget(terms_j: dict[str, float]) -> dict[str, dict[str, float]]:
+    """Each energy term in J and as a share of their sum."""
+    total = sum(terms_j.values())
+    return {k: {"j": round(v, 2), "share": round(v / total, 4) if total > 0 else 0.0} for k, v in terms_j.items()}

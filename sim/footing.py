@@ -1,8 +1,9 @@
 """How the feet meet the ground during a walk: sinkage and slip per stance, touch-down
 delay. Evaluation only, from the simulator's truth; the gait never sees any of it.
 
-A foot is *loaded* while the soft layer pushes it up (more than ``load_n``) or MuJoCo
-reports a contact of its geom with the rigid terrain. A stance runs from loading to
+A stance starts when the normal force on a foot (soft layer plus MuJoCo's rigid
+contacts) first exceeds ``load_n`` and ends at lift-off, when the foot has risen
+``lift_m`` above where it stood (a resting foot's contact forces flicker). A stance runs from loading to
 unloading; its slip is the foot's horizontal travel over the ground in that time and
 its sinkage the deepest the foot went below the undeformed soft surface. The touch-down
 delay is the time from a swing foot's first loading to the adaptive gait's detection of
@@ -11,6 +12,7 @@ it (servo position error).
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 
 from sim.robot import Hexapod
@@ -20,35 +22,45 @@ from sim.terrain.ground import DeformableGround
 class FootingMonitor:
     """Call :meth:`update` once per control tick, with the gait's count of ended swings."""
 
-    def __init__(self, robot: Hexapod, ground: DeformableGround | None, load_n: float = 0.5) -> None:
-        self.robot, self.ground, self.load_n = robot, ground, load_n
+    def __init__(self, robot: Hexapod, ground: DeformableGround | None, load_n: float = 1.0,
+                 lift_m: float = 0.005) -> None:
+        self.robot, self.ground, self.load_n, self.lift_m = robot, ground, load_n, lift_m
         self._geoms = robot.foot_geom_ids
         n = len(self._geoms)
         self._loaded = np.zeros(n, dtype=bool)
         self._since_s = np.zeros(n)
         self._start_xy = np.zeros((n, 2))
+        self._start_z = np.zeros(n)
         self._sinkage = np.zeros(n)
         self._swings = 0
         self.slips_m: list[float] = []
         self.sinkages_m: list[float] = []
         self.delays_s: list[float] = []
 
-    def loaded(self) -> np.ndarray:
-        d = self.robot.data
-        touching = np.isin(self._geoms, d.contact.geom[: d.ncon])
-        if self.ground is not None:
-            touching |= self.ground.force_n[:, 2] > self.load_n
-        return touching
+    def normal_force_n(self) -> np.ndarray:
+        """(6,) normal force on each foot now: soft layer plus rigid contacts, N."""
+        m, d = self.robot.model, self.robot.data
+        force = np.zeros(len(self._geoms)) if self.ground is None else self.ground.force_n[:, 2].copy()
+        wrench = np.zeros(6)
+        for i in np.flatnonzero(np.isin(d.contact.geom[: d.ncon], self._geoms).any(axis=1)):
+            mujoco.mj_contactForce(m, d, i, wrench)
+            force[np.isin(self._geoms, d.contact.geom[i])] += wrench[0]
+        return force
+
+    def loaded(self, feet_m: np.ndarray) -> np.ndarray:
+        lifted = feet_m[:, 2] > self._start_z + self.lift_m
+        return np.where(self._loaded, ~lifted, self.normal_force_n() > self.load_n)
 
     def update(self, swings: int | None, swing_leg: int | None) -> None:
         """``swings``/``swing_leg``: the adaptive gait's ended swings and its current leg
         (None for gaits that detect no touch-down)."""
         t, feet = self.robot.time_s, self.robot.foot_positions_m()
-        now = self.loaded()
+        now = self.loaded(feet)
         if self.ground is not None:
             self._sinkage = np.maximum(self._sinkage, np.where(now, self.ground.sinkage_m, 0.0))
         for leg in np.flatnonzero(now & ~self._loaded):
             self._since_s[leg], self._start_xy[leg], self._sinkage[leg] = t, feet[leg, :2], 0.0
+            self._start_z[leg] = feet[leg, 2]
         for leg in np.flatnonzero(self._loaded & ~now):
             self.slips_m.append(float(np.linalg.norm(feet[leg, :2] - self._start_xy[leg])))
             self.sinkages_m.append(float(self._sinkage[leg]))

@@ -83,11 +83,15 @@ class SoilGrid:
         xs = x_m[0] + self.dx * np.arange(self.nx)
         ys = y_m[0] + self.dy * np.arange(self.ny)
         gx, gy = np.meshgrid(xs, ys)
-        self.z0_m = np.asarray(surface(gx, gy), dtype=float)
-        self.base_m = np.minimum(np.asarray(base(gx, gy), dtype=float), self.z0_m)
-        self.top_m = float(self.z0_m.max())
-        self.yield_m = np.zeros_like(self.z0_m)
-        self.plastic_m = np.zeros_like(self.z0_m)
+        z0 = np.asarray(surface(gx, gy), dtype=float)
+        # per cell: undeformed surface, rigid base, yield sinkage, plastic sinkage (m), packed
+        # so that one gather serves a probe's window
+        self._cells = np.zeros((self.ny * self.nx, 4))
+        self._cells[:, 0] = z0.ravel()
+        self._cells[:, 1] = np.minimum(np.asarray(base(gx, gy), dtype=float), z0).ravel()
+        shape = (self.ny, self.nx)
+        self.z0_m, self.base_m, self.yield_m, self.plastic_m = (self._cells[:, k].reshape(shape) for k in range(4))
+        self.top_m = float(z0.max())
         self.hfield: str | None = None  # the scene's height field that shows this grid
         self.trodden = False  # footprints changed since the height field was last written
         self._tan_phi = float(np.tan(np.deg2rad(soil.friction_deg)))
@@ -107,39 +111,37 @@ class SoilGrid:
         ``-vz_m_s`` (k,); update the plastic state. Returns per probe the normal force
         (N), the shear strength (N), the contact area (m^2) and the deepest sinkage (m)."""
         soil = self.soil
-        w = probe.window(self.dx, self.dy)
+        wx, wy = probe.window(self.dx, self.dy)
         i0 = np.floor((centre_m[:, 0] - probe.radius_m - self.x_m[0]) / self.dx).astype(np.intp)
         j0 = np.floor((centre_m[:, 1] - probe.radius_m - self.y_m[0]) / self.dy).astype(np.intp)
-        ii, jj = i0[:, None] + np.arange(w[0]), j0[:, None] + np.arange(w[1])  # (k, wx), (k, wy)
+        ii, jj = i0[:, None] + np.arange(wx), j0[:, None] + np.arange(wy)  # (k, wx), (k, wy)
         dx2 = (self.x_m[0] + self.dx * ii - centre_m[:, :1]) ** 2
         dy2 = (self.y_m[0] + self.dy * jj - centre_m[:, 1:2]) ** 2
-        d2 = dy2[:, :, None] + dx2[:, None, :]  # (k, wy, wx)
-        inside = (d2 < probe.radius_m ** 2) & ((jj >= 0) & (jj < self.ny))[:, :, None] \
-            & ((ii >= 0) & (ii < self.nx))[:, None, :]
-        rows = np.broadcast_to(np.clip(jj, 0, self.ny - 1)[:, :, None], d2.shape)
-        cols = np.broadcast_to(np.clip(ii, 0, self.nx - 1)[:, None, :], d2.shape)
-        z0 = self.z0_m[rows, cols]
-        sinkage = np.minimum(z0 - probe.bottom_m(centre_m[:, 2], d2), z0 - self.base_m[rows, cols])
-        plastic = self.plastic_m[rows, cols]
-        touch = inside & (sinkage > plastic)
+        dx2[(ii < 0) | (ii >= self.nx)] = np.inf  # off the grid: never inside the probe
+        dy2[(jj < 0) | (jj >= self.ny)] = np.inf
         k = len(centre_m)
+        d2 = (dy2[:, :, None] + dx2[:, None, :]).reshape(k, -1)  # (k, wy * wx)
+        flat = (np.clip(jj, 0, self.ny - 1)[:, :, None] * self.nx + np.clip(ii, 0, self.nx - 1)[:, None, :]).reshape(k, -1)
+        window = self._cells[flat]
+        z0, base, yielded, plastic = window[..., 0], window[..., 1], window[..., 2], window[..., 3]
+        sinkage = np.minimum(z0 - probe.bottom_m(centre_m[:, 2], d2), z0 - base)
+        touch = (d2 < probe.radius_m ** 2) & (sinkage > plastic)
         if not touch.any():
             return np.zeros(k), np.zeros(k), np.zeros(k), np.zeros(k)
-        yielded = self.yield_m[rows, cols]
         loading = touch & (sinkage > yielded)
-        virgin = soil.pressure_pa(sinkage, b_m[:, None, None])
+        virgin = soil.pressure_pa(sinkage, b_m[:, None])
         pressure = np.where(loading, virgin, soil.elastic_k_pa_m * (sinkage - plastic)) * touch
         if loading.any():  # the yield point moves out along the Bekker curve
-            r, c = rows[loading], cols[loading]
-            self.yield_m[r, c] = sinkage[loading]
-            self.plastic_m[r, c] = np.maximum(sinkage[loading] - virgin[loading] / soil.elastic_k_pa_m, 0.0)
+            cells, s = flat[loading], sinkage[loading]
+            self._cells[cells, 2] = s
+            self._cells[cells, 3] = np.maximum(s - virgin[loading] / soil.elastic_k_pa_m, 0.0)
             self.trodden = True
-        damped = np.maximum(pressure - soil.damping_pa_s_m * vz_m_s[:, None, None] * touch, 0.0)
+        damped = np.maximum(pressure - soil.damping_pa_s_m * vz_m_s[:, None] * touch, 0.0)
         a = self.cell_area_m2
-        normal = damped.sum(axis=(1, 2)) * a
-        strength = (soil.cohesion_pa * touch + self._tan_phi * pressure).sum(axis=(1, 2)) * a
-        area = touch.sum(axis=(1, 2)) * a
-        return normal, strength, area, (sinkage * touch).max(axis=(1, 2))
+        normal = damped.sum(axis=1) * a
+        strength = (soil.cohesion_pa * touch + self._tan_phi * pressure).sum(axis=1) * a
+        area = touch.sum(axis=1) * a
+        return normal, strength, area, (sinkage * touch).max(axis=1)
 
     def contains(self, xy_m: np.ndarray, margin_m: float) -> np.ndarray:
         (x0, x1), (y0, y1) = self.x_m, self.y_m
@@ -158,10 +160,10 @@ class _Probe:
         return int(np.ceil(2 * self.radius_m / dx)) + 1, int(np.ceil(2 * self.radius_m / dy)) + 1
 
     def bottom_m(self, centre_z_m: np.ndarray, d2_m2: np.ndarray) -> np.ndarray:
-        """z of the probe's underside above cells at squared distance ``d2`` from its axis."""
+        """z of the probe's underside above cells (k, m) at squared distance ``d2`` from its axis."""
         if self.half_height_m is None:
-            return centre_z_m[:, None, None] - np.sqrt(np.maximum(self.radius_m ** 2 - d2_m2, 0.0))
-        return np.broadcast_to((centre_z_m - self.half_height_m)[:, None, None], d2_m2.shape)
+            return centre_z_m[:, None] - np.sqrt(np.maximum(self.radius_m ** 2 - d2_m2, 0.0))
+        return np.broadcast_to((centre_z_m - self.half_height_m)[:, None], d2_m2.shape)
 
     @classmethod
     def of_geom(cls, model: mujoco.MjModel, geom_id: int) -> _Probe:
@@ -235,11 +237,9 @@ class DeformableGround:
         self.work_j -= float(np.sum(force * velocity)) * dt_s
         arm = centre - data.xipos[self.body_ids]
         arm[:, 2] -= self._reach_m  # forces act at the probe's underside
-        xfrc = data.xfrc_applied
-        xfrc[self.body_ids, :3] = force
-        xfrc[self.body_ids, 3] = arm[:, 1] * force[:, 2] - arm[:, 2] * force[:, 1]
-        xfrc[self.body_ids, 4] = arm[:, 2] * force[:, 0] - arm[:, 0] * force[:, 2]
-        xfrc[self.body_ids, 5] = arm[:, 0] * force[:, 1] - arm[:, 1] * force[:, 0]
+        ax, ay, az = arm.T
+        fx, fy, fz = force.T
+        data.xfrc_applied[self.body_ids] = np.column_stack([force, ay * fz - az * fy, az * fx - ax * fz, ax * fy - ay * fx])
 
     def _shear(self, xy_m: np.ndarray, strength_n: np.ndarray, janosi_weighted: np.ndarray) -> np.ndarray:
         """Janosi-Hanamoto shear force (n, 3) from each probe's displacement off its anchor."""
