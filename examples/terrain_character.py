@@ -2,8 +2,10 @@
 
     python examples/terrain_character.py --seeds 5 --workers 2
 
-Prints a Markdown table: success rate, median CoT (median over runs of each run's
-median), CoT inter-quartile range (median over runs), mean speed, mean power.
+Prints two Markdown tables: success rate, median CoT (median over runs of each run's
+median), CoT inter-quartile range (median over runs), mean speed, mean power, and the
+footing (sinkage per stance, stance slip, touch-down delay); then the energy budget
+(share of each term, mean over runs). ``--figure`` draws the budget per terrain.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ def _one(job: tuple[str, int, float]) -> dict:
 
 
 def main() -> None:
+    from sim.energy import TERMS
     from sim.terrain import TERRAIN_TYPES
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -32,6 +35,7 @@ def main() -> None:
     parser.add_argument("--length", type=float, default=3.0, help="segment length, m")
     parser.add_argument("--workers", type=int, default=os.cpu_count())
     parser.add_argument("--json", help="also write every run's summary to this file")
+    parser.add_argument("--figure", help="draw the energy budget per terrain to this PNG")
     args = parser.parse_args()
     jobs = [(t, s, args.length) for t in TERRAIN_TYPES for s in range(args.seeds)]
     with ProcessPoolExecutor(args.workers) as pool:
@@ -39,8 +43,9 @@ def main() -> None:
     if args.json:
         with open(args.json, "w") as f:
             json.dump(runs, f, indent=1)
-    print("| terrain | success | median CoT | CoT IQR | mean speed (m/s) | mean power (W) |")
-    print("|---|---|---|---|---|---|")
+    print("| terrain | success | median CoT | CoT IQR | mean speed (m/s) | mean power (W) | sinkage (mm) | "
+          "stance slip (mm) | touch-down delay (s) |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for t in TERRAIN_TYPES:
         rs = [r for r in runs if r["terrain"] == t]
         ok = np.mean([r["status"] == "ok" for r in rs])
@@ -48,8 +53,41 @@ def main() -> None:
         iqr = np.median([r["cot_iqr"] for r in rs])
         speed = np.mean([r["mean_speed_mps"] for r in rs])
         power = np.mean([r["mean_power_w"] for r in rs])
+        foot = {k: np.nanmean([np.nan if r["footing"][k] is None else r["footing"][k] for r in rs])
+                for k in ("sinkage_per_stance_mm", "stance_slip_mm", "touchdown_delay_s")}
         print(f"| {t} | {ok:.0%} ({sum(r['status'] == 'ok' for r in rs)}/{len(rs)}) | {med:.1f} | {iqr:.1f} | "
-              f"{speed:.4f} | {power:.1f} |")
+              f"{speed:.4f} | {power:.1f} | {foot['sinkage_per_stance_mm']:.1f} | {foot['stance_slip_mm']:.1f} | "
+              f"{foot['touchdown_delay_s']:.3f} |")
+    shares = {t: {k: np.mean([r["energy_budget"][k]["share"] for r in runs if r["terrain"] == t]) for k in TERMS}
+              for t in TERRAIN_TYPES}
+    print()
+    print("| terrain | " + " | ".join(TERMS) + " |")
+    print("|---|" + "---|" * len(TERMS))
+    for t in TERRAIN_TYPES:
+        print(f"| {t} | " + " | ".join(f"{100 * shares[t][k]:.1f} %" for k in TERMS) + " |")
+    if args.figure:
+        _draw_budget(shares, args.figure)
+
+
+def _draw_budget(shares: dict[str, dict[str, float]], path: str) -> None:
+    import matplotlib
+
+    from sim.energy import TERMS
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4))
+    left = np.zeros(len(shares))
+    for term in TERMS:
+        width = np.array([100 * shares[t][term] for t in shares])
+        ax.barh(list(shares), width, left=left, label=term)
+        left += width
+    ax.set_xlabel("share of battery energy (%)")
+    ax.invert_yaxis()
+    ax.legend(ncol=len(TERMS), loc="lower center", bbox_to_anchor=(0.5, 1.0), frameon=False)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
 
 
 if __name__ == "__main__":

@@ -17,10 +17,9 @@ import numpy as np
 from sim.footing import FootingMonitor
 from sim.gait import GAITS, AdaptiveGait, make_gait
 from sim.kinematics import LegGeometry
-from sim.plant import Plant
-from sim.robot import FOOT_GEOMS, Hexapod
+from sim.plant import Plant, soft_ground
+from sim.robot import Hexapod
 from sim.terrain import TERRAIN_TYPES, Course, build_scene, load_layout
-from sim.terrain.ground import DeformableGround, show_soil
 from sim.terrain.layout import Layout
 
 START_X_M = -0.3  # torso start, on the flat start pad before the course
@@ -133,9 +132,8 @@ class Walk:
             terrain_seed = np.random.SeedSequence(config.terrain_seed)
         spec, self.terrain_record, grids = build_scene(self.layout, terrain_seed)
         self.robot = Hexapod.from_spec(spec)
-        show_soil(self.robot.model, grids)
         self.robot.reset_home(yaw_rad=config.initial_yaw_jitter_rad * start_rng.standard_normal(), xy_m=(START_X_M, 0.0))
-        self.ground = DeformableGround(grids, self.robot.model, FOOT_GEOMS) if config.deformable_ground and grids else None
+        self.ground = soft_ground(self.robot, grids if config.deformable_ground else [])
         self.plant = Plant(self.robot, np.random.default_rng(plant_seed), ground=self.ground)
         self.gait = make_gait(config.gait, LegGeometry.from_model(self.robot.model))
         self.footing = FootingMonitor(self.robot, self.ground)

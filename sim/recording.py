@@ -17,6 +17,7 @@ import numpy as np
 from sim.episode import Walk, WalkConfig
 from sim.sensors import DriftingLocalization, DriftSpec, RGBDCamera, XtionSpec, camera_pose
 from sim.terrain import build_scene
+from sim.terrain.ground import show_soil
 from sim.terrain.layout import Layout
 
 AERIAL_CAMERA = "aerial"
@@ -80,6 +81,8 @@ class WalkScan:
                 if tick.time_s + 1e-9 < next_frame:
                     continue
                 next_frame += period
+                if self.walk.ground is not None:  # later frames see the footprints
+                    camera.upload_hfields(show_soil(r.model, [g for g in self.walk.ground.grids if g.trodden]))
                 rgb, depth = camera.capture(r.data, self._noise_rng)
                 cam_p, cam_q = camera_pose(r.model, r.data, "rgbd")
                 base_q = _xyzw(tick.quat_wxyz)
@@ -98,7 +101,7 @@ class AerialScan:
     def __init__(self, layout: Layout, terrain_seed: int, seed: int, recording: Recording = Recording(),
                  path: AerialPath = AerialPath()) -> None:
         self.layout, self.recording, self.path = layout, recording, path
-        spec, self.terrain_record = build_scene(layout, np.random.SeedSequence(terrain_seed))
+        spec, self.terrain_record, grids = build_scene(layout, np.random.SeedSequence(terrain_seed))
         spec.delete(spec.body("torso"))
         spec.delete(spec.key("home"))
         pitch = np.deg2rad(path.pitch_deg)
@@ -106,6 +109,7 @@ class AerialScan:
         spec.worldbody.add_camera(name=AERIAL_CAMERA, pos=[0, 0, path.height_m],
                                   xyaxes=[0, -1, 0, np.sin(pitch), 0, np.cos(pitch)])
         self.model = spec.compile()
+        show_soil(self.model, grids)
         self.data = mujoco.MjData(self.model)
         sensor_seed, drift_seed = np.random.SeedSequence(seed).spawn(5)[3:]
         self._noise_rng = np.random.default_rng(sensor_seed)

@@ -84,6 +84,11 @@ class RGBDCamera:
         self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
         self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
 
+    def upload_hfields(self, hfield_ids: list[int]) -> None:
+        """Re-upload height fields whose data changed (the deformable ground's prints)."""
+        for h in hfield_ids:
+            mujoco.mjr_uploadHField(self._renderer.model, self._renderer._mjr_context, h)
+
     def capture(self, data: mujoco.MjData, rng: np.random.Generator | None) -> tuple[np.ndarray, np.ndarray]:
         """(rgb uint8 HxWx3, depth float32 HxW in m, 0 = no data) of the current state."""
         r = self._renderer

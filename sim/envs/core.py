@@ -14,7 +14,7 @@ import numpy as np
 
 from sim.gait import TRIPOD, PeriodicGait
 from sim.kinematics import LegGeometry
-from sim.plant import Plant
+from sim.plant import Plant, soft_ground
 from sim.robot import N_JOINTS, Hexapod
 from sim.terrain import TERRAIN_TYPES, Course, build_scene
 
@@ -67,12 +67,13 @@ class HexapodTask:
         probs = None if c.terrain_probs is None else np.asarray(c.terrain_probs) / np.sum(c.terrain_probs)
         self.terrain = str(rng.choice(c.terrains, p=probs))
         terrain_seed, plant_seed = rng.integers(0, 2**63, size=2)
-        spec, self.terrain_record = build_scene(Course.single(self.terrain, c.segment_length_m), int(terrain_seed))
+        spec, self.terrain_record, grids = build_scene(Course.single(self.terrain, c.segment_length_m),
+                                                       int(terrain_seed))
         self.robot = Hexapod.from_spec(spec)
         self.robot.reset_home(xy_m=(START_X_M, 0.0))
         self.robot.joint_angles_rad[:] += rng.uniform(-c.reset_noise_scale, c.reset_noise_scale, N_JOINTS)
         mujoco.mj_forward(self.robot.model, self.robot.data)
-        self.plant = Plant(self.robot, np.random.default_rng(int(plant_seed)))
+        self.plant = Plant(self.robot, np.random.default_rng(int(plant_seed)), ground=soft_ground(self.robot, grids))
         self._lo, self._hi = self.robot.model.jnt_range[1:].T
         self._gait = PeriodicGait(LegGeometry.from_model(self.robot.model), TRIPOD, name="tripod")
         self._velocity = np.zeros(3)

@@ -73,8 +73,8 @@ class SoilGrid:
     """
 
     def __init__(self, x_m: tuple[float, float], y_m: tuple[float, float], cell_m: float, surface: HeightFn,
-                 base: HeightFn, soil: Soil) -> None:
-        self.x_m, self.y_m, self.soil = tuple(x_m), tuple(y_m), soil
+                 base: HeightFn, soil: Soil, reach_m: float = 0.05) -> None:
+        self.x_m, self.y_m, self.soil, self.reach_m = tuple(x_m), tuple(y_m), soil, reach_m
         self.nx = int(np.ceil((x_m[1] - x_m[0]) / cell_m)) + 1
         self.ny = int(np.ceil((y_m[1] - y_m[0]) / cell_m)) + 1
         self.dx = (x_m[1] - x_m[0]) / (self.nx - 1)
@@ -85,16 +85,24 @@ class SoilGrid:
         gx, gy = np.meshgrid(xs, ys)
         z0 = np.asarray(surface(gx, gy), dtype=float)
         # per cell: undeformed surface, rigid base, yield sinkage, plastic sinkage (m), packed
-        # so that one gather serves a probe's window
-        self._cells = np.zeros((self.ny * self.nx, 4))
-        self._cells[:, 0] = z0.ravel()
-        self._cells[:, 1] = np.minimum(np.asarray(base(gx, gy), dtype=float), z0).ravel()
-        shape = (self.ny, self.nx)
-        self.z0_m, self.base_m, self.yield_m, self.plastic_m = (self._cells[:, k].reshape(shape) for k in range(4))
+        # so that one gather serves a probe's window; a border of cells with no soil (far
+        # below anything) lets windows run off the grid without clipping
+        self._pad = int(np.ceil(reach_m / min(self.dx, self.dy))) + 2
+        p, wide = self._pad, self.nx + 2 * self._pad
+        cells = np.full((self.ny + 2 * p, wide, 4), -1.0)
+        cells[..., 2:] = 0.0
+        cells[p:-p, p:-p, 0] = z0
+        cells[p:-p, p:-p, 1] = np.minimum(np.asarray(base(gx, gy), dtype=float), z0)
+        self._cells = cells.reshape(-1, 4)
+        self._wide = wide
+        self._origin = np.array([x_m[0] - p * self.dx, y_m[0] - p * self.dy])  # padded cell (0, 0)
+        self._spacing = np.array([self.dx, self.dy])
+        self.z0_m, self.base_m, self.yield_m, self.plastic_m = (cells[p:-p, p:-p, k] for k in range(4))
         self.top_m = float(z0.max())
         self.hfield: str | None = None  # the scene's height field that shows this grid
         self.trodden = False  # footprints changed since the height field was last written
         self._tan_phi = float(np.tan(np.deg2rad(soil.friction_deg)))
+        self._bounds = np.array([x_m[0], x_m[1], y_m[0], y_m[1]])
 
     @property
     def surface_m(self) -> np.ndarray:
@@ -110,18 +118,15 @@ class SoilGrid:
         """Load the cells under ``k`` probes at ``centre_m`` (k, 3) moving down at
         ``-vz_m_s`` (k,); update the plastic state. Returns per probe the normal force
         (N), the shear strength (N), the contact area (m^2) and the deepest sinkage (m)."""
-        soil = self.soil
+        soil, k = self.soil, len(centre_m)
         wx, wy = probe.window(self.dx, self.dy)
-        i0 = np.floor((centre_m[:, 0] - probe.radius_m - self.x_m[0]) / self.dx).astype(np.intp)
-        j0 = np.floor((centre_m[:, 1] - probe.radius_m - self.y_m[0]) / self.dy).astype(np.intp)
-        ii, jj = i0[:, None] + np.arange(wx), j0[:, None] + np.arange(wy)  # (k, wx), (k, wy)
-        dx2 = (self.x_m[0] + self.dx * ii - centre_m[:, :1]) ** 2
-        dy2 = (self.y_m[0] + self.dy * jj - centre_m[:, 1:2]) ** 2
-        dx2[(ii < 0) | (ii >= self.nx)] = np.inf  # off the grid: never inside the probe
-        dy2[(jj < 0) | (jj >= self.ny)] = np.inf
-        k = len(centre_m)
+        cell = np.floor((centre_m[:, :2] - probe.radius_m - self._origin) / self._spacing).astype(np.intp)  # (k, 2)
+        ii, jj = cell[:, :1] + np.arange(wx), cell[:, 1:] + np.arange(wy)  # padded indices (k, wx), (k, wy)
+        offset = self._origin - centre_m[:, :2]
+        dx2 = (self.dx * ii + offset[:, :1]) ** 2
+        dy2 = (self.dy * jj + offset[:, 1:]) ** 2
         d2 = (dy2[:, :, None] + dx2[:, None, :]).reshape(k, -1)  # (k, wy * wx)
-        flat = (np.clip(jj, 0, self.ny - 1)[:, :, None] * self.nx + np.clip(ii, 0, self.nx - 1)[:, None, :]).reshape(k, -1)
+        flat = (jj[:, :, None] * self._wide + ii[:, None, :]).reshape(k, -1)
         window = self._cells[flat]
         z0, base, yielded, plastic = window[..., 0], window[..., 1], window[..., 2], window[..., 3]
         sinkage = np.minimum(z0 - probe.bottom_m(centre_m[:, 2], d2), z0 - base)
@@ -130,23 +135,26 @@ class SoilGrid:
             return np.zeros(k), np.zeros(k), np.zeros(k), np.zeros(k)
         loading = touch & (sinkage > yielded)
         virgin = soil.pressure_pa(sinkage, b_m[:, None])
-        pressure = np.where(loading, virgin, soil.elastic_k_pa_m * (sinkage - plastic)) * touch
+        pressure = np.where(loading, virgin, soil.elastic_k_pa_m * (sinkage - plastic))
+        pressure *= touch
         if loading.any():  # the yield point moves out along the Bekker curve
             cells, s = flat[loading], sinkage[loading]
             self._cells[cells, 2] = s
             self._cells[cells, 3] = np.maximum(s - virgin[loading] / soil.elastic_k_pa_m, 0.0)
             self.trodden = True
-        damped = np.maximum(pressure - soil.damping_pa_s_m * vz_m_s[:, None] * touch, 0.0)
+        damped = np.maximum(pressure - (soil.damping_pa_s_m * vz_m_s)[:, None] * touch, 0.0)
         a = self.cell_area_m2
         normal = damped.sum(axis=1) * a
         strength = (soil.cohesion_pa * touch + self._tan_phi * pressure).sum(axis=1) * a
-        area = touch.sum(axis=1) * a
+        area = np.count_nonzero(touch, axis=1) * a
         return normal, strength, area, (sinkage * touch).max(axis=1)
 
-    def contains(self, xy_m: np.ndarray, margin_m: float) -> np.ndarray:
-        (x0, x1), (y0, y1) = self.x_m, self.y_m
-        return (xy_m[:, 0] > x0 - margin_m) & (xy_m[:, 0] < x1 + margin_m) & \
-            (xy_m[:, 1] > y0 - margin_m) & (xy_m[:, 1] < y1 + margin_m)
+    def near(self, centre_m: np.ndarray, low_m: np.ndarray, margin_m: float) -> np.ndarray:
+        """Which probes (centres (k, 3), lowest points (k,)) may touch this grid."""
+        x0, x1, y0, y1 = self._bounds
+        x, y = centre_m[:, 0], centre_m[:, 1]
+        return (low_m < self.top_m) & (x > x0 - margin_m) & (x < x1 + margin_m) & (y > y0 - margin_m) & \
+            (y < y1 + margin_m)
 
 
 @dataclass(frozen=True)
@@ -196,6 +204,8 @@ class DeformableGround:
         if len(probes) != 1:
             raise ValueError("soil probes must all have one shape and size")
         self.probe = probes.pop()
+        if any(self.probe.radius_m > grid.reach_m for grid in self.grids):
+            raise ValueError(f"soil probes of radius {self.probe.radius_m} m reach past the grids' borders")
         self.body_ids = model.geom_bodyid[self.geom_ids]
         self._reach_m = self.probe.radius_m if self.probe.half_height_m is None else self.probe.half_height_m
         n = len(self.geom_ids)
@@ -207,65 +217,55 @@ class DeformableGround:
         self.sinkage_m = np.zeros(n)  # last deepest sinkage under each probe, m
         self.work_j = 0.0  # work done on the ground by the probes
         self.slip_m = np.zeros(n)  # shear slip accumulated by each probe
+        self._wrench = np.zeros((n, 6))
 
     def apply(self, data: mujoco.MjData, dt_s: float) -> None:
         """Soil forces on the probes for the coming step (writes ``data.xfrc_applied``)."""
         centre = data.geom_xpos[self.geom_ids]
         velocity = np.zeros_like(centre) if self._last_m is None else (centre - self._last_m) / dt_s
         self._last_m = centre.copy()
-        low = centre[:, 2] - self._reach_m
-        near = [(grid, np.flatnonzero((low < grid.top_m) & grid.contains(centre, self.probe.radius_m)))
-                for grid in self.grids]
-        near = [(grid, idx) for grid, idx in near if idx.size]
+        low, margin = centre[:, 2] - self._reach_m, self.probe.radius_m
+        near = [(grid, mask) for grid in self.grids if (mask := grid.near(centre, low, margin)).any()]
         if not near and not self._pressing:
             return  # nothing touches the soil, and nothing did last step
-        n = len(centre)
-        normal, strength, area, janosi, sinkage = (np.zeros(n) for _ in range(5))
-        for grid, idx in near:
-            fn, ts, a, s = grid.press(centre[idx], velocity[idx, 2], self.probe, self._b_m[idx])
-            sinkage[idx] = np.maximum(sinkage[idx], s)
-            normal[idx] += fn
-            strength[idx] += ts
-            area[idx] += a
-            janosi[idx] += ts * grid.soil.janosi_m
-        force = self._shear(centre[:, :2], strength, janosi)
-        force[:, 2] = normal
+        normal, strength, area, janosi, sinkage = stats = np.zeros((5, len(centre)))
+        for grid, mask in near:
+            fn, ts, a, s = grid.press(centre[mask], velocity[mask, 2], self.probe, self._b_m[mask])
+            stats[:4, mask] += (fn, ts, a, ts * grid.soil.janosi_m)
+            sinkage[mask] = np.maximum(sinkage[mask], s)
         touching = area > 0
         self._pressing = bool(touching.any())
         self._b_m = np.where(touching, np.sqrt(area / np.pi), self._b_m)
-        self.force_n, self.sinkage_m = force, sinkage
-        self.work_j -= float(np.sum(force * velocity)) * dt_s
+        wrench = self._wrench
+        wrench[:, :2] = self._shear(centre[:, :2], strength, janosi, touching)
+        wrench[:, 2] = normal
+        force = wrench[:, :3]
+        self.force_n, self.sinkage_m = force.copy(), sinkage
+        self.work_j -= float(np.vdot(force, velocity)) * dt_s
         arm = centre - data.xipos[self.body_ids]
         arm[:, 2] -= self._reach_m  # forces act at the probe's underside
-        ax, ay, az = arm.T
-        fx, fy, fz = force.T
-        data.xfrc_applied[self.body_ids] = np.column_stack([force, ay * fz - az * fy, az * fx - ax * fz, ax * fy - ay * fx])
+        wrench[:, 3:] = np.cross(arm, force)
+        data.xfrc_applied[self.body_ids] = wrench
 
-    def _shear(self, xy_m: np.ndarray, strength_n: np.ndarray, janosi_weighted: np.ndarray) -> np.ndarray:
-        """Janosi-Hanamoto shear force (n, 3) from each probe's displacement off its anchor."""
-        force = np.zeros((len(xy_m), 3))
-        touching = strength_n > 0
-        if not touching.any():
-            self.anchor_m[:] = np.nan
-            return force
-        self.anchor_m[~touching] = np.nan
-        fresh = touching & np.isnan(self.anchor_m[:, 0])
-        self.anchor_m[fresh] = xy_m[fresh]
-        idx = np.flatnonzero(touching)
-        k = janosi_weighted[idx] / strength_n[idx]
-        j = xy_m[idx] - self.anchor_m[idx]
-        size = np.linalg.norm(j, axis=1)
+    def _shear(self, xy_m: np.ndarray, strength_n: np.ndarray, janosi_weighted: np.ndarray, touching: np.ndarray
+               ) -> np.ndarray:
+        """Janosi-Hanamoto shear force (n, 2) from each probe's displacement off its anchor."""
+        anchor = self.anchor_m
+        fresh = touching & np.isnan(anchor[:, 0])
+        anchor[fresh] = xy_m[fresh]
+        anchor[~touching] = np.nan
+        j = np.where(touching[:, None], xy_m - anchor, 0.0)
+        k = np.where(touching, janosi_weighted / np.where(touching, strength_n, 1.0), 1.0)
+        size = np.hypot(j[:, 0], j[:, 1])
         limit = _SLIP_JANOSI * k
         slipping = size > limit
         if slipping.any():  # past the elastic range the anchor follows the foot: slip
-            s = idx[slipping]
-            self.slip_m[s] += size[slipping] - limit[slipping]
-            self.anchor_m[s] = xy_m[s] - j[slipping] * (limit[slipping] / size[slipping])[:, None]
-            j[slipping] *= (limit[slipping] / size[slipping])[:, None]
-            size[slipping] = limit[slipping]
-        magnitude = strength_n[idx] * -np.expm1(-size / k)
-        force[idx, :2] = -j * (magnitude / np.maximum(size, 1e-12))[:, None]
-        return force
+            self.slip_m += np.where(slipping, size - limit, 0.0)
+            j *= np.where(slipping, limit / np.where(slipping, size, 1.0), 1.0)[:, None]
+            anchor[slipping] = xy_m[slipping] - j[slipping]
+            size = np.minimum(size, limit)
+        magnitude = strength_n * -np.expm1(-size / k)
+        return -j * (magnitude / np.maximum(size, 1e-12))[:, None]
 
 
 def show_soil(model: mujoco.MjModel, grids: Sequence[SoilGrid]) -> list[int]:

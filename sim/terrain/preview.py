@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 
 from sim.terrain.build import build_scene
+from sim.terrain.ground import show_soil
 from sim.terrain.layout import Layout
 
 WIDTH_PX, HEIGHT_PX = 640, 480
@@ -26,8 +27,9 @@ def _views(layout: Layout) -> list[mujoco.MjvCamera]:
 
 def render_preview(layout: Layout, seed: int, path: str | Path) -> Path:
     """Render the layout built with ``seed`` (robot at its start) side by side: top, oblique."""
-    spec, _ = build_scene(layout, seed)
+    spec, _, grids = build_scene(layout, seed)
     model = spec.compile()
+    show_soil(model, grids)
     model.vis.global_.offwidth, model.vis.global_.offheight = WIDTH_PX, HEIGHT_PX
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)

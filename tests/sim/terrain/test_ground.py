@@ -150,3 +150,34 @@ def test_height_fields_show_the_footprints():
         _move(model, data, ground, 0.0, DEPTH_M + HALF_M - s)
     assert grid.trodden and grid.surface_m[50, 50] < DEPTH_M - 0.001
     assert show_soil(model, [grid]) == []  # this grid has no height field to write
+
+
+def test_a_depth_frame_over_trodden_fabric_shows_the_print():
+    from sim.sensors import RGBDCamera, XtionSpec
+    from sim.terrain import Course, build_scene
+
+    spec, _, grids = build_scene(Course.single("black", 3.0), 0)
+    spec.worldbody.add_camera(name="down", pos=[1.0, 0.0, 1.0], xyaxes=[1, 0, 0, 0, 1, 0])
+    stamp = spec.worldbody.add_body(name="stamp", mocap=True, pos=[1.0, 0.0, 0.5])
+    stamp.add_geom(name="stamp", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.012, 0, 0], contype=0, conaffinity=0,
+                   group=3)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    show_soil(model, grids)
+    grid = next(g for g in grids if g.x_m[0] <= 1.0 <= g.x_m[1])
+    ground = DeformableGround([grid], model, ["stamp"])
+    top = grid.z0_m[grid.ny // 2, round((1.0 - grid.x_m[0]) / grid.dx)]
+    with RGBDCamera(model, "down", XtionSpec(width_px=160, height_px=120), noise=False) as camera:
+        mujoco.mj_forward(model, data)
+        _, before = camera.capture(data, None)
+        for z in np.linspace(top + 0.012, top + 0.012 - 0.004, 40):  # press the stamp 4 mm in, lift it off
+            data.mocap_pos[0] = [1.0, 0.0, z]
+            mujoco.mj_kinematics(model, data)
+            ground.apply(data, 0.002)
+        data.mocap_pos[0] = [1.0, 0.0, 0.5]
+        mujoco.mj_forward(model, data)
+        camera.upload_hfields(show_soil(model, [g for g in grids if g.trodden]))
+        _, after = camera.capture(data, None)
+    deeper = after - before
+    assert deeper[60, 80] > 0.001  # the print's centre, in the image centre
+    assert abs(deeper[5, 5]) < 1e-4 and grid.plastic_m.max() > 0.001

@@ -15,8 +15,8 @@ def _geometry(model: mujoco.MjModel) -> np.ndarray:
 
 @pytest.mark.parametrize("terrain", TERRAIN_TYPES)
 def test_same_seed_same_terrain(terrain):
-    a, rec_a = build_scene(Course.single(terrain), 3)
-    b, rec_b = build_scene(Course.single(terrain), 3)
+    a, rec_a, _ = build_scene(Course.single(terrain), 3)
+    b, rec_b, _ = build_scene(Course.single(terrain), 3)
     assert np.array_equal(_geometry(a.compile()), _geometry(b.compile()))
     assert json.dumps(rec_a) == json.dumps(rec_b)
 
@@ -29,7 +29,7 @@ def test_different_seeds_give_different_fields(terrain):
 
 
 def test_blocks_have_heights_and_slopes_in_their_ranges():
-    _, record = build_scene(Course.single("blocks"), 0)
+    _, record, _ = build_scene(Course.single("blocks"), 0)
     values = record["patches"][1]["values"]["blocks"]
     heights = np.array(values["heights_m"])
     low, high = values["height_limits_m"]
@@ -39,17 +39,24 @@ def test_blocks_have_heights_and_slopes_in_their_ranges():
 
 
 def test_covers_lie_over_their_blocks_turf_bridging_fabric_following():
-    from sim.terrain.geometry import block_field, cover_prisms
+    from sim.terrain.geometry import block_field, cover_surface_m
 
     params = {"pitch_m": 0.1, "gap_m": 0.005, "base_height_m": 0.03, "plateau_amplitude_m": 0.01,
               "rugged_amplitude_m": 0.02, "rugged_fraction": 0.5, "height_limits_m": [0.01, 0.07],
               "top_slope_deg": [0.0, 10.0]}
     field = block_field((0.0, 1.0), (0.0, 0.5), params, np.random.default_rng(0))
-    tops = field.corner_tops_m.reshape(-1, 4)
-    turf = np.array([p[4:, 2] for p in cover_prisms(field, "bridge", 0.008, 0.1)])
-    fabric = np.array([p[4:, 2] for p in cover_prisms(field, "follow", 0.006, 0.1)])
-    assert np.all(turf >= tops + 0.008 - 1e-12) and np.allclose(fabric, tops + 0.006)
+    x, y = np.meshgrid(np.linspace(0.001, 0.999, 300), np.linspace(0.001, 0.499, 150))
+    block = field.top_m(x, y)
+    turf = cover_surface_m(field, "bridge", 0.008, x, y)
+    fabric = cover_surface_m(field, "follow", 0.006, x, y)
+    on_block = block > 0
+    # a cover's corners sit a gap's half beyond the block's, so over a sloped top it may
+    # come a little under its thickness (slope x gap / 2 at most)
+    assert np.all(turf[on_block] >= block[on_block] + 0.008 - 0.003)
+    # fabric follows its block's top plane (extended over the gap around it) at its thickness
+    assert np.abs(fabric[on_block] - block[on_block] - 0.006).max() < 0.004
     assert turf.mean() > fabric.mean() + 0.005  # turf spans steps and gaps, fabric follows the blocks
+    assert np.all(block[~on_block] == 0.0)  # the gaps go down to the floor
 
 
 def test_label_map_is_georeferenced(tmp_path):
