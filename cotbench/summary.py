@@ -44,7 +44,10 @@ def walk_summary(log: WalkLog) -> dict[str, Any]:
     }
 
 
-def _budget(terms_j: dict[str, float]) -> dict[str, dict[str, float]]:
-    """Each energy term in J and as a share of their sum."""
+def _budget(terms_j: dict[str, float]) -> dict[str, float]:
+    """Each energy term in J (``<term>_j``) and as a share of their sum (``<term>_share``)."""
     total = sum(terms_j.values())
-    return {k: {"j": round(v, 2), "share": round(v / total, 4) if total > 0 else 0.0} for k, v in terms_j.items()}
+    out: dict[str, float] = {}
+    for k, v in terms_j.items():
+        out[f"{k}_j"], out[f"{k}_share"] = round(v, 2), (round(v / total, 4) if total > 0 else 0.0)
+    return out

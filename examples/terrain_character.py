@@ -58,7 +58,7 @@ def main() -> None:
         print(f"| {t} | {ok:.0%} ({sum(r['status'] == 'ok' for r in rs)}/{len(rs)}) | {med:.1f} | {iqr:.1f} | "
               f"{speed:.4f} | {power:.1f} | {foot['sinkage_per_stance_mm']:.1f} | {foot['stance_slip_mm']:.1f} | "
               f"{foot['touchdown_delay_s']:.3f} |")
-    shares = {t: {k: np.mean([r["energy_budget"][k]["share"] for r in runs if r["terrain"] == t]) for k in TERMS}
+    shares = {t: {k: np.mean([r["energy_budget"][f"{k}_share"] for r in runs if r["terrain"] == t]) for k in TERMS}
               for t in TERRAIN_TYPES}
     print()
     print("| terrain | " + " | ".join(TERMS) + " |")

@@ -1,9 +1,9 @@
 """How the feet meet the ground during a walk: sinkage and slip per stance, touch-down
 delay. Evaluation only, from the simulator's truth; the gait never sees any of it.
 
-A stance starts when the normal force on a foot (soft layer plus MuJoCo's rigid
-contacts) first exceeds ``load_n`` and ends at lift-off, when the foot has risen
-``lift_m`` above where it stood (a resting foot's contact forces flicker). A stance runs from loading to
+A stance starts when a foot first touches (the soft layer pushes it up by more than
+``load_n``, or MuJoCo reports a contact of its geom) and ends at lift-off, when the foot
+has risen ``lift_m`` above where it stood (a resting foot's contacts flicker). A stance runs from loading to
 unloading; its slip is the foot's horizontal travel over the ground in that time and
 its sinkage the deepest the foot went below the undeformed soft surface. The touch-down
 delay is the time from a swing foot's first loading to the adaptive gait's detection of
@@ -12,7 +12,6 @@ it (servo position error).
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 
 from sim.robot import Hexapod
@@ -37,19 +36,13 @@ class FootingMonitor:
         self.sinkages_m: list[float] = []
         self.delays_s: list[float] = []
 
-    def normal_force_n(self) -> np.ndarray:
-        """(6,) normal force on each foot now: soft layer plus rigid contacts, N."""
-        m, d = self.robot.model, self.robot.data
-        force = np.zeros(len(self._geoms)) if self.ground is None else self.ground.force_n[:, 2].copy()
-        wrench = np.zeros(6)
-        for i in np.flatnonzero(np.isin(d.contact.geom[: d.ncon], self._geoms).any(axis=1)):
-            mujoco.mj_contactForce(m, d, i, wrench)
-            force[np.isin(self._geoms, d.contact.geom[i])] += wrench[0]
-        return force
-
     def loaded(self, feet_m: np.ndarray) -> np.ndarray:
+        d = self.robot.data
+        touching = np.isin(self._geoms, d.contact.geom[: d.ncon])
+        if self.ground is not None:
+            touching |= self.ground.force_n[:, 2] > self.load_n
         lifted = feet_m[:, 2] > self._start_z + self.lift_m
-        return np.where(self._loaded, ~lifted, self.normal_force_n() > self.load_n)
+        return np.where(self._loaded, ~lifted, touching)
 
     def update(self, swings: int | None, swing_leg: int | None) -> None:
         """``swings``/``swing_leg``: the adaptive gait's ended swings and its current leg

@@ -29,6 +29,7 @@ rigid terrain only). All state is numpy arrays; nothing here is random.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -102,7 +103,7 @@ class SoilGrid:
         self.hfield: str | None = None  # the scene's height field that shows this grid
         self.trodden = False  # footprints changed since the height field was last written
         self._tan_phi = float(np.tan(np.deg2rad(soil.friction_deg)))
-        self._bounds = np.array([x_m[0], x_m[1], y_m[0], y_m[1]])
+        self._low, self._high = np.array([x_m[0], y_m[0]]), np.array([x_m[1], y_m[1]])
 
     @property
     def surface_m(self) -> np.ndarray:
@@ -119,15 +120,15 @@ class SoilGrid:
         ``-vz_m_s`` (k,); update the plastic state. Returns per probe the normal force
         (N), the shear strength (N), the contact area (m^2) and the deepest sinkage (m)."""
         soil, k = self.soil, len(centre_m)
-        wx, wy = probe.window(self.dx, self.dy)
+        steps_x, steps_y = probe.window(self.dx, self.dy)
         cell = np.floor((centre_m[:, :2] - probe.radius_m - self._origin) / self._spacing).astype(np.intp)  # (k, 2)
-        ii, jj = cell[:, :1] + np.arange(wx), cell[:, 1:] + np.arange(wy)  # padded indices (k, wx), (k, wy)
+        ii, jj = cell[:, :1] + steps_x, cell[:, 1:] + steps_y  # padded indices (k, wx), (k, wy)
         offset = self._origin - centre_m[:, :2]
         dx2 = (self.dx * ii + offset[:, :1]) ** 2
         dy2 = (self.dy * jj + offset[:, 1:]) ** 2
         d2 = (dy2[:, :, None] + dx2[:, None, :]).reshape(k, -1)  # (k, wy * wx)
         flat = (jj[:, :, None] * self._wide + ii[:, None, :]).reshape(k, -1)
-        window = self._cells[flat]
+        window = np.take(self._cells, flat, axis=0)
         z0, base, yielded, plastic = window[..., 0], window[..., 1], window[..., 2], window[..., 3]
         sinkage = np.minimum(z0 - probe.bottom_m(centre_m[:, 2], d2), z0 - base)
         touch = (d2 < probe.radius_m ** 2) & (sinkage > plastic)
@@ -146,15 +147,18 @@ class SoilGrid:
         a = self.cell_area_m2
         normal = damped.sum(axis=1) * a
         strength = (soil.cohesion_pa * touch + self._tan_phi * pressure).sum(axis=1) * a
-        area = np.count_nonzero(touch, axis=1) * a
+        area = touch.sum(axis=1) * a
         return normal, strength, area, (sinkage * touch).max(axis=1)
 
     def near(self, centre_m: np.ndarray, low_m: np.ndarray, margin_m: float) -> np.ndarray:
         """Which probes (centres (k, 3), lowest points (k,)) may touch this grid."""
-        x0, x1, y0, y1 = self._bounds
-        x, y = centre_m[:, 0], centre_m[:, 1]
-        return (low_m < self.top_m) & (x > x0 - margin_m) & (x < x1 + margin_m) & (y > y0 - margin_m) & \
-            (y < y1 + margin_m)
+        xy = centre_m[:, :2]
+        return (low_m < self.top_m) & ((xy > self._low - margin_m) & (xy < self._high + margin_m)).all(axis=1)
+
+
+@functools.lru_cache(maxsize=8)
+def _window(radius_m: float, dx: float, dy: float) -> tuple[np.ndarray, np.ndarray]:
+    return np.arange(int(np.ceil(2 * radius_m / dx)) + 1), np.arange(int(np.ceil(2 * radius_m / dy)) + 1)
 
 
 @dataclass(frozen=True)
@@ -164,8 +168,9 @@ class _Probe:
     radius_m: float
     half_height_m: float | None  # None: a sphere
 
-    def window(self, dx: float, dy: float) -> tuple[int, int]:
-        return int(np.ceil(2 * self.radius_m / dx)) + 1, int(np.ceil(2 * self.radius_m / dy)) + 1
+    def window(self, dx: float, dy: float) -> tuple[np.ndarray, np.ndarray]:
+        """Cell steps (along x, along y) of a window that covers the probe's footprint."""
+        return _window(self.radius_m, dx, dy)
 
     def bottom_m(self, centre_z_m: np.ndarray, d2_m2: np.ndarray) -> np.ndarray:
         """z of the probe's underside above cells (k, m) at squared distance ``d2`` from its axis."""
@@ -231,7 +236,10 @@ class DeformableGround:
         normal, strength, area, janosi, sinkage = stats = np.zeros((5, len(centre)))
         for grid, mask in near:
             fn, ts, a, s = grid.press(centre[mask], velocity[mask, 2], self.probe, self._b_m[mask])
-            stats[:4, mask] += (fn, ts, a, ts * grid.soil.janosi_m)
+            normal[mask] += fn
+            strength[mask] += ts
+            area[mask] += a
+            janosi[mask] += ts * grid.soil.janosi_m
             sinkage[mask] = np.maximum(sinkage[mask], s)
         touching = area > 0
         self._pressing = bool(touching.any())
@@ -241,10 +249,11 @@ class DeformableGround:
         wrench[:, 2] = normal
         force = wrench[:, :3]
         self.force_n, self.sinkage_m = force.copy(), sinkage
-        self.work_j -= float(np.vdot(force, velocity)) * dt_s
-        arm = centre - data.xipos[self.body_ids]
-        arm[:, 2] -= self._reach_m  # forces act at the probe's underside
-        wrench[:, 3:] = np.cross(arm, force)
+        self.work_j -= float((force * velocity).sum()) * dt_s
+        ax, ay, az = (centre - data.xipos[self.body_ids]).T
+        az -= self._reach_m  # forces act at the probe's underside
+        fx, fy, fz = wrench[:, 0], wrench[:, 1], wrench[:, 2]
+        wrench[:, 3], wrench[:, 4], wrench[:, 5] = ay * fz - az * fy, az * fx - ax * fz, ax * fy - ay * fx
         data.xfrc_applied[self.body_ids] = wrench
 
     def _shear(self, xy_m: np.ndarray, strength_n: np.ndarray, janosi_weighted: np.ndarray, touching: np.ndarray
