@@ -148,6 +148,8 @@ class AdaptiveParams:
     max_reflex_lift_m: float = 0.06
     settle_s: float = 0.20  # body move + levelling after each touch-down
     max_level_rad: float = 0.2  # largest roll/pitch correction per body move
+    slip_fraction: float = 0.5  # a body move that carries the torso less than this share of its advance slipped
+    firm_touchdown_error_m: float = 0.016  # after a slip: the same foot re-placed, pressed in this hard
 
 
 class _Phase(enum.Enum):
@@ -168,6 +170,12 @@ class AdaptiveGait(Gait):
     moves forward by a sixth of a stride, turns for heading, and levels: using the IMU
     roll/pitch, the stance is rotated so the torso becomes level at the nominal height
     above the mean foothold.
+
+    Slip reflex: when the localization shows that a body move carried the torso less than
+    ``slip_fraction`` of its advance (the stance feet slid back over soft or slippery
+    ground), the foot just placed is re-placed once before the next leg swings, pressed
+    in harder (touch-down at ``firm_touchdown_error_m`` of position error: a firmer
+    foothold through a soft layer).
     """
 
     name = "adaptive"
@@ -189,6 +197,8 @@ class AdaptiveGait(Gait):
         self._slot = 0
         self.swings = 0  # swings that ended, by a detected touch-down or at max depth
         self.touchdowns = 0  # swings that ended by a detected touch-down
+        self.replacements = 0  # feet re-placed after a slip
+        self._firm = False  # this swing re-places a foot after a slip
         self._begin(_Phase.LIFT)
 
     @property
@@ -228,17 +238,22 @@ class AdaptiveGait(Gait):
             if self._held_back(measured[:2], dt_s) and self._reflex_m < p.max_reflex_lift_m:  # against a face
                 self._elevator_reflex(self.feet_m[leg, :2].copy())
                 return
-            touched = measured[2] - self.feet_m[leg, 2] > p.touchdown_error_m
+            threshold = p.firm_touchdown_error_m if self._firm else p.touchdown_error_m
+            touched = measured[2] - self.feet_m[leg, 2] > threshold
             if touched or self.feet_m[leg, 2] <= neutral[2] - p.max_depth_m:
                 self.swings += 1
                 self.touchdowns += int(touched)
                 self._settle_from, self._settle_to = self.feet_m.copy(), self._body_move(obs)
+                self._base_before = obs.base_xy_m.copy()
                 self._begin(_Phase.SETTLE)
         else:  # SETTLE
             a = _smoothstep(self._elapsed / p.settle_s)
             self.feet_m = self._settle_from + a * (self._settle_to - self._settle_from)
             if self._elapsed >= p.settle_s:
-                self._slot = (self._slot + 1) % len(self._order)
+                self._firm = self._slipped(obs) and not self._firm  # one re-placement per foot
+                self.replacements += int(self._firm)
+                if not self._firm:
+                    self._slot = (self._slot + 1) % len(self._order)
                 self._begin(_Phase.LIFT)
 
     def _elevator_reflex(self, target_xy: np.ndarray) -> None:
@@ -259,6 +274,12 @@ class AdaptiveGait(Gait):
         self._last_xy = measured
         lag = np.linalg.norm(self.feet_m[leg, :2] - measured)
         return bool(lag > p.blocked_error_m and speed < p.stalled_speed_m_s)
+
+    def _slipped(self, obs: Proprioception) -> bool:
+        """The last body move carried the torso (localization) less than its share of the advance."""
+        heading = np.array([np.cos(obs.base_yaw_rad), np.sin(obs.base_yaw_rad)])
+        advance = float((obs.base_xy_m - self._base_before) @ heading)
+        return advance < self.params.slip_fraction * self.params.stride_m / len(self._order)
 
     def _swing_z(self, start: np.ndarray) -> float:
         return max(start[2], self.neutral_m[self.swing_leg, 2]) + self.params.lift_m

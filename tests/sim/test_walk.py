@@ -84,3 +84,35 @@ def test_gait_never_reads_contacts(module):
     assert module == "kinematics" or not any("mujoco" in i or "robot" in i or "plant" in i for i in imports)
     used = sorted(n for n in names if any(f in n.lower() for f in _FORBIDDEN))
     assert used == [], f"sim/{module}.py uses {used}"
+
+
+def _drive(gait, base_xy, ticks):
+    """Run the adaptive gait on synthetic feedback: every foot reported 2 cm above its
+    target (so each lowering touches down at once), the base at ``base_xy(tick)``."""
+    from sim.proprioception import Proprioception
+
+    legs = []
+    for k in range(ticks):
+        feet = gait.feet_m.copy()
+        feet[:, 2] += 0.02
+        obs = Proprioception(time_s=0.02 * k, joint_angles_rad=gait.geometry.inverse(feet), servo_load=np.zeros(18),
+                             imu_quat_wxyz=np.array([1.0, 0, 0, 0]), imu_gyro_rad_s=np.zeros(3),
+                             base_xy_m=np.asarray(base_xy(k), dtype=float), base_yaw_rad=0.0)
+        gait.step(obs, 0.02)
+        legs.append(gait.swing_leg)
+    return legs
+
+
+def test_slip_reflex_replaces_the_foot_once_when_the_body_move_carries_nothing():
+    from sim.gait import AdaptiveGait
+    from sim.kinematics import LegGeometry
+
+    geometry = LegGeometry.from_model(Hexapod.from_xml().model)
+    slipping = AdaptiveGait(geometry)
+    legs = _drive(slipping, lambda k: (0.0, 0.0), 120)  # the torso never advances
+    # every foot is re-placed once, then the next leg swings
+    assert slipping.replacements >= 1 and 2 * slipping.replacements in (slipping.swings, slipping.swings + 1)
+    assert len(set(legs)) >= 2
+    gripping = AdaptiveGait(geometry)
+    _drive(gripping, lambda k: (0.0015 * k, 0.0), 120)  # the torso advances 15 mm per body move
+    assert gripping.replacements == 0 and gripping.swings >= 2
