@@ -110,12 +110,8 @@ class SoilGrid:
         """The visible surface: undeformed height minus the footprints, (ny, nx) m."""
         return self.z0_m - self.plastic_m
 
-    @property
-    def thickness_m(self) -> np.ndarray:
-        return self.z0_m - self.base_m
-
     def press(self, centre_m: np.ndarray, vz_m_s: np.ndarray, probe: _Probe, b_m: np.ndarray
-              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Load the cells under ``k`` probes at ``centre_m`` (k, 3) moving down at
         ``-vz_m_s`` (k,); update the plastic state. Returns per probe the normal force
         (N), the shear strength (N), the contact area (m^2) and the deepest sinkage (m)."""
@@ -233,7 +229,7 @@ class DeformableGround:
         near = [(grid, mask) for grid in self.grids if (mask := grid.near(centre, low, margin)).any()]
         if not near and not self._pressing:
             return  # nothing touches the soil, and nothing did last step
-        normal, strength, area, janosi, sinkage = stats = np.zeros((5, len(centre)))
+        normal, strength, area, janosi, sinkage = np.zeros((5, len(centre)))
         for grid, mask in near:
             fn, ts, a, s = grid.press(centre[mask], velocity[mask, 2], self.probe, self._b_m[mask])
             normal[mask] += fn
