@@ -17,12 +17,11 @@ import numpy as np
 from sim.footing import FootingMonitor
 from sim.gait import GAITS, AdaptiveGait, make_gait
 from sim.kinematics import LegGeometry
-from sim.plant import Plant, soft_ground
-from sim.robot import Hexapod
-from sim.terrain import TERRAIN_TYPES, Course, build_scene, load_layout
+from sim.plant import Plant
+from sim.scene import START_X_M, EpisodeSeeds, robot_scene
+from sim.terrain import TERRAIN_TYPES, Course, load_layout
 from sim.terrain.layout import Layout
 
-START_X_M = -0.3  # torso start, on the flat start pad before the course
 SEGMENT_LENGTH_M = 3.0  # a terrain's track is one segment this long (the thesis' 3 m), or the walk's distance
 
 
@@ -124,17 +123,14 @@ class Walk:
 
     def __init__(self, config: WalkConfig) -> None:
         self.config = config
-        start_seed, plant_seed, terrain_seed = np.random.SeedSequence(config.seed).spawn(3)
-        start_rng = np.random.default_rng(start_seed)
+        self.seeds = EpisodeSeeds.from_seed(config.seed, config.terrain_seed)
         self.layout = config.layout()
         self.distance_m = config.distance_on(self.layout)
-        if config.terrain_seed is not None:
-            terrain_seed = np.random.SeedSequence(config.terrain_seed)
-        spec, self.terrain_record, grids = build_scene(self.layout, terrain_seed)
-        self.robot = Hexapod.from_spec(spec)
-        self.robot.reset_home(yaw_rad=config.initial_yaw_jitter_rad * start_rng.standard_normal(), xy_m=(START_X_M, 0.0))
-        self.ground = soft_ground(self.robot, grids if config.deformable_ground else [])
-        self.plant = Plant(self.robot, np.random.default_rng(plant_seed), ground=self.ground)
+        yaw = config.initial_yaw_jitter_rad * self.seeds.rng("start").standard_normal()
+        scene = robot_scene(self.layout, self.seeds.terrain, yaw, config.deformable_ground)
+        self.robot, self.ground = scene.robot, scene.ground
+        self.terrain_record = {**scene.record, "episode_seeds": self.seeds.record()}
+        self.plant = Plant(self.robot, self.seeds.rng("plant"), ground=self.ground)
         self.gait = make_gait(config.gait, LegGeometry.from_model(self.robot.model))
         self.footing = FootingMonitor(self.robot, self.ground)
         self.status = "running"

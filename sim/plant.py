@@ -14,18 +14,11 @@ import numpy as np
 from sim.energy import EnergyBudget
 from sim.power import PowerSystem
 from sim.proprioception import Proprioception
-from sim.robot import FOOT_GEOMS, N_JOINTS, Hexapod
+from sim.robot import N_JOINTS, Hexapod
 from sim.servo import AX12A, ServoBank
-from sim.terrain.ground import DeformableGround, SoilGrid, show_soil
+from sim.terrain.ground import DeformableGround
 
 SERVO_RESISTANCE_SPREAD = 0.03  # relative std of winding resistance across servos (estimate)
-
-
-def soft_ground(robot: Hexapod, grids: list[SoilGrid]) -> DeformableGround | None:
-    """The deformable ground of a scene compiled into ``robot.model``, pressed by the feet
-    (None without soft patches); writes the grids' height fields."""
-    show_soil(robot.model, grids)
-    return DeformableGround(grids, robot.model, FOOT_GEOMS) if grids else None
 
 
 class Plant:

@@ -15,8 +15,9 @@ import mujoco
 import numpy as np
 
 from sim.episode import Walk, WalkConfig
+from sim.scene import EpisodeSeeds
 from sim.sensors import DriftingLocalization, DriftSpec, RGBDCamera, XtionSpec, camera_pose
-from sim.terrain import build_scene
+from sim.terrain import build_arena
 from sim.terrain.ground import show_soil
 from sim.terrain.layout import Layout
 
@@ -68,9 +69,8 @@ class WalkScan:
     def __init__(self, config: WalkConfig, recording: Recording = Recording()) -> None:
         self.walk = Walk(config)
         self.recording = recording
-        sensor_seed, drift_seed = np.random.SeedSequence(config.seed).spawn(5)[3:]
-        self._noise_rng = np.random.default_rng(sensor_seed)
-        self._localization = DriftingLocalization(recording.drift, np.random.default_rng(drift_seed))
+        self._noise_rng = self.walk.seeds.rng("sensor")
+        self._localization = DriftingLocalization(recording.drift, self.walk.seeds.rng("localization"))
 
     def __iter__(self) -> Iterator[Frame]:
         r = self.walk.robot
@@ -101,9 +101,8 @@ class AerialScan:
     def __init__(self, layout: Layout, terrain_seed: int, seed: int, recording: Recording = Recording(),
                  path: AerialPath = AerialPath()) -> None:
         self.layout, self.recording, self.path = layout, recording, path
-        spec, self.terrain_record, grids = build_scene(layout, np.random.SeedSequence(terrain_seed))
-        spec.delete(spec.body("torso"))
-        spec.delete(spec.key("home"))
+        seeds = EpisodeSeeds.from_seed(seed, terrain_seed)
+        spec, self.terrain_record, grids = build_arena(layout, seeds.terrain)
         pitch = np.deg2rad(path.pitch_deg)
         # looking along +x, pitched down: image right = -y, image up = (sin p, 0, cos p)
         spec.worldbody.add_camera(name=AERIAL_CAMERA, pos=[0, 0, path.height_m],
@@ -111,9 +110,8 @@ class AerialScan:
         self.model = spec.compile()
         show_soil(self.model, grids)
         self.data = mujoco.MjData(self.model)
-        sensor_seed, drift_seed = np.random.SeedSequence(seed).spawn(5)[3:]
-        self._noise_rng = np.random.default_rng(sensor_seed)
-        self._localization = DriftingLocalization(recording.drift, np.random.default_rng(drift_seed))
+        self._noise_rng = seeds.rng("sensor")
+        self._localization = DriftingLocalization(recording.drift, seeds.rng("localization"))
 
     def __iter__(self) -> Iterator[Frame]:
         (x0, x1), _ = self.layout.bounds_m

@@ -50,10 +50,6 @@ class Hexapod:
     def from_xml(cls, path: Path | str = SCENE_XML) -> Hexapod:
         return cls(mujoco.MjModel.from_xml_path(str(path)))
 
-    @classmethod
-    def from_spec(cls, spec: mujoco.MjSpec) -> Hexapod:
-        return cls(spec.compile())
-
     def _bind_views(self) -> None:
         d = self.data
         self.joint_angles_rad = d.qpos[_FREE_QPOS : _FREE_QPOS + N_JOINTS]

@@ -17,6 +17,8 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from sim.render import offscreen_renderer
+
 # MuJoCo cameras look along -z with +y up; optical frames (OpenCV, ROS, TUM) look along
 # +z with +y down: rotate 180 deg about x.
 _MUJOCO_TO_OPTICAL = np.diag([1.0, -1.0, -1.0])
@@ -70,19 +72,9 @@ class RGBDCamera:
 
     def __init__(self, model: mujoco.MjModel, camera: str, spec: XtionSpec = XtionSpec(), noise: bool = True):
         self.spec, self.camera, self.noise = spec, camera, noise
-        model.vis.global_.offwidth = max(model.vis.global_.offwidth, spec.width_px)
-        model.vis.global_.offheight = max(model.vis.global_.offheight, spec.height_px)
         model.cam_fovy[model.camera(camera).id] = spec.fovy_deg
         model.vis.quality.offsamples = 0  # no multisampling: a real sensor has none, and it halves the CPU cost
-        try:
-            self._renderer = mujoco.Renderer(model, spec.height_px, spec.width_px)
-        except Exception as exc:  # no GL: name the fix
-            raise RuntimeError(
-                f"cannot render headless ({exc}): set MUJOCO_GL=egl before mujoco is imported "
-                "(Debian packages libegl1 libgl1-mesa-dri), or MUJOCO_GL=osmesa (package libosmesa6)"
-            ) from None
-        self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
-        self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+        self._renderer = offscreen_renderer(model, spec.height_px, spec.width_px)
 
     def upload_hfields(self, hfield_ids: list[int]) -> None:
         """Re-upload height fields whose data changed (the deformable ground's prints)."""

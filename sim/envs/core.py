@@ -14,13 +14,13 @@ import numpy as np
 
 from sim.gait import TRIPOD, PeriodicGait
 from sim.kinematics import LegGeometry
-from sim.plant import Plant, soft_ground
+from sim.plant import Plant
 from sim.robot import N_JOINTS, Hexapod
-from sim.terrain import TERRAIN_TYPES, Course, build_scene
+from sim.scene import robot_scene
+from sim.terrain import TERRAIN_TYPES, Course
 
 G_M_S2 = 9.81
 STATE_SIZE = 2 * N_JOINTS + 4 + 3 + 3 + 1  # positions, loads, quaternion, gyro, velocity, power
-START_X_M = -0.3
 # gait action: [stride, lift, period] in [-1, 1] -> these ranges
 GAIT_RANGES = {"stride_m": (0.02, 0.10), "lift_m": (0.015, 0.06), "period_s": (0.6, 2.0)}
 
@@ -67,13 +67,11 @@ class HexapodTask:
         probs = None if c.terrain_probs is None else np.asarray(c.terrain_probs) / np.sum(c.terrain_probs)
         self.terrain = str(rng.choice(c.terrains, p=probs))
         terrain_seed, plant_seed = rng.integers(0, 2**63, size=2)
-        spec, self.terrain_record, grids = build_scene(Course.single(self.terrain, c.segment_length_m),
-                                                       int(terrain_seed))
-        self.robot = Hexapod.from_spec(spec)
-        self.robot.reset_home(xy_m=(START_X_M, 0.0))
+        scene = robot_scene(Course.single(self.terrain, c.segment_length_m), int(terrain_seed))
+        self.robot, self.terrain_record = scene.robot, scene.record
         self.robot.joint_angles_rad[:] += rng.uniform(-c.reset_noise_scale, c.reset_noise_scale, N_JOINTS)
         mujoco.mj_forward(self.robot.model, self.robot.data)
-        self.plant = Plant(self.robot, np.random.default_rng(int(plant_seed)), ground=soft_ground(self.robot, grids))
+        self.plant = Plant(self.robot, np.random.default_rng(int(plant_seed)), ground=scene.ground)
         self._lo, self._hi = self.robot.model.jnt_range[1:].T
         self._gait = PeriodicGait(LegGeometry.from_model(self.robot.model), TRIPOD, name="tripod")
         self._velocity = np.zeros(3)

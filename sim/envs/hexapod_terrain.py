@@ -10,6 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from sim.envs.core import STATE_SIZE, HexapodTask, TaskConfig
+from sim.render import offscreen_renderer
 
 DEFAULT_TERRAINS = ("flat", "grass", "black", "blocks", "grass_rough", "black_rough")
 
@@ -139,12 +140,7 @@ class HexapodTerrainEnv(gym.Env):
     def _render(self, mode: str) -> np.ndarray:
         r = self.task.robot
         if mode not in self._renderers:
-            model = r.model
-            model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.camera_width)
-            model.vis.global_.offheight = max(model.vis.global_.offheight, self.camera_height)
-            renderer = mujoco.Renderer(model, self.camera_height, self.camera_width)
-            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
-            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+            renderer = offscreen_renderer(r.model, self.camera_height, self.camera_width)
             if mode == "depth_array":
                 renderer.enable_depth_rendering()
             self._renderers[mode] = renderer

@@ -1,8 +1,8 @@
 """Procedural terrains of the thesis' track: specs, geometry, layouts, scene building."""
 
-from sim.terrain.build import build_scene
+from sim.terrain.build import build_arena
 from sim.terrain.layout import Course, LayoutError, PatchMap, Segment, load_layout
 from sim.terrain.spec import SPECS, TERRAIN_TYPES, spec_for
 
-__all__ = ["build_scene", "Course", "PatchMap", "Segment", "LayoutError", "load_layout", "SPECS",
+__all__ = ["build_arena", "Course", "PatchMap", "Segment", "LayoutError", "load_layout", "SPECS",
            "TERRAIN_TYPES", "spec_for"]

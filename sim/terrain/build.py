@@ -1,4 +1,4 @@
-"""Build a MuJoCo scene (robot + terrain + lighting) from a layout and a seed.
+"""Build the arena (terrain, walls, lighting; no robot) of a layout from a seed.
 
 Every random draw comes from ``np.random.SeedSequence(seed)``: one child stream per
 patch (its geometry, contact and soil values), one for textures, one for lighting. The
@@ -13,12 +13,12 @@ itself only shows: each patch lies on a collision tile of its own friction.
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
 
-from sim.robot import SCENE_XML
 from sim.terrain.geometry import block_field, cover_surface_m, fabric_folds, layer_surface_m
 from sim.terrain.ground import Soil, SoilGrid
 from sim.terrain.layout import Course, Layout, Patch
@@ -26,6 +26,7 @@ from sim.terrain.lighting import Lighting
 from sim.terrain.spec import Look, spec_for
 from sim.terrain.textures import SIZE_PX, texture
 
+ARENA_XML = Path(__file__).resolve().parent / "arena.xml"
 _TEXREPEAT_PER_M = 2.0  # 2-D textures repeat twice per metre
 _WALL_THICKNESS_M = 0.02
 _TILE_DEPTH_M = 0.02  # floor tiles: boxes from z = -depth up to the floor level 0
@@ -168,19 +169,19 @@ def _add_surround(b: _Builder, layout: Layout, floor_contact: dict) -> None:
         b.box([*centre, z], [*half, _TILE_DEPTH_M / 2], floor_contact, group=_HIDDEN_GROUP)
 
 
-def build_scene(layout: Layout, seed: int | np.random.SeedSequence, lighting: Lighting = Lighting()
+def build_arena(layout: Layout, seed: int | np.random.SeedSequence, lighting: Lighting = Lighting()
                 ) -> tuple[mujoco.MjSpec, dict[str, Any], list[SoilGrid]]:
-    """Robot scene with ``layout`` built in. Returns ``(MjSpec, record, soil grids)``;
-    after compiling, :func:`sim.terrain.ground.show_soil` fills the soil's height fields."""
+    """The arena of ``layout``, no robot (``sim.scene`` attaches one). Returns ``(MjSpec,
+    record, soil grids)``; after compiling, :func:`sim.terrain.ground.show_soil` fills the
+    soil's height fields."""
     seq = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
     patches = layout.patches()
     children = seq.spawn(len(patches) + 3)
     tex_rng, light_rng, floor_rng = (np.random.default_rng(s) for s in children[:3])
-    spec = mujoco.MjSpec.from_file(str(SCENE_XML))
+    spec = mujoco.MjSpec.from_file(str(ARENA_XML))
     b = _Builder(spec, tex_rng)
     floor_contact = spec_for("flat").draw(floor_rng)["floor"]
     floor = spec.geom("floor")
-    floor.contype = floor.conaffinity = 0  # the floor shows; its tiles collide
     floor.material = b.material(spec_for("flat").floor_look, cube=False)
     n_before = len(spec.geoms)
     drawn, grids = [], []

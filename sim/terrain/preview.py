@@ -8,8 +8,8 @@ import cv2
 import mujoco
 import numpy as np
 
-from sim.terrain.build import build_scene
-from sim.terrain.ground import show_soil
+from sim.render import offscreen_renderer
+from sim.scene import robot_scene
 from sim.terrain.layout import Layout
 
 WIDTH_PX, HEIGHT_PX = 640, 480
@@ -27,18 +27,10 @@ def _views(layout: Layout) -> list[mujoco.MjvCamera]:
 
 def render_preview(layout: Layout, seed: int, path: str | Path) -> Path:
     """Render the layout built with ``seed`` (robot at its start) side by side: top, oblique."""
-    spec, _, grids = build_scene(layout, seed)
-    model = spec.compile()
-    show_soil(model, grids)
-    model.vis.global_.offwidth, model.vis.global_.offheight = WIDTH_PX, HEIGHT_PX
-    data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
-    data.qpos[0] = -0.3
-    mujoco.mj_forward(model, data)
-    renderer = mujoco.Renderer(model, HEIGHT_PX, WIDTH_PX)
+    robot = robot_scene(layout, seed).robot
+    model, data = robot.model, robot.data
+    renderer = offscreen_renderer(model, HEIGHT_PX, WIDTH_PX)
     try:
-        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
-        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
         images = []
         for cam in _views(layout):
             renderer.update_scene(data, cam)

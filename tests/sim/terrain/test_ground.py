@@ -154,9 +154,9 @@ def test_height_fields_show_the_footprints():
 
 def test_a_depth_frame_over_trodden_fabric_shows_the_print():
     from sim.sensors import RGBDCamera, XtionSpec
-    from sim.terrain import Course, build_scene
+    from sim.terrain import Course, build_arena
 
-    spec, _, grids = build_scene(Course.single("black", 3.0), 0)
+    spec, _, grids = build_arena(Course.single("black", 3.0), 0)
     spec.worldbody.add_camera(name="down", pos=[1.0, 0.0, 1.0], xyaxes=[1, 0, 0, 0, 1, 0])
     stamp = spec.worldbody.add_body(name="stamp", mocap=True, pos=[1.0, 0.0, 0.5])
     stamp.add_geom(name="stamp", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.012, 0, 0], contype=0, conaffinity=0,

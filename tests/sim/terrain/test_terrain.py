@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from sim.episode import Walk, WalkConfig
-from sim.terrain import TERRAIN_TYPES, Course, LayoutError, PatchMap, Segment, build_scene, load_layout
+from sim.terrain import TERRAIN_TYPES, Course, LayoutError, PatchMap, Segment, build_arena, load_layout
 from sim.terrain.layout import label_map, terrain_at, write_label_map
 
 
@@ -15,21 +15,21 @@ def _geometry(model: mujoco.MjModel) -> np.ndarray:
 
 @pytest.mark.parametrize("terrain", TERRAIN_TYPES)
 def test_same_seed_same_terrain(terrain):
-    a, rec_a, _ = build_scene(Course.single(terrain), 3)
-    b, rec_b, _ = build_scene(Course.single(terrain), 3)
+    a, rec_a, _ = build_arena(Course.single(terrain), 3)
+    b, rec_b, _ = build_arena(Course.single(terrain), 3)
     assert np.array_equal(_geometry(a.compile()), _geometry(b.compile()))
     assert json.dumps(rec_a) == json.dumps(rec_b)
 
 
 @pytest.mark.parametrize("terrain", ["blocks", "grass_rough", "black_rough", "black"])
 def test_different_seeds_give_different_fields(terrain):
-    a = _geometry(build_scene(Course.single(terrain), 1)[0].compile())
-    b = _geometry(build_scene(Course.single(terrain), 2)[0].compile())
+    a = _geometry(build_arena(Course.single(terrain), 1)[0].compile())
+    b = _geometry(build_arena(Course.single(terrain), 2)[0].compile())
     assert a.shape != b.shape or not np.array_equal(a, b)
 
 
 def test_blocks_have_heights_and_slopes_in_their_ranges():
-    _, record, _ = build_scene(Course.single("blocks"), 0)
+    _, record, _ = build_arena(Course.single("blocks"), 0)
     values = record["patches"][1]["values"]["blocks"]
     heights = np.array(values["heights_m"])
     low, high = values["height_limits_m"]

@@ -1,0 +1,88 @@
+"""One scene factory: the arena of a layout, with the hexapod attached where one is wanted
+(dm_control's arena/walker split; the robot stays menagerie's self-contained folder).
+
+:class:`EpisodeSeeds` owns the named seed streams of an episode; :func:`robot_scene`
+builds the arena from the terrain stream, attaches the robot once, puts it at its start
+and hands back the robot with the deformable ground under its feet. Walks, the
+environments and the preview build through it; the aerial scan builds the arena alone.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from sim.robot import FOOT_GEOMS, ROBOT_XML, Hexapod
+from sim.terrain import build_arena
+from sim.terrain.ground import DeformableGround, show_soil
+from sim.terrain.layout import Layout
+
+START_X_M = -0.3  # torso start, on the flat start pad before the course
+
+
+@dataclass(frozen=True)
+class EpisodeSeeds:
+    """The independent random streams of one episode, by name."""
+
+    start: np.random.SeedSequence  # start heading
+    plant: np.random.SeedSequence  # servo spread, current sensor noise
+    terrain: np.random.SeedSequence  # the arena: geometry, contact and soil values, textures, light
+    sensor: np.random.SeedSequence  # depth noise
+    localization: np.random.SeedSequence  # SLAM-like drift
+
+    @classmethod
+    def from_seed(cls, seed: int, terrain_seed: int | None = None) -> EpisodeSeeds:
+        """All streams from ``seed``; ``terrain_seed`` (if given) builds the arena instead,
+        so that several episodes walk one track."""
+        start, plant, terrain, sensor, localization = np.random.SeedSequence(seed).spawn(5)
+        if terrain_seed is not None:
+            terrain = np.random.SeedSequence(terrain_seed)
+        return cls(start, plant, terrain, sensor, localization)
+
+    def rng(self, name: str) -> np.random.Generator:
+        return np.random.default_rng(getattr(self, name))
+
+    def record(self) -> dict[str, Any]:
+        """Each stream's entropy and spawn key (JSON), for metadata."""
+        return {name: {"entropy": str(s.entropy), "spawn_key": list(s.spawn_key)} for name, s in asdict(self).items()}
+
+
+_UNPREFIXED = "Attaching a spec with an empty prefix"
+
+
+def compile_with_robot(arena: mujoco.MjSpec) -> mujoco.MjModel:
+    """Attach the hexapod (bodies, actuators, sensors, camera, ``home`` key) to ``arena``
+    once, and compile. Names stay unprefixed (one robot per scene); MuJoCo's warning that
+    such a scene may not save to XML is silenced here, as nothing saves it."""
+    robot = mujoco.MjSpec.from_file(str(ROBOT_XML))
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(lambda message: None if message.startswith(_UNPREFIXED) else warnings.warn(message))
+    try:
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=_UNPREFIXED)
+            arena.attach(robot, frame=arena.worldbody.add_frame(), prefix="")
+            return arena.compile()
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
+@dataclass
+class RobotScene:
+    robot: Hexapod
+    ground: DeformableGround | None  # None: no soft patch, or the layer switched off
+    record: dict[str, Any]  # every drawn terrain and lighting value
+
+
+def robot_scene(layout: Layout, terrain_seed: int | np.random.SeedSequence, yaw_rad: float = 0.0,
+                deformable_ground: bool = True) -> RobotScene:
+    """The arena of ``layout`` with the robot at its start (``START_X_M``, heading ``yaw_rad``)."""
+    spec, record, grids = build_arena(layout, terrain_seed)
+    robot = Hexapod(compile_with_robot(spec))
+    robot.reset_home(yaw_rad=yaw_rad, xy_m=(START_X_M, 0.0))
+    show_soil(robot.model, grids)
+    ground = DeformableGround(grids, robot.model, FOOT_GEOMS) if grids and deformable_ground else None
+    return RobotScene(robot, ground, record)
