@@ -10,15 +10,16 @@ rigid surface whose friction is that of the layer's underside on it.
 Physics per type (see ``sim/terrain/README.md`` for sources and the reasoning):
 
 - ``flat``   PVC floor: rigid, rubber-on-PVC friction.
-- ``grass``  turf carpet on the floor: a thin, slightly compliant, high-friction layer.
-- ``black``  soft fabric on the floor: a soft, slippery layer lying in random folds.
+- ``grass``  turf carpet on the floor: a firm deformable layer, high shear strength,
+  shear-compliant blades.
+- ``black``  soft fabric on the floor: a thin deformable layer that sinks to the floor,
+  low shear strength (it slides), lying in random folds.
 - ``blocks`` 10 x 10 cm wooden blocks, random heights and top slopes, plateaus and
   rugged areas.
 - ``grass_rough`` blocks under turf that bridges the gaps (drape over the highest block
   at each corner) and carries the robot.
 - ``black_rough`` blocks under fabric that follows every block (covers the gaps but
-  bridges no step), yields until the feet reach the blocks, and slips (fabric-on-wood
-  friction).
+  bridges no step), yields until the feet reach the blocks, and slides over the wood.
 """
 
 from __future__ import annotations
