@@ -1,6 +1,6 @@
 <!-- The arena the robots walk in, without a robot (dm_control's arenas, menagerie's scene
-     split): physics options, a sky, the key light and the PVC floor. The floor plane only
-     shows; the terrain builder lays a collision tile of its own friction under every patch.
+     split): physics options, a sky, the key light and the PVC floor (the terrain builder
+     sets its friction, or lays collision tiles of several frictions on it).
      sim.scene attaches the hexapod (sim/assets/hexapod/hexapod.xml) where one is wanted. -->
 <mujoco model="cotbench arena">
   <option timestep="0.002" integrator="implicitfast"/>

@@ -4,11 +4,14 @@ Every random draw comes from ``np.random.SeedSequence(seed)``: one child stream 
 patch (its geometry, contact and soil values), one for textures, one for lighting. The
 returned record holds every drawn value and goes into episode metadata.
 
-Rigid parts (floor tiles, blocks, walls) are MuJoCo geoms. Each soft layer or cover is a
+Rigid parts (floor, blocks, walls) are MuJoCo geoms. Each soft layer or cover is a
 :class:`~sim.terrain.ground.SoilGrid` (the deformable ground) drawn as a height field
-that shows its footprints; the rigid tile or blocks beneath it carry the friction of the
-layer's underside, which the feet meet once the layer is compressed. The floor plane
-itself only shows: each patch lies on a collision tile of its own friction.
+that shows its footprints; the floor or blocks beneath it carry the friction of the
+layer's underside, which the feet meet once the layer is compressed. A layout with a
+layer lying on the floor (turf, fabric) needs floors of several frictions: there the
+floor plane only shows, and each patch lies on a collision tile of its own friction
+(tiles cost the collision detection about a fifth more than the plane, so layouts
+without such a layer keep the plane).
 """
 
 from __future__ import annotations
@@ -103,7 +106,7 @@ class _Builder:
         _contact(g, contact)
 
 
-def _add_patch(b: _Builder, patch: Patch, rng: np.random.Generator, floor_contact: dict
+def _add_patch(b: _Builder, patch: Patch, rng: np.random.Generator, floor_contact: dict, tiled: bool
                ) -> tuple[dict[str, Any], SoilGrid | None]:
     ts = spec_for(patch.terrain)
     drawn = ts.draw(rng)
@@ -111,8 +114,9 @@ def _add_patch(b: _Builder, patch: Patch, rng: np.random.Generator, floor_contac
     if x1 - x0 <= 0 or y1 - y0 <= 0:
         return drawn, None
     cx, cy, hx, hy = (x0 + x1) / 2, (y0 + y1) / 2, (x1 - x0) / 2, (y1 - y0) / 2
-    tile = drawn["layer"]["underside"] if ts.layer is not None else floor_contact
-    b.box([cx, cy, -_TILE_DEPTH_M / 2], [hx, hy, _TILE_DEPTH_M / 2], tile, group=_HIDDEN_GROUP)
+    if tiled:
+        tile = drawn["layer"]["underside"] if ts.layer is not None else floor_contact
+        b.box([cx, cy, -_TILE_DEPTH_M / 2], [hx, hy, _TILE_DEPTH_M / 2], tile, group=_HIDDEN_GROUP)
     grid = None
     if ts.layer is not None:
         lay = drawn["layer"]
@@ -183,14 +187,18 @@ def build_arena(layout: Layout, seed: int | np.random.SeedSequence, lighting: Li
     floor_contact = spec_for("flat").draw(floor_rng)["floor"]
     floor = spec.geom("floor")
     floor.material = b.material(spec_for("flat").floor_look, cube=False)
+    tiled = any(spec_for(p.terrain).layer is not None for p in patches)
+    if not tiled:
+        _contact(floor, floor_contact)
     n_before = len(spec.geoms)
     drawn, grids = [], []
     for patch, child in zip(patches, children[3:]):
-        values, grid = _add_patch(b, patch, np.random.default_rng(child), floor_contact)
+        values, grid = _add_patch(b, patch, np.random.default_rng(child), floor_contact, tiled)
         drawn.append({"terrain": patch.terrain, "x_m": list(patch.x_m), "y_m": list(patch.y_m), "values": values})
         if grid is not None:
             grids.append(grid)
-    _add_surround(b, layout, floor_contact)
+    if tiled:
+        _add_surround(b, layout, floor_contact)
     _add_walls(b, layout, floor_contact, floor.material)
     light = lighting.draw(light_rng)
     _light(spec, light)
