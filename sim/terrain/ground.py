@@ -71,6 +71,7 @@ class SoilGrid:
     surface : z of the undeformed soft surface at (x, y) arrays, m.
     base : z of the rigid surface beneath, m.
     soil : the layer's material.
+    reach_m : the largest probe radius the grid serves, m (its border of empty cells).
     """
 
     def __init__(self, x_m: tuple[float, float], y_m: tuple[float, float], cell_m: float, surface: HeightFn,
@@ -187,7 +188,9 @@ class _Probe:
 class DeformableGround:
     """The soft patches of a scene and the geoms that press into them.
 
-    Call :meth:`apply` once per physics step, before ``mj_step``: it sets the probes'
+    Call :meth:`apply` once per physics step, between ``mj_step1`` and ``mj_step2`` (so
+    that it sees the present step's positions: forces from the last step's would lag by
+    one step, and a lagging stiff soil pumps energy into the robot). It sets the probes'
     bodies' ``xfrc_applied`` from the soil's response and accumulates the work done on
     the ground and the stance slip.
 
