@@ -133,6 +133,7 @@ class Walk:
         self.plant = Plant(self.robot, self.seeds.rng("plant"), ground=self.ground)
         self.gait = make_gait(config.gait, LegGeometry.from_model(self.robot.model))
         self.footing = FootingMonitor(self.robot, self.ground)
+        self._detects_touchdown = isinstance(self.gait, AdaptiveGait)  # the footing's touch-down delays
         self.status = "running"
         self._substeps = max(1, round(1.0 / (config.control_hz * self.robot.timestep_s)))
 
@@ -160,8 +161,10 @@ class Walk:
                 return
             obs = self.plant.sense(robot.torso_position_m[:2], robot.torso_yaw_rad())
             self.plant.advance(self.gait.step(obs, control_dt), self._substeps)
-            adaptive = isinstance(self.gait, AdaptiveGait)
-            self.footing.update(self.gait.swings if adaptive else None, self.gait.swing_leg if adaptive else None)
+            if self._detects_touchdown:
+                self.footing.update(self.gait.swings, self.gait.swing_leg)
+            else:
+                self.footing.update(None, None)
 
     def run(self) -> WalkLog:
         start = time.perf_counter()

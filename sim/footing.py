@@ -3,9 +3,9 @@ delay. Evaluation only, from the simulator's truth; the gait never sees any of i
 
 A stance starts when a foot first touches (the soft layer pushes it up by more than
 ``load_n``, or MuJoCo reports a contact of its geom) and ends at lift-off, when the foot
-has risen ``lift_m`` above where it stood (a resting foot's contacts flicker). A stance runs from loading to
-unloading; its slip is the foot's horizontal travel over the ground in that time and
-its sinkage the deepest the foot went below the undeformed soft surface. The touch-down
+has risen ``lift_m`` above where it stood (a resting foot's contacts flicker). Its slip
+is the foot's horizontal travel over the ground in that time and its sinkage the deepest
+the foot went below the undeformed soft surface. The touch-down
 delay is the time from a swing foot's first loading to the adaptive gait's detection of
 it (servo position error).
 """

@@ -85,7 +85,7 @@ class _Builder:
                                          size=half_size, material=material, group=group)
         _contact(g, contact)
 
-    def soil_surface(self, grid: SoilGrid, material: str) -> str:
+    def soil_surface(self, grid: SoilGrid, material: str) -> None:
         """A visual-only height field over ``grid`` (filled after compiling: :func:`show_soil`)."""
         name = self.name("soil")
         (x0, x1), (y0, y1) = grid.x_m, grid.y_m
@@ -97,7 +97,6 @@ class _Builder:
                                             contype=0, conaffinity=0)
         geom.hfieldname = hfield.name
         grid.hfield = name
-        return name
 
     def prism(self, vertices: np.ndarray, contact: dict, material: str, prefix: str) -> None:
         mesh = self.spec.add_mesh(name=self.name(f"{prefix}_mesh"), uservert=vertices.ravel().tolist())

@@ -227,7 +227,7 @@ class DeformableGround:
         """Soil forces on the probes for the coming step (writes ``data.xfrc_applied``)."""
         centre = data.geom_xpos[self.geom_ids]
         velocity = np.zeros_like(centre) if self._last_m is None else (centre - self._last_m) / dt_s
-        self._last_m = centre.copy()
+        self._last_m = centre  # fancy indexing made it a copy
         low, margin = centre[:, 2] - self._reach_m, self.probe.radius_m
         near = [(grid, mask) for grid in self.grids if (mask := grid.near(centre, low, margin)).any()]
         if not near and not self._pressing:
