@@ -18,23 +18,28 @@ reaches into a grid loads the cells under it:
 - **vertical damping** ``R v`` per area (total pressure never pulls);
 - **shear** (Mohr-Coulomb strength, Janosi-Hanamoto displacement): the layer holds at
   most ``T = sum (c + p tan phi) A`` and the force grows with the stance foot's shear
-  displacement ``j`` as ``T (1 - exp(-|j| / K))``, opposing ``j``. Below ``4 K`` the
-  displacement springs back (blades and weave recover); past it the anchor moves with
-  the foot: the foot slips at 98 % of the strength, and that slip is recorded.
+  displacement ``j`` as ``T (1 - exp(-|j| / K))``, opposing ``j``. As in SCM, ``j`` is
+  integrated from the motion of the foot's material point at the contact (a foot that
+  rolls over the ground, its tibia turning, shears nothing). Below ``4 K`` the
+  displacement springs back (blades and weave recover); past it the foot slips at 98 %
+  of the strength, and that slip is recorded.
 
 Normal pressure acts vertically (cell normals are not resolved: block-top slopes under
 covers are at most 12 deg); only the probes touch the soil (other robot geoms meet the
-rigid terrain only). All state is numpy arrays; nothing here is random.
+rigid terrain only). All state is numpy arrays; nothing here is random. The per-step
+work is one compiled kernel (numba): a physics step costs a few microseconds of soil on
+top of MuJoCo's own, where numpy's per-call overhead cost several times ``mj_step``.
 """
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import mujoco
+import numba
 import numpy as np
+from numba.typed import List as TypedList
 
 _SLIP_JANOSI = 4.0  # elastic shear range, in Janosi moduli: 1 - exp(-4) = 98 % of the strength
 
@@ -52,9 +57,23 @@ class Soil:
     friction_deg: float  # Mohr-Coulomb friction angle phi, deg
     janosi_m: float  # Janosi-Hanamoto shear modulus K, m
 
-    def pressure_pa(self, sinkage_m: np.ndarray | float, b_m: np.ndarray | float) -> np.ndarray:
+    def pressure_pa(self, sinkage_m: float, b_m: float) -> float:
         """Bekker-Wong loading pressure at sinkage ``s`` under a patch of radius ``b``."""
-        return (self.bekker_kc / np.asarray(b_m) + self.bekker_kphi) * np.maximum(sinkage_m, 0.0) ** self.bekker_n
+        return _bekker_pa(self.bekker_kphi, self.bekker_kc, self.bekker_n, sinkage_m, b_m)
+
+    def row(self) -> np.ndarray:
+        """The parameters as the kernel reads them (``_SOIL_*`` columns)."""
+        return np.array([self.bekker_kphi, self.bekker_kc, self.bekker_n, self.elastic_k_pa_m, self.damping_pa_s_m,
+                         self.cohesion_pa, np.tan(np.deg2rad(self.friction_deg)), self.janosi_m])
+
+
+_KPHI, _KC, _N, _KE, _DAMP, _COH, _TANPHI, _JANOSI = range(8)  # columns of Soil.row()
+_OX, _OY, _DX, _DY, _WIDE, _LOX, _LOY, _HIX, _HIY, _TOP = range(10)  # columns of SoilGrid.geometry
+
+
+@numba.njit(cache=True)
+def _bekker_pa(kphi: float, kc: float, n: float, sinkage_m: float, b_m: float) -> float:
+    return (kc / b_m + kphi) * max(sinkage_m, 0.0) ** n
 
 
 HeightFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
@@ -102,8 +121,7 @@ class SoilGrid:
         self.z0_m, self.base_m, self.yield_m, self.plastic_m = (cells[p:-p, p:-p, k] for k in range(4))
         self.top_m = float(z0.max())
         self.hfield: str | None = None  # the scene's height field that shows this grid
-        self.trodden = False  # footprints changed since the height field was last written
-        self._tan_phi = float(np.tan(np.deg2rad(soil.friction_deg)))
+        self._trodden = np.zeros(1, dtype=np.bool_)  # the kernel marks it where it leaves prints
         self._low, self._high = np.array([x_m[0], y_m[0]]), np.array([x_m[1], y_m[1]])
 
     @property
@@ -111,51 +129,19 @@ class SoilGrid:
         """The visible surface: undeformed height minus the footprints, (ny, nx) m."""
         return self.z0_m - self.plastic_m
 
-    def press(self, centre_m: np.ndarray, vz_m_s: np.ndarray, probe: _Probe, b_m: np.ndarray
-              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Load the cells under ``k`` probes at ``centre_m`` (k, 3) moving down at
-        ``-vz_m_s`` (k,); update the plastic state. Returns per probe the normal force
-        (N), the shear strength (N), the contact area (m^2) and the deepest sinkage (m)."""
-        soil, k = self.soil, len(centre_m)
-        steps_x, steps_y = probe.window(self.dx, self.dy)
-        cell = np.floor((centre_m[:, :2] - probe.radius_m - self._origin) / self._spacing).astype(np.intp)  # (k, 2)
-        ii, jj = cell[:, :1] + steps_x, cell[:, 1:] + steps_y  # padded indices (k, wx), (k, wy)
-        offset = self._origin - centre_m[:, :2]
-        dx2 = (self.dx * ii + offset[:, :1]) ** 2
-        dy2 = (self.dy * jj + offset[:, 1:]) ** 2
-        d2 = (dy2[:, :, None] + dx2[:, None, :]).reshape(k, -1)  # (k, wy * wx)
-        flat = (jj[:, :, None] * self._wide + ii[:, None, :]).reshape(k, -1)
-        window = np.take(self._cells, flat, axis=0)
-        z0, base, yielded, plastic = window[..., 0], window[..., 1], window[..., 2], window[..., 3]
-        sinkage = np.minimum(z0 - probe.bottom_m(centre_m[:, 2], d2), z0 - base)
-        touch = (d2 < probe.radius_m ** 2) & (sinkage > plastic)
-        if not touch.any():
-            return np.zeros(k), np.zeros(k), np.zeros(k), np.zeros(k)
-        loading = touch & (sinkage > yielded)
-        virgin = soil.pressure_pa(sinkage, b_m[:, None])
-        pressure = np.where(loading, virgin, soil.elastic_k_pa_m * (sinkage - plastic))
-        pressure *= touch
-        if loading.any():  # the yield point moves out along the Bekker curve
-            cells, s = flat[loading], sinkage[loading]
-            self._cells[cells, 2] = s
-            self._cells[cells, 3] = np.maximum(s - virgin[loading] / soil.elastic_k_pa_m, 0.0)
-            self.trodden = True
-        damped = np.maximum(pressure - (soil.damping_pa_s_m * vz_m_s)[:, None] * touch, 0.0)
-        a = self.cell_area_m2
-        normal = damped.sum(axis=1) * a
-        strength = (soil.cohesion_pa * touch + self._tan_phi * pressure).sum(axis=1) * a
-        area = touch.sum(axis=1) * a
-        return normal, strength, area, (sinkage * touch).max(axis=1)
+    @property
+    def trodden(self) -> bool:
+        """Footprints changed since the height field was last written."""
+        return bool(self._trodden[0])
 
-    def near(self, centre_m: np.ndarray, low_m: np.ndarray, margin_m: float) -> np.ndarray:
-        """Which probes (centres (k, 3), lowest points (k,)) may touch this grid."""
-        xy = centre_m[:, :2]
-        return (low_m < self.top_m) & ((xy > self._low - margin_m) & (xy < self._high + margin_m)).all(axis=1)
+    @trodden.setter
+    def trodden(self, value: bool) -> None:
+        self._trodden[0] = value
 
-
-@functools.lru_cache(maxsize=8)
-def _window(radius_m: float, dx: float, dy: float) -> tuple[np.ndarray, np.ndarray]:
-    return np.arange(int(np.ceil(2 * radius_m / dx)) + 1), np.arange(int(np.ceil(2 * radius_m / dy)) + 1)
+    @property
+    def geometry(self) -> np.ndarray:
+        """Where the packed cells lie, as the kernel reads it (``_OX`` ... ``_TOP``)."""
+        return np.array([*self._origin, self.dx, self.dy, self._wide, *self._low, *self._high, self.top_m])
 
 
 @dataclass(frozen=True)
@@ -164,16 +150,6 @@ class _Probe:
 
     radius_m: float
     half_height_m: float | None  # None: a sphere
-
-    def window(self, dx: float, dy: float) -> tuple[np.ndarray, np.ndarray]:
-        """Cell steps (along x, along y) of a window that covers the probe's footprint."""
-        return _window(self.radius_m, dx, dy)
-
-    def bottom_m(self, centre_z_m: np.ndarray, d2_m2: np.ndarray) -> np.ndarray:
-        """z of the probe's underside above cells (k, m) at squared distance ``d2`` from its axis."""
-        if self.half_height_m is None:
-            return centre_z_m[:, None] - np.sqrt(np.maximum(self.radius_m ** 2 - d2_m2, 0.0))
-        return np.broadcast_to((centre_z_m - self.half_height_m)[:, None], d2_m2.shape)
 
     @classmethod
     def of_geom(cls, model: mujoco.MjModel, geom_id: int) -> _Probe:
@@ -202,7 +178,7 @@ class DeformableGround:
     """
 
     def __init__(self, grids: Sequence[SoilGrid], model: mujoco.MjModel, probe_geoms: Sequence[str]) -> None:
-        self.grids = list(grids)
+        self.grids = tuple(grids)
         self.geom_ids = np.array([model.geom(n).id for n in probe_geoms])
         probes = {_Probe.of_geom(model, g) for g in self.geom_ids}
         if len(probes) != 1:
@@ -211,69 +187,149 @@ class DeformableGround:
         if any(self.probe.radius_m > grid.reach_m for grid in self.grids):
             raise ValueError(f"soil probes of radius {self.probe.radius_m} m reach past the grids' borders")
         self.body_ids = model.geom_bodyid[self.geom_ids]
-        self._reach_m = self.probe.radius_m if self.probe.half_height_m is None else self.probe.half_height_m
         n = len(self.geom_ids)
-        self._last_m: np.ndarray | None = None
-        self._pressing = False  # some probe touched the soil last step
-        self._b_m = np.full(n, self.probe.radius_m / 2)  # contact radius, from the last step
-        self.anchor_m = np.full((n, 2), np.nan)  # where each probe's shear displacement is zero
+        self._cells, self._marks = TypedList(), TypedList()
+        for grid in self.grids:
+            self._cells.append(grid._cells)
+            self._marks.append(grid._trodden)
+        self._geometry = np.array([grid.geometry for grid in self.grids]).reshape(-1, 10)
+        self._soils = np.array([grid.soil.row() for grid in self.grids]).reshape(-1, 8)
+        # the probes' state between steps: body poses (the contact points' motion), contact
+        # radius b, touching, shear displacement j off where each stance began
+        self._pose = np.full((n, 12), np.nan)  # per probe body: position (3), rotation matrix (9); NaN: not seen
+        self._b_m = np.full(n, self.probe.radius_m / 2)
+        self._touching = np.zeros(n, dtype=np.bool_)
+        self._shear_m = np.zeros((n, 2))
+        self._work_j = np.zeros(1)
         self.force_n = np.zeros((n, 3))  # last force on each probe
         self.sinkage_m = np.zeros(n)  # last deepest sinkage under each probe, m
-        self.work_j = 0.0  # work done on the ground by the probes
         self.slip_m = np.zeros(n)  # shear slip accumulated by each probe
-        self._wrench = np.zeros((n, 6))
+
+    @property
+    def work_j(self) -> float:
+        """Work done on the ground by the probes so far, J."""
+        return float(self._work_j[0])
 
     def apply(self, data: mujoco.MjData, dt_s: float) -> None:
         """Soil forces on the probes for the coming step (writes ``data.xfrc_applied``)."""
-        centre = data.geom_xpos[self.geom_ids]
-        velocity = np.zeros_like(centre) if self._last_m is None else (centre - self._last_m) / dt_s
-        self._last_m = centre  # fancy indexing made it a copy
-        low, margin = centre[:, 2] - self._reach_m, self.probe.radius_m
-        near = [(grid, mask) for grid in self.grids if (mask := grid.near(centre, low, margin)).any()]
-        if not near and not self._pressing:
-            return  # nothing touches the soil, and nothing did last step
-        normal, strength, area, janosi, sinkage = np.zeros((5, len(centre)))
-        for grid, mask in near:
-            fn, ts, a, s = grid.press(centre[mask], velocity[mask, 2], self.probe, self._b_m[mask])
-            normal[mask] += fn
-            strength[mask] += ts
-            area[mask] += a
-            janosi[mask] += ts * grid.soil.janosi_m
-            sinkage[mask] = np.maximum(sinkage[mask], s)
-        touching = area > 0
-        self._pressing = bool(touching.any())
-        self._b_m = np.where(touching, np.sqrt(area / np.pi), self._b_m)
-        wrench = self._wrench
-        wrench[:, :2] = self._shear(centre[:, :2], strength, janosi, touching)
-        wrench[:, 2] = normal
-        force = wrench[:, :3]
-        self.force_n, self.sinkage_m = force.copy(), sinkage
-        self.work_j -= float((force * velocity).sum()) * dt_s
-        ax, ay, az = (centre - data.xipos[self.body_ids]).T
-        az -= self._reach_m  # forces act at the probe's underside
-        fx, fy, fz = wrench[:, 0], wrench[:, 1], wrench[:, 2]
-        wrench[:, 3], wrench[:, 4], wrench[:, 5] = ay * fz - az * fy, az * fx - ax * fz, ax * fy - ay * fx
-        data.xfrc_applied[self.body_ids] = wrench
+        p = self.probe
+        flat_half = -1.0 if p.half_height_m is None else p.half_height_m
+        _soil_step(self._cells, self._marks, self._geometry, self._soils, p.radius_m, flat_half, dt_s,
+                   self.geom_ids, self.body_ids, data.geom_xpos, data.xpos, data.xmat, data.xipos,
+                   data.xfrc_applied, self._pose, self._b_m, self._touching, self._shear_m, self._work_j,
+                   self.force_n, self.sinkage_m, self.slip_m)
 
-    def _shear(self, xy_m: np.ndarray, strength_n: np.ndarray, janosi_weighted: np.ndarray, touching: np.ndarray
-               ) -> np.ndarray:
-        """Janosi-Hanamoto shear force (n, 2) from each probe's displacement off its anchor."""
-        anchor = self.anchor_m
-        fresh = touching & np.isnan(anchor[:, 0])
-        anchor[fresh] = xy_m[fresh]
-        anchor[~touching] = np.nan
-        j = np.where(touching[:, None], xy_m - anchor, 0.0)
-        k = np.where(touching, janosi_weighted / np.where(touching, strength_n, 1.0), 1.0)
-        size = np.hypot(j[:, 0], j[:, 1])
-        limit = _SLIP_JANOSI * k
-        slipping = size > limit
-        if slipping.any():  # past the elastic range the anchor follows the foot: slip
-            self.slip_m += np.where(slipping, size - limit, 0.0)
-            j *= np.where(slipping, limit / np.where(slipping, size, 1.0), 1.0)[:, None]
-            anchor[slipping] = xy_m[slipping] - j[slipping]
-            size = np.minimum(size, limit)
-        magnitude = strength_n * -np.expm1(-size / k)
-        return -j * (magnitude / np.maximum(size, 1e-12))[:, None]
+
+@numba.njit(cache=True)
+def _press(cells: np.ndarray, geometry: np.ndarray, soil: np.ndarray, cx: float, cy: float, cz: float,
+           vz: float, radius: float, flat_half: float, b: float) -> tuple[float, float, float, float, bool]:
+    """Load the cells of one grid under one probe (centre ``c``, rising at ``vz`` m/s; a
+    sphere, or a flat disc ``flat_half`` below the centre when that is >= 0) and update
+    their plastic state. Returns the normal force (N), the shear strength (N), the contact
+    area (m^2), the deepest sinkage (m) and whether a print changed."""
+    ox, oy, dx, dy = geometry[_OX], geometry[_OY], geometry[_DX], geometry[_DY]
+    wide = int(geometry[_WIDE])
+    kphi, kc, n, ke = soil[_KPHI], soil[_KC], soil[_N], soil[_KE]
+    i0, j0 = int(np.floor((cx - radius - ox) / dx)), int(np.floor((cy - radius - oy) / dy))
+    wx, wy = int(np.ceil(2.0 * radius / dx)) + 1, int(np.ceil(2.0 * radius / dy)) + 1
+    r2 = radius * radius
+    normal = strength = count = deepest = 0.0
+    trodden = False
+    for j in range(j0, j0 + wy):
+        dy2 = (oy + dy * j - cy) ** 2
+        for i in range(i0, i0 + wx):
+            d2 = (ox + dx * i - cx) ** 2 + dy2
+            if d2 >= r2:
+                continue
+            c = j * wide + i
+            z0, plastic = cells[c, 0], cells[c, 3]
+            bottom = cz - flat_half if flat_half >= 0.0 else cz - np.sqrt(r2 - d2)
+            s = min(z0 - bottom, z0 - cells[c, 1])  # below the surface, at most down to the base
+            if s <= plastic:
+                continue
+            if s > cells[c, 2]:  # virgin loading: the yield point moves out along the Bekker curve
+                pressure = _bekker_pa(kphi, kc, n, s, b)
+                cells[c, 2], cells[c, 3] = s, max(s - pressure / ke, 0.0)
+                trodden = True
+            else:  # unloading / reloading along the elastic line
+                pressure = ke * (s - plastic)
+            normal += max(pressure - soil[_DAMP] * vz, 0.0)
+            strength += soil[_COH] + soil[_TANPHI] * pressure
+            count += 1.0
+            deepest = max(deepest, s)
+    area = dx * dy
+    return normal * area, strength * area, count * area, deepest, trodden
+
+
+@numba.njit(cache=True)
+def _soil_step(cells, marks, geometry, soils, radius, flat_half, dt, geom_ids, body_ids, geom_xpos, xpos, xmat,
+               xipos, xfrc_applied, pose, b_m, touching, shear_m, work_j, force_n, sinkage_m, slip_m) -> None:
+    """One physics step of soil on every probe: see :class:`DeformableGround`."""
+    reach = radius if flat_half < 0.0 else flat_half
+    for k in range(len(geom_ids)):
+        g_id, b_id = geom_ids[k], body_ids[k]
+        # the probe's underside now, and where that material point of the body was a step ago
+        px, py, pz = geom_xpos[g_id, 0], geom_xpos[g_id, 1], geom_xpos[g_id, 2] - reach
+        rel = np.empty(3)
+        for a in range(3):  # body frame: R^T (p - x)
+            rel[a] = (xmat[b_id, a] * (px - xpos[b_id, 0]) + xmat[b_id, 3 + a] * (py - xpos[b_id, 1])
+                      + xmat[b_id, 6 + a] * (pz - xpos[b_id, 2]))
+        step = np.zeros(3)
+        if not np.isnan(pose[k, 0]):
+            now = (px, py, pz)
+            for a in range(3):
+                before = pose[k, a] + pose[k, 3 + 3 * a] * rel[0] + pose[k, 4 + 3 * a] * rel[1] \
+                    + pose[k, 5 + 3 * a] * rel[2]
+                step[a] = now[a] - before
+        for a in range(3):
+            pose[k, a] = xpos[b_id, a]
+        for a in range(9):
+            pose[k, 3 + a] = xmat[b_id, a]
+        normal = strength = area = janosi = deepest = 0.0
+        for g in range(len(cells)):
+            geo = geometry[g]
+            if (pz >= geo[_TOP] or px <= geo[_LOX] - radius or px >= geo[_HIX] + radius
+                    or py <= geo[_LOY] - radius or py >= geo[_HIY] + radius):
+                continue
+            fn, ts, a_g, s, trod = _press(cells[g], geo, soils[g], px, py, pz + reach, step[2] / dt, radius,
+                                          flat_half, b_m[k])
+            normal += fn
+            strength += ts
+            area += a_g
+            janosi += ts * soils[g, _JANOSI]
+            deepest = max(deepest, s)
+            if trod:
+                marks[g][0] = True
+        fx = fy = 0.0
+        if area > 0.0:
+            b_m[k] = np.sqrt(area / np.pi)
+            if touching[k]:  # shear displacement: the contact point's motion over the stance
+                shear_m[k, 0] += step[0]
+                shear_m[k, 1] += step[1]
+            else:
+                shear_m[k, 0] = shear_m[k, 1] = 0.0
+            touching[k] = True
+            if strength > 0.0:
+                janosi_m = janosi / strength
+                size = np.hypot(shear_m[k, 0], shear_m[k, 1])
+                limit = _SLIP_JANOSI * janosi_m
+                if size > limit:  # past the elastic range the foot slips
+                    slip_m[k] += size - limit
+                    shear_m[k, 0] *= limit / size
+                    shear_m[k, 1] *= limit / size
+                    size = limit
+                magnitude = strength * -np.expm1(-size / janosi_m) / max(size, 1e-12)
+                fx, fy = -shear_m[k, 0] * magnitude, -shear_m[k, 1] * magnitude
+        else:
+            touching[k] = False
+        work_j[0] -= fx * step[0] + fy * step[1] + normal * step[2]
+        force_n[k, 0], force_n[k, 1], force_n[k, 2] = fx, fy, normal
+        sinkage_m[k] = deepest
+        # the force acts at the underside: its moment about the body's centre of mass
+        ax, ay, az = px - xipos[b_id, 0], py - xipos[b_id, 1], pz - xipos[b_id, 2]
+        w = xfrc_applied[b_id]
+        w[0], w[1], w[2] = fx, fy, normal
+        w[3], w[4], w[5] = ay * normal - az * fy, az * fx - ax * normal, ax * fy - ay * fx
 
 
 def show_soil(model: mujoco.MjModel, grids: Sequence[SoilGrid]) -> list[int]:

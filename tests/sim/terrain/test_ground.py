@@ -142,10 +142,9 @@ def test_twenty_seconds_of_random_commands_on_soft_ground(terrain):
 
 def test_height_fields_show_the_footprints():
     model = _plate_model(free=False)
+    data = mujoco.MjData(model)
     grid = _grid()
-    grid.hfield = None
-    _, data, ground = _mocap()
-    ground.grids = [grid]
+    ground = DeformableGround([grid], model, ["plate"])
     for s in np.linspace(0, 0.005, 50):
         _move(model, data, ground, 0.0, DEPTH_M + HALF_M - s)
     assert grid.trodden and grid.surface_m[50, 50] < DEPTH_M - 0.001
