@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-G_M_S2 = 9.81
+from sim.energy import G_M_S2
+
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,12 @@ from __future__ import annotations
 import numpy as np
 
 TERMS = ("electronics", "standby", "holding", "motion", "ground")
+G_M_S2 = 9.81  # standard gravity in every Cost of Transport, m/s^2
+
+
+def cost_of_transport(energy_j: float, mass_kg: float, distance_m: float) -> float:
+    """E / (m g d); inf before any progress."""
+    return energy_j / (mass_kg * G_M_S2 * distance_m) if distance_m > 0 else float("inf")
 
 
 class EnergyBudget:

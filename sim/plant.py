@@ -47,6 +47,10 @@ class Plant:
         """Battery energy so far by where it went, J (``sim.energy.TERMS``)."""
         return self.energy.terms_j(0.0 if self.ground is None else self.ground.work_j)
 
+    def energy_j(self) -> float:
+        """Battery energy so far, J (the budget's terms together)."""
+        return float(sum(self.energy_budget_j().values()))
+
     def advance(self, goal_rad: np.ndarray, n_steps: int) -> None:
         """Hold the servo goals ``goal_rad`` (18,) for ``n_steps`` physics steps."""
         robot, servos, power, ground, energy = self.robot, self.servos, self.power, self.ground, self.energy

@@ -116,6 +116,12 @@ class PowerSystem:
             self._next_sample_s += self._period_s
             self._ocv_v = self.battery.open_circuit_v(self.soc)
 
+    @property
+    def last_power_w(self) -> float:
+        """The last sample's voltage times current, W (0 before the first sample)."""
+        log = self.log
+        return float(log.voltage_v[-1] * log.current_a[-1]) if log.t else 0.0
+
     def _sample(self, t_s: float) -> None:
         s = self.sensor
         sensed_v = s.sensitivity_v_a * self.current_a + s.noise_v * self._rng.standard_normal()

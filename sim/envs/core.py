@@ -12,6 +12,7 @@ from dataclasses import dataclass, replace
 import mujoco
 import numpy as np
 
+from sim.energy import G_M_S2, TERMS, cost_of_transport
 from sim.gait import TRIPOD, PeriodicGait
 from sim.kinematics import LegGeometry
 from sim.plant import Plant
@@ -19,7 +20,6 @@ from sim.robot import N_JOINTS, Hexapod
 from sim.scene import robot_scene
 from sim.terrain import TERRAIN_TYPES, Course
 
-G_M_S2 = 9.81
 STATE_SIZE = 2 * N_JOINTS + 4 + 3 + 3 + 1  # positions, loads, quaternion, gyro, velocity, power
 # gait action: [stride, lift, period] in [-1, 1] -> these ranges
 GAIT_RANGES = {"stride_m": (0.02, 0.10), "lift_m": (0.015, 0.06), "period_s": (0.6, 2.0)}
@@ -75,6 +75,7 @@ class HexapodTask:
         self._lo, self._hi = self.robot.model.jnt_range[1:].T
         self._gait = PeriodicGait(LegGeometry.from_model(self.robot.model), TRIPOD, name="tripod")
         self._velocity = np.zeros(3)
+        self._start_x_m = float(self.robot.torso_position_m[0])
         return self.state()
 
     @property
@@ -109,16 +110,26 @@ class HexapodTask:
             "x_velocity": v,
             "power_w": power,
             "cot": power / (weight * max(abs(v), 1e-3)),  # capped where the robot hardly moves
+            **self.episode_terms(),
         }
         fallen = r.torso_up_z() < np.cos(np.deg2rad(c.max_tilt_deg))
         return self.state(), terms, bool(fallen)
+
+    def episode_terms(self) -> dict[str, float]:
+        """The episode so far: battery energy (J), distance along +x (m), CoT over the
+        episode, and the energy budget (``energy_<term>_j``, ``sim.energy.TERMS``)."""
+        budget = self.plant.energy_budget_j()
+        energy = float(sum(budget.values()))
+        distance = float(self.robot.torso_position_m[0]) - self._start_x_m
+        return {"episode_energy_j": energy, "episode_distance_m": distance,
+                "episode_cot": cost_of_transport(energy, self.robot.mass_kg, distance),
+                **{f"energy_{term}_j": budget[term] for term in TERMS}}
 
     # ------------------------------------------------------------------ observations
 
     @property
     def power_w(self) -> float:
-        log = self.plant.power.log
-        return float(log.voltage_v[-1] * log.current_a[-1]) if log.t else 0.0
+        return self.plant.power.last_power_w
 
     def state(self) -> np.ndarray:
         r, s = self.robot, self.plant.servos

@@ -10,6 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from sim.envs.core import STATE_SIZE, HexapodTask, TaskConfig
+from sim.envs.height_scan import HeightScan
 from sim.render import offscreen_renderer
 
 DEFAULT_TERRAINS = ("flat", "grass", "black", "blocks", "grass_rough", "black_rough")
@@ -36,9 +37,11 @@ class HexapodTerrainEnv(gym.Env):
     steps), servo load registers (18, PWM duty -1..1), IMU orientation quaternion (4,
     w x y z), IMU angular velocity (3, rad/s), torso velocity from the localization (3,
     m/s, world frame), battery power from the 62 Hz current sensor (1, W).
-    With ``depth_observation=True`` a ``Dict`` of ``"state"`` (the above) and ``"depth"``
-    (``camera_height x camera_width`` float32, metres, onboard RGB-D camera, 0 beyond
-    ``depth_max_m``).
+    With ``height_scan=True`` or ``depth_observation=True`` a ``Dict`` of ``"state"`` (the
+    above) and ``"height_scan"`` (11 x 11 float64, m: terrain height minus torso height on
+    a 4 cm grid around the torso, heading-aligned, from ray casts; see
+    ``sim.envs.height_scan``) and/or ``"depth"`` (``camera_height x camera_width``
+    float32, metres, onboard RGB-D camera, 0 beyond ``depth_max_m``).
 
     ## Rewards
     ``reward = forward + energy + healthy`` with
@@ -46,7 +49,11 @@ class HexapodTerrainEnv(gym.Env):
     ``energy = -energy_cost_weight * power_w / (m g)`` (m/s: power per weight, so that
     forward - energy/v is the CoT trade-off) and ``healthy = healthy_reward`` per step.
     ``info`` holds every term and ``x_position``, ``x_velocity``, ``power_w``, ``cot``
-    (``P / (m g |v|)``, speed floored at 1 mm/s), and ``terrain``.
+    (``P / (m g |v|)``, speed floored at 1 mm/s), ``terrain``, and the episode so far:
+    ``episode_energy_j``, ``episode_distance_m``, ``episode_cot`` (``E / (m g d)``) and the
+    energy budget ``energy_<term>_j`` (electronics, standby, holding, motion, ground), so
+    the last step's ``info`` carries the episode's totals (the keys leave Gymnasium's
+    ``RecordEpisodeStatistics``' ``"episode"`` alone).
 
     ## Starting State
     The ``home`` stance on a flat start pad 0.3 m before the segment, joint angles with
@@ -59,7 +66,7 @@ class HexapodTerrainEnv(gym.Env):
     ## Arguments
     ``terrains``, ``terrain_probs`` (the reset distribution), ``segment_length_m``,
     ``action_type``, ``frame_skip`` (2 ms physics steps per env step), reward weights,
-    ``max_tilt_deg``, ``reset_noise_scale``, ``depth_observation``, ``camera_width``,
+    ``max_tilt_deg``, ``reset_noise_scale``, ``height_scan``, ``depth_observation``, ``camera_width``,
     ``camera_height``, ``depth_max_m``, ``render_mode`` (``rgb_array`` from a tracking
     camera, ``depth_array`` from the onboard camera).
 
@@ -81,6 +88,7 @@ class HexapodTerrainEnv(gym.Env):
         healthy_reward: float = 0.01,
         max_tilt_deg: float = 60.0,
         reset_noise_scale: float = 0.02,
+        height_scan: bool = False,
         depth_observation: bool = False,
         camera_width: int = 160,
         camera_height: int = 120,
@@ -96,12 +104,18 @@ class HexapodTerrainEnv(gym.Env):
             raise ValueError(f"unknown render_mode {render_mode!r}; expected one of {self.metadata['render_modes']}")
         self.render_mode = render_mode
         self.depth_observation = depth_observation
+        self.height_scan = HeightScan() if height_scan else None
         self.camera_width, self.camera_height, self.depth_max_m = camera_width, camera_height, depth_max_m
         self.metadata = {**self.metadata, "render_fps": round(1.0 / (frame_skip * 0.002))}
         self.action_space = spaces.Box(-1.0, 1.0, (self.task.config.action_size,), np.float32)
         state = spaces.Box(-np.inf, np.inf, (STATE_SIZE,), np.float64)
-        depth = spaces.Box(0.0, depth_max_m, (camera_height, camera_width), np.float32)
-        self.observation_space = spaces.Dict({"state": state, "depth": depth}) if depth_observation else state
+        parts = {"state": state}
+        if self.height_scan is not None:
+            s = self.height_scan
+            parts["height_scan"] = spaces.Box(-s.max_depth_m, s.source_height_m, s.shape, np.float64)
+        if depth_observation:
+            parts["depth"] = spaces.Box(0.0, depth_max_m, (camera_height, camera_width), np.float32)
+        self.observation_space = spaces.Dict(parts) if len(parts) > 1 else state
         self._renderers: dict[str, mujoco.Renderer] = {}
 
     # ------------------------------------------------------------------ gymnasium API
@@ -131,11 +145,17 @@ class HexapodTerrainEnv(gym.Env):
     # ------------------------------------------------------------------ helpers
 
     def _observation(self, state: np.ndarray):
-        if not self.depth_observation:
+        if not isinstance(self.observation_space, spaces.Dict):
             return state
-        depth = self._render("depth_array").astype(np.float32)
-        depth[depth > self.depth_max_m] = 0.0
-        return {"state": state, "depth": depth}
+        obs = {"state": state}
+        if self.height_scan is not None:
+            r = self.task.robot
+            obs["height_scan"] = self.height_scan.heights_m(r.model, r.data, r.torso_position_m, r.torso_yaw_rad())
+        if self.depth_observation:
+            depth = self._render("depth_array").astype(np.float32)
+            depth[depth > self.depth_max_m] = 0.0
+            obs["depth"] = depth
+        return obs
 
     def _render(self, mode: str) -> np.ndarray:
         r = self.task.robot

@@ -129,6 +129,12 @@ class SoilGrid:
         """The visible surface: undeformed height minus the footprints, (ny, nx) m."""
         return self.z0_m - self.plastic_m
 
+    def reset(self) -> None:
+        """Untrodden again: no yield or plastic sinkage anywhere."""
+        self.yield_m[:] = 0.0
+        self.plastic_m[:] = 0.0
+        self.trodden = True  # the height field still shows the old prints
+
     @property
     def trodden(self) -> bool:
         """Footprints changed since the height field was last written."""
@@ -196,14 +202,25 @@ class DeformableGround:
         self._soils = np.array([grid.soil.row() for grid in self.grids]).reshape(-1, 8)
         # the probes' state between steps: body poses (the contact points' motion), contact
         # radius b, touching, shear displacement j off where each stance began
-        self._pose = np.full((n, 12), np.nan)  # per probe body: position (3), rotation matrix (9); NaN: not seen
-        self._b_m = np.full(n, self.probe.radius_m / 2)
-        self._touching = np.zeros(n, dtype=np.bool_)
-        self._shear_m = np.zeros((n, 2))
-        self._work_j = np.zeros(1)
-        self.force_n = np.zeros((n, 3))  # last force on each probe
-        self.sinkage_m = np.zeros(n)  # last deepest sinkage under each probe, m
-        self.slip_m = np.zeros(n)  # shear slip accumulated by each probe
+        self._pose = np.empty((n, 12))  # per probe body: position (3), rotation matrix (9); NaN: not seen
+        self._b_m = np.empty(n)
+        self._touching = np.empty(n, dtype=np.bool_)
+        self._shear_m = np.empty((n, 2))
+        self._work_j = np.empty(1)
+        self.force_n = np.empty((n, 3))  # last force on each probe
+        self.sinkage_m = np.empty(n)  # last deepest sinkage under each probe, m
+        self.slip_m = np.empty(n)  # shear slip accumulated by each probe
+        self.reset(grids=False)
+
+    def reset(self, grids: bool = True) -> None:
+        """No probe touching, nothing done on the ground yet; with ``grids`` the soil untrodden too."""
+        self._pose[:] = np.nan
+        self._b_m[:] = self.probe.radius_m / 2
+        self._touching[:] = False
+        for state in (self._shear_m, self._work_j, self.force_n, self.sinkage_m, self.slip_m):
+            state[:] = 0.0
+        for grid in self.grids if grids else ():
+            grid.reset()
 
     @property
     def work_j(self) -> float:

@@ -6,7 +6,7 @@ from gymnasium.utils.env_checker import check_env
 import sim  # noqa: F401  registers the env
 
 
-@pytest.mark.parametrize("kwargs", [{}, {"action_type": "gait"}, {"depth_observation": True}])
+@pytest.mark.parametrize("kwargs", [{}, {"action_type": "gait"}, {"depth_observation": True}, {"height_scan": True}])
 def test_passes_gymnasiums_env_checker(kwargs):
     env = gym.make("HexapodTerrain-v0", **kwargs)
     check_env(env.unwrapped, skip_render_check=True)  # the "human" mode needs a display
@@ -43,6 +43,33 @@ def test_info_holds_every_reward_term():
     _, reward, _, _, info = env.step(np.zeros(18, np.float32))
     assert reward == pytest.approx(info["reward_forward"] + info["reward_energy"] + info["reward_healthy"])
     assert info["power_w"] > 5 and np.isfinite(info["cot"]) and "x_velocity" in info
+    env.close()
+
+
+def test_the_last_info_carries_the_episodes_energy_and_cot():
+    env = gym.wrappers.RecordEpisodeStatistics(gym.make("HexapodTerrain-v0", terrains=("flat",), action_type="gait",
+                                                        max_episode_steps=150))
+    env.reset(seed=0)
+    truncated = False
+    while not truncated:
+        _, _, _, truncated, info = env.step(np.array([0.0, 0.0, -0.5], np.float32))
+    budget = sum(info[f"energy_{term}_j"] for term in ("electronics", "standby", "holding", "motion", "ground"))
+    assert info["episode"]["l"] == 150 and info["episode_energy_j"] == pytest.approx(budget)
+    assert info["episode_distance_m"] > 0.02  # the tripod walked
+    weight_n = env.unwrapped.task.robot.mass_kg * 9.81
+    assert info["episode_cot"] == pytest.approx(info["episode_energy_j"] / (weight_n * info["episode_distance_m"]))
+    env.close()
+
+
+def test_height_scan_sees_the_blocks_ahead():
+    env = gym.make("HexapodTerrain-v0", terrains=("blocks",), height_scan=True, segment_length_m=1.0)
+    obs, _ = env.reset(seed=0)
+    scan = obs["height_scan"]
+    assert scan.shape == (11, 11)
+    assert np.ptp(scan[:, 5]) < 0.005  # on the flat start pad
+    env.unwrapped.task.robot.reset_home(xy_m=(0.5, 0.0))
+    obs, *_ = env.step(np.zeros(18, np.float32))
+    assert np.ptp(obs["height_scan"]) > 0.02  # over blocks of several heights
     env.close()
 
 

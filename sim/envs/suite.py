@@ -1,0 +1,229 @@
+"""The hexapod as a dm_control suite domain: a :class:`Physics` with named accessors,
+``base.Task`` subclasses and ``control.Environment``, loaded by name.
+
+    from sim.envs import suite
+    env = suite.load("walk", terrain="blocks", random=0)
+    timestep = env.reset()
+
+    from dm_control import viewer
+    viewer.launch(functools.partial(suite.load, "walk_efficient", terrain="grass"))
+
+One environment walks one terrain segment (drawn from ``random`` when it is loaded, as a
+suite domain has one model); every episode starts the robot on the start pad, treads the
+soft layers afresh and powers up a new plant (servo spread, sensor noise from the
+task's ``random``). Actions are the 18 servo goals in radians (joint order of
+``sim.kinematics.JOINT_NAMES``), held for the control step (20 ms, 10 physics steps)
+while the servo firmware, the motor electrics, the soil and the battery run each step.
+
+Tasks (``SUITE``):
+
+- ``walk``: reward = upright * speed, speed rising linearly from 0 at standstill to 1
+  at ``speed_m_s`` (3 cm/s) and above;
+- ``walk_efficient``: the walk reward times an efficiency term in (0, 1], 1 while the
+  Cost of Transport over the last control step is at most ``cot`` (50) and falling as
+  ``cot / CoT`` above it.
+
+Both end (discount 0) when the torso tilts past 60 deg, and are cut at the time limit
+(20 s). Observations, by name: ``joint_angles`` (servo position registers, rad),
+``servo_loads`` (load registers, PWM duty), ``imu_orientation`` (w x y z),
+``imu_gyro`` (rad/s), ``torso_velocity`` (world frame, m/s, from the localization's
+pose difference over the step), ``battery_power`` (W, the 62 Hz current sensor), and
+with ``height_scan=True`` ``height_scan`` (:mod:`sim.envs.height_scan`, m).
+"""
+
+from __future__ import annotations
+
+import collections
+
+import numpy as np
+from dm_control import mujoco
+from dm_control.mujoco import wrapper
+from dm_control.rl import control
+from dm_control.suite import base
+from dm_control.utils import containers, rewards
+from dm_env import specs
+
+from sim.energy import G_M_S2, cost_of_transport
+from sim.envs.height_scan import HeightScan
+from sim.plant import Plant
+from sim.robot import N_JOINTS
+from sim.scene import START_X_M, EpisodeSeeds, RobotScene, robot_scene
+from sim.terrain import Course
+
+CONTROL_TIMESTEP_S = 0.02
+TIME_LIMIT_S = 20.0
+MAX_TILT_DEG = 60.0
+
+SUITE = containers.TaggedTasks()
+
+
+class Physics(mujoco.Physics):
+    """The hexapod scene; :meth:`step` runs the plant at the goals of :meth:`set_goals`.
+    Build it with :meth:`of_scene`."""
+
+    @classmethod
+    def of_scene(cls, scene: RobotScene) -> Physics:
+        physics = cls(wrapper.MjData(scene.robot.data))
+        physics.robot, physics.ground = scene.robot, scene.ground
+        return physics
+
+    def start_episode(self, rng: np.random.Generator, joint_noise_rad: float) -> None:
+        """The robot home on the start pad (joint angles perturbed uniformly by up to
+        ``joint_noise_rad``), the soil untrodden, a fresh plant."""
+        robot = self.robot
+        robot.reset_home(xy_m=(START_X_M, 0.0))
+        robot.joint_angles_rad[:] += rng.uniform(-joint_noise_rad, joint_noise_rad, N_JOINTS)
+        if self.ground is not None:
+            self.ground.reset()
+        self.forward()
+        self.plant = Plant(robot, rng, ground=self.ground)
+        self.goal_rad = robot.home_joint_angles_rad
+        self.start_x_m = float(robot.torso_position_m[0])
+        self._velocity = np.zeros(3)
+
+    def set_goals(self, goal_rad: np.ndarray) -> None:
+        self.goal_rad = np.asarray(goal_rad, dtype=float)
+
+    def step(self, nstep: int = 1) -> None:
+        before = self.robot.torso_position_m.copy()
+        with self.check_invalid_state():  # as dm_control's own step: a diverged state raises PhysicsError
+            self.plant.advance(self.goal_rad, nstep)
+        self._velocity = (self.robot.torso_position_m - before) / (nstep * self.robot.timestep_s)
+
+    # named accessors
+    def torso_upright(self) -> float:
+        """z of the torso's up axis: 1 upright, <= 0 on its side or back."""
+        return self.robot.torso_up_z()
+
+    def torso_velocity(self) -> np.ndarray:
+        """Torso velocity over the last control step (world frame), m/s."""
+        return self._velocity.copy()
+
+    def forward_velocity(self) -> float:
+        return float(self._velocity[0])
+
+    def joint_angles(self) -> np.ndarray:
+        """The servos' position registers (quantised), rad."""
+        return self.plant.servos.quantise(self.robot.joint_angles_rad)
+
+    def servo_loads(self) -> np.ndarray:
+        return self.plant.servos.load.copy()
+
+    def imu_orientation(self) -> np.ndarray:
+        return self.robot.imu_quat_wxyz().copy()
+
+    def imu_gyro(self) -> np.ndarray:
+        return self.robot.imu_gyro_rad_s().copy()
+
+    def battery_power(self) -> float:
+        """The current sensor's last reading times the bus voltage, W."""
+        return self.plant.power.last_power_w
+
+    def distance(self) -> float:
+        """Progress along +x this episode, m."""
+        return float(self.robot.torso_position_m[0]) - self.start_x_m
+
+    def energy(self) -> float:
+        """Battery energy this episode, J."""
+        return self.plant.energy_j()
+
+    def cot(self) -> float:
+        """Cost of Transport over the episode so far, E / (m g d) (inf before any progress)."""
+        return cost_of_transport(self.energy(), self.robot.mass_kg, self.distance())
+
+    def step_cot(self) -> float:
+        """Cost of Transport over the last control step, P / (m g v) (inf without progress)."""
+        v = self.forward_velocity()
+        return self.battery_power() / (self.robot.mass_kg * G_M_S2 * v) if v > 0 else float("inf")
+
+    def height_scan(self, scan: HeightScan) -> np.ndarray:
+        r = self.robot
+        return scan.heights_m(r.model, r.data, r.torso_position_m, r.torso_yaw_rad())
+
+
+class Walk(base.Task):
+    """Walk along +x at ``speed_m_s`` or faster, upright (see the module docstring)."""
+
+    def __init__(self, speed_m_s: float = 0.03, joint_noise_rad: float = 0.02, height_scan: bool = False,
+                 random: int | np.random.RandomState | None = None) -> None:
+        super().__init__(random=random)
+        self.speed_m_s, self.joint_noise_rad = speed_m_s, joint_noise_rad
+        self.scan = HeightScan() if height_scan else None
+
+    def initialize_episode(self, physics: Physics) -> None:
+        physics.start_episode(np.random.default_rng(self.random.randint(2**31)), self.joint_noise_rad)
+        super().initialize_episode(physics)
+
+    def action_spec(self, physics: Physics) -> specs.BoundedArray:
+        lo, hi = physics.model.jnt_range[1:].T
+        return specs.BoundedArray((N_JOINTS,), np.float64, lo, hi, name="servo_goals_rad")
+
+    def before_step(self, action: np.ndarray, physics: Physics) -> None:
+        physics.set_goals(action)
+
+    def get_observation(self, physics: Physics) -> collections.OrderedDict:
+        obs = collections.OrderedDict(
+            joint_angles=physics.joint_angles(),
+            servo_loads=physics.servo_loads(),
+            imu_orientation=physics.imu_orientation(),
+            imu_gyro=physics.imu_gyro(),
+            torso_velocity=physics.torso_velocity(),
+            battery_power=np.array([physics.battery_power()]),
+        )
+        if self.scan is not None:
+            obs["height_scan"] = physics.height_scan(self.scan)
+        return obs
+
+    def get_reward(self, physics: Physics) -> float:
+        upright = (1.0 + physics.torso_upright()) / 2.0
+        move = rewards.tolerance(physics.forward_velocity(), bounds=(self.speed_m_s, float("inf")),
+                                 margin=self.speed_m_s, value_at_margin=0.0, sigmoid="linear")
+        return float(upright * move)
+
+    def get_termination(self, physics: Physics) -> float | None:
+        return 0.0 if physics.torso_upright() < np.cos(np.deg2rad(MAX_TILT_DEG)) else None
+
+
+class WalkEfficient(Walk):
+    """The walk, times ``min(1, cot / CoT)`` of the last control step."""
+
+    def __init__(self, cot: float = 50.0, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.cot = cot
+
+    def get_reward(self, physics: Physics) -> float:
+        step_cot = physics.step_cot()
+        efficiency = min(1.0, self.cot / step_cot) if np.isfinite(step_cot) else 0.0
+        return super().get_reward(physics) * efficiency
+
+
+def _environment(task: Walk, terrain: str, segment_length_m: float, environment_kwargs: dict | None
+                 ) -> control.Environment:
+    seeds = EpisodeSeeds.from_seed(int(task.random.randint(2**31)))
+    physics = Physics.of_scene(robot_scene(Course.single(terrain, segment_length_m), seeds.terrain))
+    kwargs = {"time_limit": TIME_LIMIT_S, "control_timestep": CONTROL_TIMESTEP_S, **(environment_kwargs or {})}
+    return control.Environment(physics, task, legacy_step=False, **kwargs)
+
+
+@SUITE.add("benchmarking")
+def walk(terrain: str = "flat", segment_length_m: float = 3.0, random=None, environment_kwargs=None,
+         **task_kwargs) -> control.Environment:
+    """Walk along +x over one ``terrain`` segment."""
+    return _environment(Walk(random=random, **task_kwargs), terrain, segment_length_m, environment_kwargs)
+
+
+@SUITE.add("benchmarking")
+def walk_efficient(terrain: str = "flat", segment_length_m: float = 3.0, random=None, environment_kwargs=None,
+                   **task_kwargs) -> control.Environment:
+    """Walk along +x over one ``terrain`` segment at a low Cost of Transport."""
+    return _environment(WalkEfficient(random=random, **task_kwargs), terrain, segment_length_m,
+                        environment_kwargs)
+
+
+def load(task_name: str, terrain: str = "flat", random=None, environment_kwargs=None, **task_kwargs
+         ) -> control.Environment:
+    """The task ``task_name`` of ``SUITE`` on ``terrain`` (``random``: seed or RandomState
+    for the terrain and the episodes; ``task_kwargs``: the task's arguments)."""
+    if task_name not in SUITE:
+        raise ValueError(f"unknown task {task_name!r}; expected one of {', '.join(SUITE)}")
+    return SUITE[task_name](terrain=terrain, random=random, environment_kwargs=environment_kwargs, **task_kwargs)

@@ -1,0 +1,73 @@
+"""The dm_control suite domain: dm_env's conformance mixin for every task, and what the
+named accessors and rewards mean."""
+
+import functools
+
+import numpy as np
+import pytest
+from absl.testing import absltest, parameterized
+from dm_env import test_utils
+
+from sim.envs import suite
+
+
+class SuiteTaskTest(test_utils.EnvironmentTestMixin, parameterized.TestCase):
+    TASK = "walk"
+
+    def make_object_under_test(self):
+        return suite.load(self.TASK, terrain="black_rough", random=0, height_scan=True,
+                          environment_kwargs={"time_limit": 1.0})
+
+
+class WalkEfficientTest(SuiteTaskTest):
+    TASK = "walk_efficient"
+
+
+def test_suite_lists_both_tasks_and_rejects_unknown_ones():
+    assert set(suite.SUITE) == {"walk", "walk_efficient"} and set(suite.SUITE.tagged("benchmarking")) == set(suite.SUITE)
+    with pytest.raises(ValueError, match="walk_efficient"):
+        suite.load("swim")
+
+
+def test_named_observations_and_physics_accessors():
+    env = suite.load("walk", terrain="flat", random=1, height_scan=True)
+    step = env.reset()
+    assert list(step.observation) == ["joint_angles", "servo_loads", "imu_orientation", "imu_gyro",
+                                      "torso_velocity", "battery_power", "height_scan"]
+    scan = step.observation["height_scan"]
+    assert scan.shape == (11, 11) and np.allclose(scan, -env.physics.robot.torso_position_m[2], atol=2e-3)  # flat pad
+    home = env.physics.robot.home_joint_angles_rad
+    for _ in range(25):  # half a second holding the home stance
+        step = env.step(home)
+    physics = env.physics
+    assert physics.torso_upright() > 0.99 and physics.battery_power() > 5.0
+    assert physics.energy() > 0 and abs(physics.distance()) < 0.01
+    assert step.reward < 0.2  # standing still earns (almost) nothing
+
+
+def test_seeded_environments_repeat_bit_for_bit():
+    def rollout():
+        env = suite.load("walk_efficient", terrain="grass", random=3)
+        env.reset()
+        rng = np.random.default_rng(0)
+        spec = env.action_spec()
+        rewards = [env.step(rng.uniform(spec.minimum, spec.maximum)).reward for _ in range(20)]
+        return np.array(rewards), env.physics.data.qpos.copy()
+
+    (r1, q1), (r2, q2) = rollout(), rollout()
+    assert np.array_equal(r1, r2) and np.array_equal(q1, q2)
+
+
+def test_the_viewer_runs_the_loader():
+    """What ``viewer.launch(loader)`` does with a loader, short of opening a window: it
+    calls it and lets its runtime start an episode and simulate frames of it."""
+    from dm_control.viewer import runtime
+
+    loader = functools.partial(suite.load, "walk", terrain="flat", random=0)
+    rt = runtime.Runtime(environment=loader())
+    rt.tick(0.1, paused=False)
+    assert rt.state == runtime.State.RUNNING and rt.get_time() >= 0.1
+
+
+if __name__ == "__main__":
+    absltest.main()
