@@ -130,14 +130,50 @@ def _env_rate(steps: int = 500, **kwargs: Any) -> float:
     return rate
 
 
+def _physics_and_resets(env_id: str, steps: int = 1000, resets: int = 50, **kwargs: Any) -> dict[str, float]:
+    """Physics steps per second under random actions, and the mean reset time (ms) over
+    ``resets`` seeded resets after 20 warm-up resets (a pool's scenes are built by then)."""
+    import gymnasium as gym
+
+    env = gym.make(env_id, max_episode_steps=10 * steps, **kwargs)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    actions = [env.action_space.sample() for _ in range(steps)]
+    start = time.perf_counter()
+    for action in actions:
+        env.step(action)
+    wall = time.perf_counter() - start
+    for seed in range(20):  # warm-up: a pool builds its scenes on first use
+        env.reset(seed=seed)
+    start = time.perf_counter()
+    for seed in range(resets):
+        env.reset(seed=seed)
+    reset_ms = (time.perf_counter() - start) / resets * 1e3
+    frame_skip = env.unwrapped.frame_skip if hasattr(env.unwrapped, "frame_skip") else env.unwrapped.task.config.frame_skip
+    env.close()
+    return {"physics_steps_per_s": steps * frame_skip / wall, "reset_ms": reset_ms}
+
+
 def bench_env() -> dict[str, Any]:
-    """HexapodTerrain-v0 steps per second (10 physics steps each), one process."""
+    """HexapodTerrain-v0 steps per second (10 physics steps each), one process; on blocks
+    beside Gymnasium's Ant-v5 in the same run: physics steps per second and reset time,
+    with a fresh terrain per reset and with a scene pool of 3."""
     import sim.envs  # noqa: F401  registers the env
 
+    ant = _physics_and_resets("Ant-v5")
+    fresh = _physics_and_resets("HexapodTerrain-v0", terrains=("blocks",))
+    pooled = _physics_and_resets("HexapodTerrain-v0", terrains=("blocks",), scene_pool_size=3)
     return {
         "env_steps_per_s": round(_env_rate()),
         "env_gait_action_steps_per_s": round(_env_rate(action_type="gait")),
         "env_depth_160x120_steps_per_s": round(_env_rate(200, depth_observation=True)),
+        "env_height_scan_steps_per_s": round(_env_rate(height_scan=True)),
+        "ant_v5_physics_steps_per_s": round(ant["physics_steps_per_s"]),
+        "blocks_physics_steps_per_s": round(fresh["physics_steps_per_s"]),
+        "blocks_over_ant_v5": round(fresh["physics_steps_per_s"] / ant["physics_steps_per_s"], 3),
+        "ant_v5_reset_ms": round(ant["reset_ms"], 2),
+        "blocks_reset_ms": round(fresh["reset_ms"], 1),
+        "blocks_reset_ms_pool_3": round(pooled["reset_ms"], 2),
     }
 
 

@@ -16,8 +16,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from sim.robot import FOOT_GEOMS, ROBOT_XML, Hexapod
-from sim.terrain import build_arena
+from sim.robot import FOOT_GEOMS, N_JOINTS, ROBOT_XML, Hexapod
+from sim.terrain import TERRAIN_TYPES, Course, build_arena
 from sim.terrain.ground import DeformableGround, show_soil
 from sim.terrain.layout import Layout
 
@@ -76,6 +76,16 @@ class RobotScene:
     ground: DeformableGround | None  # None: no soft patch, or the layer switched off
     record: dict[str, Any]  # every drawn terrain and lighting value
 
+    def restart(self, rng: np.random.Generator, joint_noise_rad: float) -> None:
+        """Back to the start in place: the robot home on the start pad (heading +x, joint
+        angles perturbed uniformly by up to ``joint_noise_rad``), the soil untrodden."""
+        robot = self.robot
+        robot.reset_home(xy_m=(START_X_M, 0.0))
+        robot.joint_angles_rad[:] += rng.uniform(-joint_noise_rad, joint_noise_rad, N_JOINTS)
+        if self.ground is not None:
+            self.ground.reset()
+        mujoco.mj_forward(robot.model, robot.data)
+
 
 def robot_scene(layout: Layout, terrain_seed: int | np.random.SeedSequence, yaw_rad: float = 0.0,
                 deformable_ground: bool = True) -> RobotScene:
@@ -86,3 +96,24 @@ def robot_scene(layout: Layout, terrain_seed: int | np.random.SeedSequence, yaw_
     show_soil(robot.model, grids)
     ground = DeformableGround(grids, robot.model, FOOT_GEOMS) if grids and deformable_ground else None
     return RobotScene(robot, ground, record)
+
+
+class ScenePool:
+    """Scenes built once and restarted in place: ``size`` per (terrain, difficulty), each
+    built on first use from its own seed (``seed``, the terrain, the difficulty and its
+    index), so which scene an episode gets depends only on the index drawn, never on what
+    was built before."""
+
+    def __init__(self, size: int, segment_length_m: float, seed: int = 0) -> None:
+        if size < 1:
+            raise ValueError(f"scene pool size must be >= 1, got {size}")
+        self.size, self.segment_length_m, self.seed = size, segment_length_m, seed
+        self._scenes: dict[tuple[str, float, int], RobotScene] = {}
+
+    def scene(self, terrain: str, difficulty: float, index: int) -> RobotScene:
+        key = (terrain, float(difficulty), int(index))
+        if key not in self._scenes:
+            entropy = [self.seed, TERRAIN_TYPES.index(terrain), round(difficulty * 1_000_000), int(index)]
+            course = Course.single(terrain, self.segment_length_m, difficulty)
+            self._scenes[key] = robot_scene(course, np.random.SeedSequence(entropy))
+        return self._scenes[key]

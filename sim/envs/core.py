@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-import mujoco
 import numpy as np
 
 from sim.energy import G_M_S2, TERMS, cost_of_transport
@@ -17,7 +16,7 @@ from sim.gait import TRIPOD, PeriodicGait
 from sim.kinematics import LegGeometry
 from sim.plant import Plant
 from sim.robot import N_JOINTS, Hexapod
-from sim.scene import robot_scene
+from sim.scene import ScenePool, robot_scene
 from sim.terrain import TERRAIN_TYPES, Course
 
 STATE_SIZE = 2 * N_JOINTS + 4 + 3 + 3 + 1  # positions, loads, quaternion, gyro, velocity, power
@@ -37,6 +36,9 @@ class TaskConfig:
     healthy_reward: float = 0.01
     max_tilt_deg: float = 60.0
     reset_noise_scale: float = 0.02  # rad, uniform noise on the initial joint angles
+    difficulty: float = 1.0  # the terrain's, in [0, 1] (``TerrainSpec.at_difficulty``); a curriculum moves it
+    scene_pool_size: int = 0  # > 0: that many scenes per (terrain, difficulty), built once, restarted in place
+    scene_pool_seed: int = 0
 
     def __post_init__(self) -> None:
         unknown = [t for t in self.terrains if t not in TERRAIN_TYPES]
@@ -46,6 +48,10 @@ class TaskConfig:
             raise ValueError(f"unknown action_type {self.action_type!r}; expected 'joints' or 'gait'")
         if self.terrain_probs is not None and len(self.terrain_probs) != len(self.terrains):
             raise ValueError("terrain_probs must have one probability per terrain")
+        if not 0.0 <= self.difficulty <= 1.0:
+            raise ValueError(f"difficulty must be in [0, 1], got {self.difficulty}")
+        if self.scene_pool_size < 0:
+            raise ValueError(f"scene_pool_size must be >= 0, got {self.scene_pool_size}")
 
     @property
     def action_size(self) -> int:
@@ -55,10 +61,13 @@ class TaskConfig:
 class HexapodTask:
     def __init__(self, config: TaskConfig) -> None:
         self.config = config
+        self.difficulty = config.difficulty  # of the next episode's terrain
         self.robot: Hexapod | None = None
         self.plant: Plant | None = None
         self.terrain = ""
         self.terrain_record: dict = {}
+        self._pool = ScenePool(config.scene_pool_size, config.segment_length_m, config.scene_pool_seed) \
+            if config.scene_pool_size else None
 
     # ------------------------------------------------------------------ episode
 
@@ -66,11 +75,14 @@ class HexapodTask:
         c = self.config
         probs = None if c.terrain_probs is None else np.asarray(c.terrain_probs) / np.sum(c.terrain_probs)
         self.terrain = str(rng.choice(c.terrains, p=probs))
-        terrain_seed, plant_seed = rng.integers(0, 2**63, size=2)
-        scene = robot_scene(Course.single(self.terrain, c.segment_length_m), int(terrain_seed))
+        if self._pool is None:  # a new terrain every episode
+            terrain_seed, plant_seed = rng.integers(0, 2**63, size=2)
+            scene = robot_scene(Course.single(self.terrain, c.segment_length_m, self.difficulty), int(terrain_seed))
+        else:
+            index, plant_seed = rng.integers(0, [c.scene_pool_size, 2**63])
+            scene = self._pool.scene(self.terrain, self.difficulty, index)
+        scene.restart(rng, c.reset_noise_scale)
         self.robot, self.terrain_record = scene.robot, scene.record
-        self.robot.joint_angles_rad[:] += rng.uniform(-c.reset_noise_scale, c.reset_noise_scale, N_JOINTS)
-        mujoco.mj_forward(self.robot.model, self.robot.data)
         self.plant = Plant(self.robot, np.random.default_rng(int(plant_seed)), ground=scene.ground)
         self._lo, self._hi = self.robot.model.jnt_range[1:].T
         self._gait = PeriodicGait(LegGeometry.from_model(self.robot.model), TRIPOD, name="tripod")

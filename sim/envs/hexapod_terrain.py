@@ -49,11 +49,22 @@ class HexapodTerrainEnv(gym.Env):
     ``energy = -energy_cost_weight * power_w / (m g)`` (m/s: power per weight, so that
     forward - energy/v is the CoT trade-off) and ``healthy = healthy_reward`` per step.
     ``info`` holds every term and ``x_position``, ``x_velocity``, ``power_w``, ``cot``
-    (``P / (m g |v|)``, speed floored at 1 mm/s), ``terrain``, and the episode so far:
+    (``P / (m g |v|)``, speed floored at 1 mm/s), ``terrain``, ``difficulty``, and the
+    episode so far:
     ``episode_energy_j``, ``episode_distance_m``, ``episode_cot`` (``E / (m g d)``) and the
     energy budget ``energy_<term>_j`` (electronics, standby, holding, motion, ground), so
     the last step's ``info`` carries the episode's totals (the keys leave Gymnasium's
     ``RecordEpisodeStatistics``' ``"episode"`` alone).
+
+    ## Terrain difficulty and fast resets
+    ``difficulty`` in [0, 1] scales the terrain's hardness (block height spread and top
+    slopes, fabric folds, soft-layer thickness and underside slipperiness; 0: level
+    blocks, thin firm layers; see ``TerrainSpec.at_difficulty``); ``set_difficulty``
+    changes it for the next reset, as ``sim.envs.curriculum.TerrainCurriculum`` does.
+    By default every reset builds a new terrain (about 40 ms on blocks). With
+    ``scene_pool_size=n`` each (terrain, difficulty) has ``n`` scenes, each built on
+    first use from ``scene_pool_seed``, and a reset draws one with the env's RNG and
+    restarts it in place (robot home, soil untrodden, a new plant): a few ms.
 
     ## Starting State
     The ``home`` stance on a flat start pad 0.3 m before the segment, joint angles with
@@ -66,7 +77,8 @@ class HexapodTerrainEnv(gym.Env):
     ## Arguments
     ``terrains``, ``terrain_probs`` (the reset distribution), ``segment_length_m``,
     ``action_type``, ``frame_skip`` (2 ms physics steps per env step), reward weights,
-    ``max_tilt_deg``, ``reset_noise_scale``, ``height_scan``, ``depth_observation``, ``camera_width``,
+    ``max_tilt_deg``, ``reset_noise_scale``, ``difficulty``, ``scene_pool_size``,
+    ``scene_pool_seed``, ``height_scan``, ``depth_observation``, ``camera_width``,
     ``camera_height``, ``depth_max_m``, ``render_mode`` (``rgb_array`` from a tracking
     camera, ``depth_array`` from the onboard camera).
 
@@ -88,6 +100,9 @@ class HexapodTerrainEnv(gym.Env):
         healthy_reward: float = 0.01,
         max_tilt_deg: float = 60.0,
         reset_noise_scale: float = 0.02,
+        difficulty: float = 1.0,
+        scene_pool_size: int = 0,
+        scene_pool_seed: int = 0,
         height_scan: bool = False,
         depth_observation: bool = False,
         camera_width: int = 160,
@@ -99,7 +114,8 @@ class HexapodTerrainEnv(gym.Env):
             terrains=tuple(terrains), terrain_probs=terrain_probs, segment_length_m=segment_length_m,
             action_type=action_type, frame_skip=frame_skip, forward_reward_weight=forward_reward_weight,
             energy_cost_weight=energy_cost_weight, healthy_reward=healthy_reward, max_tilt_deg=max_tilt_deg,
-            reset_noise_scale=reset_noise_scale))
+            reset_noise_scale=reset_noise_scale, difficulty=difficulty, scene_pool_size=scene_pool_size,
+            scene_pool_seed=scene_pool_seed))
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"unknown render_mode {render_mode!r}; expected one of {self.metadata['render_modes']}")
         self.render_mode = render_mode
@@ -124,13 +140,19 @@ class HexapodTerrainEnv(gym.Env):
         super().reset(seed=seed)
         self._close_renderers()  # a new terrain is a new model
         state = self.task.reset(self.np_random)
-        return self._observation(state), {"terrain": self.task.terrain}
+        return self._observation(state), {"terrain": self.task.terrain, "difficulty": self.task.difficulty}
 
     def step(self, action):
         state, terms, terminated = self.task.step(action)
         reward = terms["reward_forward"] + terms["reward_energy"] + terms["reward_healthy"]
-        info = {**terms, "terrain": self.task.terrain}
+        info = {**terms, "terrain": self.task.terrain, "difficulty": self.task.difficulty}
         return self._observation(state), float(reward), terminated, False, info
+
+    def set_difficulty(self, difficulty: float) -> None:
+        """The terrain difficulty of the next reset, in [0, 1]."""
+        if not 0.0 <= difficulty <= 1.0:
+            raise ValueError(f"difficulty must be in [0, 1], got {difficulty}")
+        self.task.difficulty = float(difficulty)
 
     def render(self):
         if self.render_mode == "rgb_array":

@@ -47,7 +47,7 @@ from sim.energy import G_M_S2, cost_of_transport
 from sim.envs.height_scan import HeightScan
 from sim.plant import Plant
 from sim.robot import N_JOINTS
-from sim.scene import START_X_M, EpisodeSeeds, RobotScene, robot_scene
+from sim.scene import EpisodeSeeds, RobotScene, robot_scene
 from sim.terrain import Course
 
 CONTROL_TIMESTEP_S = 0.02
@@ -64,19 +64,14 @@ class Physics(mujoco.Physics):
     @classmethod
     def of_scene(cls, scene: RobotScene) -> Physics:
         physics = cls(wrapper.MjData(scene.robot.data))
-        physics.robot, physics.ground = scene.robot, scene.ground
+        physics.scene, physics.robot = scene, scene.robot
         return physics
 
     def start_episode(self, rng: np.random.Generator, joint_noise_rad: float) -> None:
-        """The robot home on the start pad (joint angles perturbed uniformly by up to
-        ``joint_noise_rad``), the soil untrodden, a fresh plant."""
+        """The scene restarted (``RobotScene.restart``) and a fresh plant."""
         robot = self.robot
-        robot.reset_home(xy_m=(START_X_M, 0.0))
-        robot.joint_angles_rad[:] += rng.uniform(-joint_noise_rad, joint_noise_rad, N_JOINTS)
-        if self.ground is not None:
-            self.ground.reset()
-        self.forward()
-        self.plant = Plant(robot, rng, ground=self.ground)
+        self.scene.restart(rng, joint_noise_rad)
+        self.plant = Plant(robot, rng, ground=self.scene.ground)
         self.goal_rad = robot.home_joint_angles_rad
         self.start_x_m = float(robot.torso_position_m[0])
         self._velocity = np.zeros(3)
@@ -197,33 +192,37 @@ class WalkEfficient(Walk):
         return super().get_reward(physics) * efficiency
 
 
-def _environment(task: Walk, terrain: str, segment_length_m: float, environment_kwargs: dict | None
-                 ) -> control.Environment:
+def _environment(task: Walk, terrain: str, difficulty: float, segment_length_m: float,
+                 environment_kwargs: dict | None) -> control.Environment:
     seeds = EpisodeSeeds.from_seed(int(task.random.randint(2**31)))
-    physics = Physics.of_scene(robot_scene(Course.single(terrain, segment_length_m), seeds.terrain))
+    course = Course.single(terrain, segment_length_m, difficulty)
+    physics = Physics.of_scene(robot_scene(course, seeds.terrain))
     kwargs = {"time_limit": TIME_LIMIT_S, "control_timestep": CONTROL_TIMESTEP_S, **(environment_kwargs or {})}
     return control.Environment(physics, task, legacy_step=False, **kwargs)
 
 
 @SUITE.add("benchmarking")
-def walk(terrain: str = "flat", segment_length_m: float = 3.0, random=None, environment_kwargs=None,
-         **task_kwargs) -> control.Environment:
+def walk(terrain: str = "flat", difficulty: float = 1.0, segment_length_m: float = 3.0, random=None,
+         environment_kwargs=None, **task_kwargs) -> control.Environment:
     """Walk along +x over one ``terrain`` segment."""
-    return _environment(Walk(random=random, **task_kwargs), terrain, segment_length_m, environment_kwargs)
-
-
-@SUITE.add("benchmarking")
-def walk_efficient(terrain: str = "flat", segment_length_m: float = 3.0, random=None, environment_kwargs=None,
-                   **task_kwargs) -> control.Environment:
-    """Walk along +x over one ``terrain`` segment at a low Cost of Transport."""
-    return _environment(WalkEfficient(random=random, **task_kwargs), terrain, segment_length_m,
+    return _environment(Walk(random=random, **task_kwargs), terrain, difficulty, segment_length_m,
                         environment_kwargs)
 
 
-def load(task_name: str, terrain: str = "flat", random=None, environment_kwargs=None, **task_kwargs
-         ) -> control.Environment:
-    """The task ``task_name`` of ``SUITE`` on ``terrain`` (``random``: seed or RandomState
-    for the terrain and the episodes; ``task_kwargs``: the task's arguments)."""
+@SUITE.add("benchmarking")
+def walk_efficient(terrain: str = "flat", difficulty: float = 1.0, segment_length_m: float = 3.0, random=None,
+                   environment_kwargs=None, **task_kwargs) -> control.Environment:
+    """Walk along +x over one ``terrain`` segment at a low Cost of Transport."""
+    return _environment(WalkEfficient(random=random, **task_kwargs), terrain, difficulty, segment_length_m,
+                        environment_kwargs)
+
+
+def load(task_name: str, terrain: str = "flat", difficulty: float = 1.0, random=None, environment_kwargs=None,
+         **task_kwargs) -> control.Environment:
+    """The task ``task_name`` of ``SUITE`` on ``terrain`` at ``difficulty`` in [0, 1]
+    (``random``: seed or RandomState for the terrain and the episodes; ``task_kwargs``:
+    the task's arguments)."""
     if task_name not in SUITE:
         raise ValueError(f"unknown task {task_name!r}; expected one of {', '.join(SUITE)}")
-    return SUITE[task_name](terrain=terrain, random=random, environment_kwargs=environment_kwargs, **task_kwargs)
+    return SUITE[task_name](terrain=terrain, difficulty=difficulty, random=random,
+                            environment_kwargs=environment_kwargs, **task_kwargs)

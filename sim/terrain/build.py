@@ -107,7 +107,7 @@ class _Builder:
 
 def _add_patch(b: _Builder, patch: Patch, rng: np.random.Generator, floor_contact: dict, tiled: bool
                ) -> tuple[dict[str, Any], SoilGrid | None]:
-    ts = spec_for(patch.terrain)
+    ts = spec_for(patch.terrain, patch.difficulty)
     drawn = ts.draw(rng)
     (x0, x1), (y0, y1) = patch.x_m, patch.y_m
     if x1 - x0 <= 0 or y1 - y0 <= 0:
@@ -193,7 +193,8 @@ def build_arena(layout: Layout, seed: int | np.random.SeedSequence, lighting: Li
     drawn, grids = [], []
     for patch, child in zip(patches, children[3:]):
         values, grid = _add_patch(b, patch, np.random.default_rng(child), floor_contact, tiled)
-        drawn.append({"terrain": patch.terrain, "x_m": list(patch.x_m), "y_m": list(patch.y_m), "values": values})
+        drawn.append({"terrain": patch.terrain, "difficulty": patch.difficulty, "x_m": list(patch.x_m),
+                      "y_m": list(patch.y_m), "values": values})
         if grid is not None:
             grids.append(grid)
     if tiled:

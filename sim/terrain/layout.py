@@ -37,12 +37,14 @@ class Patch:
     terrain: str
     x_m: tuple[float, float]
     y_m: tuple[float, float]
+    difficulty: float = 1.0  # in [0, 1], see ``TerrainSpec.at_difficulty``
 
 
 @dataclass(frozen=True)
 class Segment:
     terrain: str
     length_m: float = 3.0
+    difficulty: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -56,8 +58,8 @@ class Course:
     wall_height_m: float = 0.10
 
     @classmethod
-    def single(cls, terrain: str, length_m: float = 3.0) -> Course:
-        return cls((Segment(terrain, length_m),))
+    def single(cls, terrain: str, length_m: float = 3.0, difficulty: float = 1.0) -> Course:
+        return cls((Segment(terrain, length_m, difficulty),))
 
     @property
     def length_m(self) -> float:
@@ -69,7 +71,7 @@ class Course:
         x = 0.0
         for seg in self.segments:
             body = max(seg.length_m - self.end_strip_m, 0.0)
-            out.append(Patch(seg.terrain, (x, x + body), (-half, half)))
+            out.append(Patch(seg.terrain, (x, x + body), (-half, half), seg.difficulty))
             out.append(Patch("flat", (x + body, x + seg.length_m), (-half, half)))
             x += seg.length_m
         return out
@@ -120,6 +122,13 @@ def _terrain(path: Path, key: str, value: Any) -> str:
     return value
 
 
+def _difficulty(path: Path, key: str, table: dict) -> float:
+    value = table.get("difficulty", 1.0)
+    if isinstance(value, bool) or not isinstance(value, int | float) or not 0.0 <= value <= 1.0:
+        raise key_error(LayoutError, path, key, "a number in [0, 1]", value)
+    return float(value)
+
+
 def load_layout(path: str | Path) -> Layout:
     """Read a course or patch map from a TOML file."""
     path = Path(path)
@@ -139,11 +148,12 @@ def _load_course(path: Path, table: dict) -> Course:
     parsed = []
     for i, seg in enumerate(segments):
         prefix = f"course.segment[{i}]"
-        check_keys(LayoutError, path, prefix, seg, {"terrain", "length_m"})
+        check_keys(LayoutError, path, prefix, seg, {"terrain", "length_m", "difficulty"})
         if "terrain" not in seg:
             raise key_error(LayoutError, path, f"{prefix}.terrain", f"one of {', '.join(TERRAIN_TYPES)} (missing)")
         parsed.append(Segment(_terrain(path, f"{prefix}.terrain", seg["terrain"]),
-                              _positive(path, f"{prefix}.length_m", seg, 3.0)))
+                              _positive(path, f"{prefix}.length_m", seg, 3.0),
+                              _difficulty(path, f"{prefix}.difficulty", seg)))
     return Course(
         tuple(parsed),
         width_m=_positive(path, "course.width_m", table, 0.8),

@@ -24,7 +24,7 @@ Physics per type (see ``sim/terrain/README.md`` for sources and the reasoning):
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -45,6 +45,13 @@ class Range:
 
     def draw(self, rng: np.random.Generator) -> float:
         return float(rng.uniform(self.low, self.high)) if self.high > self.low else float(self.low)
+
+    def scaled(self, factor: float) -> Range:
+        return Range(self.low * factor, self.high * factor)
+
+    def toward(self, other: Range, weight: float) -> Range:
+        """``weight`` of the way from ``other`` to this range (1: this range itself)."""
+        return Range(weight * self.low + (1.0 - weight) * other.low, weight * self.high + (1.0 - weight) * other.high)
 
 
 @dataclass(frozen=True)
@@ -181,6 +188,35 @@ class TerrainSpec:
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
 
+    def at_difficulty(self, difficulty: float) -> TerrainSpec:
+        """This terrain scaled to ``difficulty`` in [0, 1] (1: as specified). Geometry: the
+        blocks' height variation (plateaus, rugged jitter) and top slopes, the fabric's
+        folds, scale with it (0: every block at the patch's base height, level tops; no
+        folds). Soft layers: their thickness scales with it (a thinner layer bottoms out
+        sooner) and their underside friction moves from the bare surface's beneath (PVC,
+        wood) at 0 to the layer's own at 1. The materials themselves stay."""
+        if not 0.0 <= difficulty <= 1.0:
+            raise ValueError(f"difficulty must be in [0, 1], got {difficulty}")
+        d = float(difficulty)
+        layer, blocks, cover = self.layer, self.blocks, self.cover
+        if blocks is not None:
+            blocks = replace(blocks, plateau_amplitude_m=blocks.plateau_amplitude_m.scaled(d),
+                             rugged_amplitude_m=blocks.rugged_amplitude_m.scaled(d),
+                             top_slope_deg=blocks.top_slope_deg.scaled(d))
+        if layer is not None:
+            layer = replace(layer, thickness_m=layer.thickness_m * d,
+                            underside=_toward(layer.underside, self.floor, d),
+                            fold_count_per_m2=layer.fold_count_per_m2.scaled(d),
+                            fold_height_m=layer.fold_height_m.scaled(d))
+        if cover is not None:
+            cover = replace(cover, thickness_m=cover.thickness_m * d,
+                            underside=_toward(cover.underside, self.blocks.contact, d))
+        return replace(self, layer=layer, blocks=blocks, cover=cover)
+
+
+def _toward(contact: Contact, bare: Contact, weight: float) -> Contact:
+    return replace(contact, friction=contact.friction.toward(bare.friction, weight))
+
 
 # Sources and reasoning for every value: sim/terrain/README.md ("Deformable ground").
 _TURF = SoilSpec(bekker_kphi=Range(3.5e7, 4.5e7), bekker_n=1.0, elastic_k_pa_m=5.0e7, damping_pa_s_m=2.0e4,
@@ -218,9 +254,10 @@ SPECS: dict[str, TerrainSpec] = {
 }
 
 
-def spec_for(name: str) -> TerrainSpec:
-    """The default spec of terrain type ``name``."""
+def spec_for(name: str, difficulty: float = 1.0) -> TerrainSpec:
+    """The spec of terrain type ``name`` at ``difficulty`` (:meth:`TerrainSpec.at_difficulty`)."""
     try:
-        return SPECS[name]
+        spec = SPECS[name]
     except KeyError:
         raise ValueError(f"unknown terrain {name!r}; expected one of {', '.join(TERRAIN_TYPES)}") from None
+    return spec if difficulty == 1.0 else spec.at_difficulty(difficulty)

@@ -114,3 +114,36 @@ def test_no_foot_penetrates_blocks_or_floor_by_more_than_5_mm():
                 on_blocks += int(bool(pair & (rigid - {model.geom("floor").id})))
     assert walk.status == "ok" and on_blocks > 100
     assert deepest > -0.005
+
+
+def _block_heights(difficulty: float) -> np.ndarray:
+    _, record, _ = build_arena(Course.single("blocks", 3.0, difficulty), 5)
+    patch = next(p for p in record["patches"] if p["terrain"] == "blocks")
+    return np.array(patch["values"]["blocks"]["heights_m"])
+
+
+def test_difficulty_scales_the_blocks_from_level_to_the_full_spread():
+    assert np.ptp(_block_heights(0.0)) < 0.005
+    full = _block_heights(1.0)
+    _, default, _ = build_arena(Course.single("blocks", 3.0), 5)
+    assert np.array_equal(full, np.array(next(p for p in default["patches"]
+                                               if p["terrain"] == "blocks")["values"]["blocks"]["heights_m"]))
+    assert np.ptp(_block_heights(0.0)) < np.ptp(_block_heights(0.5)) < np.ptp(full)
+
+
+def test_difficulty_thins_soft_layers_and_moves_their_friction_toward_the_bare_floor():
+    layers = []
+    for d in (0.0, 1.0):
+        _, record, _ = build_arena(Course.single("black", 3.0, d), 2)
+        layers.append(next(p for p in record["patches"] if p["terrain"] == "black")["values"]["layer"])
+    assert layers[0]["thickness_m"] == 0.0 and layers[0]["folds"] == 0 and layers[1]["thickness_m"] == 0.005
+    assert layers[0]["underside"]["friction"] > 0.75 > 0.4 > layers[1]["underside"]["friction"]
+
+
+def test_a_course_file_takes_a_difficulty_per_segment(tmp_path):
+    path = tmp_path / "c.toml"
+    path.write_text('[course]\n[[course.segment]]\nterrain = "blocks"\ndifficulty = 0.25\n')
+    assert load_layout(path).segments[0].difficulty == 0.25
+    path.write_text('[course]\n[[course.segment]]\nterrain = "blocks"\ndifficulty = 2\n')
+    with pytest.raises(LayoutError, match=r"course.segment\[0\].difficulty': expected a number in \[0, 1\], got 2"):
+        load_layout(path)
