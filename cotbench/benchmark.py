@@ -78,13 +78,14 @@ def _load_pairs(path: str, names: tuple[str, ...]) -> Pairs:
 def _cell_job(args: tuple[str, str, np.ndarray, np.ndarray, np.ndarray, int]) -> dict:
     learner, feature, X, y, learn, seed = args
     start = time.perf_counter()
-    pred = run_protocol(learner, X, y, learn, seed)
+    pred, model = run_protocol(learner, X, y, learn, seed)
     wall = time.perf_counter() - start
     infer = ~learn & np.isfinite(pred)
     err = np.abs(pred[infer] - y[infer])
     return {"learner": learner, "feature": feature, "mean_abs_error": float(err.mean()) if err.size else np.nan,
             "var_abs_error": float(err.var()) if err.size else np.nan, "n_learn": int(learn.sum()),
-            "n_infer": int(infer.sum()), "wall_s": round(wall, 3), "prediction": pred.tolist()}
+            "n_infer": int(infer.sum()), "leaves": registry.n_leaves(model), "wall_s": round(wall, 3),
+            "prediction": pred.tolist()}
 
 
 def _pool(workers: int) -> ProcessPoolExecutor:
@@ -145,7 +146,7 @@ def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners:
 
 def _write_results(out: Path, scenario: str, p: Plan, cells: list[dict], stream: Pairs, learn: np.ndarray,
                    part_index: np.ndarray) -> None:
-    keys = ("learner", "feature", "mean_abs_error", "var_abs_error", "n_learn", "n_infer", "wall_s")
+    keys = ("learner", "feature", "mean_abs_error", "var_abs_error", "n_learn", "n_infer", "leaves", "wall_s")
     with open(out / "results.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, keys, extrasaction="ignore")
         writer.writeheader()

@@ -30,8 +30,9 @@ from models import registry
 TRACK_ORDER = ("flat", "grass", "black", "blocks", "grass_rough", "black_rough")
 EXPLORATION_LEARN = ("flat", "grass", "black", "blocks")
 EXPLORATION_INFER = ("grass_rough", "black_rough", "flat")
-# CoT classes of the binned Hoeffding tree: nine even intervals over this range + overflow
-HOEFFDING_BOUNDS = (0.0, 150.0)
+# CoT classes of the binned Hoeffding tree (thesis 4.2.2): nine even intervals from the
+# lowest learning target to this percentile of the learning targets, one class above
+HOEFFDING_TOP_PERCENTILE = 95.0
 
 
 @dataclass(frozen=True)
@@ -107,11 +108,18 @@ def plan(root: str | Path, scenario: str) -> Plan:
     return Plan(scenario, learn, infer)
 
 
-def run_protocol(learner: str, X: np.ndarray, y: np.ndarray, learn: np.ndarray, seed: int = 0) -> np.ndarray:
-    """Predictions for every pair. Incremental learners: predict then learn, pair by pair
-    (the first pair has no prediction: NaN). Batch learners: fit on ``learn`` pairs,
-    predict all (the learning part's predictions are in-sample)."""
-    params = {"bounds": HOEFFDING_BOUNDS} if learner == "hoeffding" else {}
+def hoeffding_bounds(y_learn: np.ndarray) -> tuple[float, float]:
+    """The even CoT intervals of the binned Hoeffding tree span the learning targets
+    (their minimum to their ``HOEFFDING_TOP_PERCENTILE``-th percentile)."""
+    return float(np.min(y_learn)), float(np.percentile(y_learn, HOEFFDING_TOP_PERCENTILE))
+
+
+def run_protocol(learner: str, X: np.ndarray, y: np.ndarray, learn: np.ndarray, seed: int = 0
+                 ) -> tuple[np.ndarray, object]:
+    """Predictions for every pair, and the learned model. Incremental learners: predict
+    then learn, pair by pair (the first pair has no prediction: NaN). Batch learners:
+    fit on ``learn`` pairs, predict all (the learning part's predictions are in-sample)."""
+    params = {"bounds": hoeffding_bounds(y[learn])} if learner == "hoeffding" else {}
     if learner in ("tree", "forest", "hgb"):
         params["random_state"] = seed
     model = registry.make(learner, **params)
@@ -121,8 +129,8 @@ def run_protocol(learner: str, X: np.ndarray, y: np.ndarray, learn: np.ndarray, 
             if i > 0:
                 pred[i] = model.predict(X[i : i + 1])[0]
             model.partial_fit(X[i : i + 1], y[i : i + 1])
-        return pred
+        return pred, model
     if learn.sum() < 2:
         raise ValueError(f"{learner} needs at least 2 learning pairs, got {int(learn.sum())}")
     model.fit(X[learn], y[learn])
-    return model.predict(X)
+    return model.predict(X), model

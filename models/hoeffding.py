@@ -55,6 +55,12 @@ class _RiverRegressor(RegressorMixin, BaseEstimator):
         self.n_samples_seen_ += len(y)
         return self
 
+    @property
+    def n_leaves_(self) -> int:
+        """Leaves of the tree learned so far (1: it has not split)."""
+        check_is_fitted(self)
+        return int(self.model_.n_leaves)
+
     def predict(self, X) -> np.ndarray:
         check_is_fitted(self)
         X = validated(self, X, reset=False)

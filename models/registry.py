@@ -10,6 +10,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+from sklearn.ensemble import RandomForestRegressor
+from sklearn.tree import DecisionTreeRegressor
+
 from models.baseline import RunningMeanRegressor
 from models.batch import make_forest, make_hgb, make_svr, make_tree
 from models.hoeffding import BinnedHoeffdingTreeRegressor, HoeffdingTreeRegressor
@@ -58,6 +62,19 @@ def make(name: str, **params: Any) -> Any:
 
 def is_incremental(name: str) -> bool:
     return _get(name).incremental
+
+
+def n_leaves(model: Any) -> float | None:
+    """Leaves of a fitted tree learner (a forest: per tree, on average); None for a
+    learner that is no tree. Shows when a tree stayed a stump."""
+    if hasattr(model, "n_leaves_"):
+        return float(model.n_leaves_)
+    final = model.steps[-1][1] if hasattr(model, "steps") else model
+    if isinstance(final, DecisionTreeRegressor):
+        return float(final.get_n_leaves())
+    if isinstance(final, RandomForestRegressor):
+        return float(np.mean([t.get_n_leaves() for t in final.estimators_]))
+    return None
 
 
 def label(name: str) -> str:

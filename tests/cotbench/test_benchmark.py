@@ -55,14 +55,14 @@ def test_incremental_learners_predict_each_pair_before_learning_it(monkeypatch):
     spy = Spy()
     monkeypatch.setattr(scenarios.registry, "make", lambda name, **kw: spy)
     y = np.arange(50.0)
-    pred = run_protocol("igmn", np.zeros((50, 2)), y, np.arange(50) < 25)
+    pred, _ = run_protocol("igmn", np.zeros((50, 2)), y, np.arange(50) < 25)
     assert spy.asked == 49 and spy.learned == y.tolist() and np.isnan(pred[0])
 
 
 def test_batch_learners_learn_only_the_learning_part():
     X = np.linspace(0, 1, 100)[:, None]
     y = np.where(np.arange(100) < 50, 10.0, 90.0)  # the inference part is unlike anything learned
-    pred = run_protocol("tree", X, y, np.arange(100) < 50)
+    pred, _ = run_protocol("tree", X, y, np.arange(100) < 50)
     assert np.allclose(pred[50:], 10.0)
 
 
@@ -110,6 +110,9 @@ def test_reproduce_quick_writes_every_table_and_figure(reproduced):
         assert (out / scenario / "results.csv").exists() and (out / scenario / "heatmap.png").exists()
         rows = (out / scenario / "results.csv").read_text().splitlines()
         assert len(rows) > 10 and "igmn" in text.lower()
+        header = rows[0].split(",")
+        for row in (dict(zip(header, r.split(","))) for r in rows[1:]):  # tree learners say how far they split
+            assert (row["leaves"] != "") == (row["learner"] in ("hoeffding", "tree"))
     assert "cotbench reproduce" in text and "**" in text  # commands, best rows marked
 
 

@@ -28,3 +28,26 @@ def test_default_bounds_come_from_the_first_call():
     assert model.edges_[0] == 2.0 and model.edges_[-1] == 20.0
     single = BinnedHoeffdingTreeRegressor().partial_fit(np.zeros((1, 1)), [7.0])
     assert single.edges_[0] < 7.0 < single.edges_[-1]
+
+
+def test_splits_where_one_feature_decides_the_cot_class():
+    """MOA-like VFDT behaviour at the thesis' 10 classes: one informative feature among
+    noise gives a split within 1,000 samples and beats the running mean by 2x there."""
+    from models.baseline import RunningMeanRegressor
+
+    rng = np.random.default_rng(0)
+    n = 1000
+    decides = rng.uniform(0.0, 1.0, n)
+    X = np.column_stack([rng.normal(size=n), decides, rng.normal(size=n)])
+    y = 45.0 + 30.0 * (decides > 0.5) + rng.normal(0.0, 2.0, n)  # two CoT levels, 30 apart
+    tree = BinnedHoeffdingTreeRegressor(bounds=(40.0, 80.0))
+    mean = RunningMeanRegressor()
+    errors = {"tree": [], "mean": []}
+    for i in range(n):
+        if i >= n // 2:
+            errors["tree"].append(abs(tree.predict(X[i:i + 1])[0] - y[i]))
+            errors["mean"].append(abs(mean.predict(X[i:i + 1])[0] - y[i]))
+        tree.partial_fit(X[i:i + 1], y[i:i + 1])
+        mean.partial_fit(X[i:i + 1], y[i:i + 1])
+    assert tree.n_leaves_ >= 2
+    assert np.mean(errors["tree"]) <= 0.5 * np.mean(errors["mean"])
