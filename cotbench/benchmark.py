@@ -95,7 +95,9 @@ def _pool(workers: int) -> ProcessPoolExecutor:
 def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners: tuple[str, ...] | None = None,
                   feature_names: tuple[str, ...] | None = None, workers: int | None = None, seed: int = 0,
                   progress: bool = True, cache: str | Path | None = None) -> list[dict]:
-    """Run the grid; write results.csv, predictions.csv, tables.md and figures to ``out``."""
+    """Run the grid; write results.csv, predictions.csv, tables.md and figures to ``out``,
+    and where its wall time went to ``timing.json`` (pairs, cells, report; cell time by
+    learner, summed over the workers)."""
     from cotbench.report import write_scenario_report
 
     p = plan(dataset, scenario)
@@ -114,6 +116,7 @@ def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners:
     workers = workers or os.cpu_count() or 1
     parts = p.learn + p.infer
     jobs = [(part, _part_features(part, names), _part_seed(part, seed), str(cache)) for part in parts]
+    started = time.perf_counter()
     with _pool(workers) as pool:
         paths = list(tqdm(pool.map(_pairs_job, jobs), total=len(jobs), desc=f"{scenario}: pairs",
                           disable=not progress))
@@ -123,6 +126,7 @@ def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners:
         raise ValueError(f"{dataset}: scenario {scenario} gave no (descriptor, CoT) pairs; walks too short?")
     learn = np.concatenate([np.full(len(lp), i < len(p.learn)) for i, lp in enumerate(loaded)])
     part_index = np.concatenate([np.full(len(lp), i) for i, lp in enumerate(loaded)])
+    paired = time.perf_counter()
     cells, todo = [], []
     for learner in learners:
         for feature in names:
@@ -139,8 +143,14 @@ def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners:
             tmp.write_text(json.dumps(result))
             tmp.rename(path)
             cells.append(result)
+    learned = time.perf_counter()
     _write_results(out, scenario, p, cells, stream, learn, part_index)
     write_scenario_report(out)
+    by_learner = {name: round(sum(c["wall_s"] for c in cells if c["learner"] == name), 1) for name in learners}
+    (out / "timing.json").write_text(json.dumps({
+        "pairs_s": round(paired - started, 1), "cells_s": round(learned - paired, 1),
+        "report_s": round(time.perf_counter() - learned, 1), "cell_cpu_s_by_learner": by_learner,
+        "workers": workers}, indent=1))
     return cells
 
 

@@ -134,6 +134,21 @@ def write_scenario_report(out: str | Path) -> Path:
     return out / "tables.md"
 
 
+def _stage_table(stages: dict) -> list[str]:
+    """Where the wall time went: generation, then per scenario its pairs (features),
+    cells (learning) and report, and the cells' time by learner (summed over workers)."""
+    if not stages:
+        return []
+    lines = [f"Generation: {stages.get('generate_s', '?')} s.", "",
+             "| scenario | pairs (s) | cells (s) | report (s) | cell time by learner (s, all workers) |",
+             "|---|---|---|---|---|"]
+    for scenario, t in stages.items():
+        if isinstance(t, dict):
+            learners = ", ".join(f"{k} {v}" for k, v in t["cell_cpu_s_by_learner"].items())
+            lines.append(f"| {scenario} | {t['pairs_s']} | {t['cells_s']} | {t['report_s']} | {learners} |")
+    return lines + [""]
+
+
 def write_report(root: str | Path) -> Path:
     """``REPORT.md`` over every scenario folder under ``root``, with the run's commands."""
     root = Path(root)
@@ -142,6 +157,7 @@ def write_report(root: str | Path) -> Path:
     if run:
         lines += ["Made by:", "", "```", *run.get("commands", []), "```", "",
                   f"Versions: `{json.dumps(run.get('software', {}))}`; wall time {run.get('wall_s', '?')} s.", ""]
+        lines += _stage_table(run.get("stages", {}))
     for folder in sorted(p.parent for p in root.glob("*/scenario.json")):
         write_scenario_report(folder)
         body = (folder / "tables.md").read_text().splitlines()

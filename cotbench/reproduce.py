@@ -24,6 +24,7 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
     recipe = Path(recipe) if recipe else RECIPES / ("reproduce-quick.toml" if quick else "thesis-lab.toml")
     start = time.perf_counter()
     generate(load_recipe(recipe), out / "dataset", workers=workers, progress=progress)
+    stages = {"generate_s": round(time.perf_counter() - start, 1)}
     commands = [f"cotbench generate {recipe} --out {out / 'dataset'}"]
     for scenario in SCENARIOS:
         names = None
@@ -32,9 +33,11 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
             names = tuple(n for n in QUICK_FEATURES if images or n != "Lab-S")
         run_benchmark(out / "dataset", scenario, out / scenario, feature_names=names, workers=workers,
                       progress=progress, cache=out / "cache")
+        stages[scenario] = json.loads((out / scenario / "timing.json").read_text())
         grid = f" --features {' '.join(repr(n) for n in names)}" if names else ""
         commands.append(f"cotbench benchmark {out / 'dataset'} --scenario {scenario}{grid} --out {out / scenario}")
     (out / "run.json").write_text(json.dumps({
         "commands": [f"cotbench reproduce --out {out}{' --quick' if quick else ''}", "# which runs:", *commands],
-        "software": software(), "wall_s": round(time.perf_counter() - start, 1), "recipe": str(recipe)}, indent=1))
+        "software": software(), "wall_s": round(time.perf_counter() - start, 1), "stages": stages,
+        "recipe": str(recipe)}, indent=1))
     return write_report(out)

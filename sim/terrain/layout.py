@@ -9,6 +9,7 @@ sides keep the robot on the track. Both load from TOML::
     [[course.segment]]             #   rows = [["flat", "grass"], ["black", "blocks"]]
     terrain = "blocks"
     length_m = 3.0
+    difficulty = 0.5               # optional, in [0, 1] (1: the terrain as specified)
 
 Mistakes in a file raise :class:`LayoutError` naming the file, the key and what was
 expected.
