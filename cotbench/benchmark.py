@@ -10,10 +10,8 @@ from __future__ import annotations
 import csv
 import hashlib
 import json
-import multiprocessing
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict
 from pathlib import Path
 
@@ -21,6 +19,7 @@ import numpy as np
 from tqdm import tqdm
 
 from cotbench import features
+from cotbench.executors import run_jobs
 from cotbench.scenarios import Part, Plan, plan, run_protocol
 from cotbench.streams import Pairs, walk_pairs
 from models import registry
@@ -88,16 +87,14 @@ def _cell_job(args: tuple[str, str, np.ndarray, np.ndarray, np.ndarray, int]) ->
             "prediction": pred.tolist()}
 
 
-def _pool(workers: int) -> ProcessPoolExecutor:
-    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
-
-
 def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners: tuple[str, ...] | None = None,
                   feature_names: tuple[str, ...] | None = None, workers: int | None = None, seed: int = 0,
-                  progress: bool = True, cache: str | Path | None = None) -> list[dict]:
+                  progress: bool = True, cache: str | Path | None = None, scheduler: str | None = None
+                  ) -> list[dict]:
     """Run the grid; write results.csv, predictions.csv, tables.md and figures to ``out``,
     and where its wall time went to ``timing.json`` (pairs, cells, report; cell time by
-    learner, summed over the workers)."""
+    learner, summed over the workers). Parts and cells run on the local cores
+    (``workers``), or as tasks on the Dask cluster at ``scheduler`` (same results)."""
     from cotbench.report import write_scenario_report
 
     p = plan(dataset, scenario)
@@ -114,12 +111,12 @@ def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners:
     cache.mkdir(parents=True, exist_ok=True)
     (out / "cells").mkdir(parents=True, exist_ok=True)
     workers = workers or os.cpu_count() or 1
+    where = {"workers": workers, "scheduler": scheduler}
     parts = p.learn + p.infer
     jobs = [(part, _part_features(part, names), _part_seed(part, seed), str(cache)) for part in parts]
     started = time.perf_counter()
-    with _pool(workers) as pool:
-        paths = list(tqdm(pool.map(_pairs_job, jobs), total=len(jobs), desc=f"{scenario}: pairs",
-                          disable=not progress))
+    paths = [result() for result in tqdm(run_jobs(_pairs_job, jobs, **where), total=len(jobs),
+                                         desc=f"{scenario}: pairs", disable=not progress)]
     loaded = [_load_pairs(path, names) for path in paths]
     stream = Pairs.concatenate(loaded)
     if len(stream) == 0:
@@ -135,14 +132,14 @@ def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners:
                 cells.append(json.loads(cell.read_text()))
             else:
                 todo.append((learner, feature, stream.X[feature], stream.y, learn, seed))
-    with _pool(workers) as pool:
-        for result in tqdm(pool.map(_cell_job, todo), total=len(todo), desc=f"{scenario}: cells",
-                           disable=not progress):
-            path = out / "cells" / f"{result['learner']}__{result['feature'].replace(' ', '_')}.json"
-            tmp = path.with_suffix(".partial")
-            tmp.write_text(json.dumps(result))
-            tmp.rename(path)
-            cells.append(result)
+    for result in tqdm(run_jobs(_cell_job, todo, **where), total=len(todo), desc=f"{scenario}: cells",
+                       disable=not progress):
+        result = result()
+        path = out / "cells" / f"{result['learner']}__{result['feature'].replace(' ', '_')}.json"
+        tmp = path.with_suffix(".partial")
+        tmp.write_text(json.dumps(result))
+        tmp.rename(path)
+        cells.append(result)
     learned = time.perf_counter()
     _write_results(out, scenario, p, cells, stream, learn, part_index)
     write_scenario_report(out)
@@ -150,7 +147,7 @@ def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners:
     (out / "timing.json").write_text(json.dumps({
         "pairs_s": round(paired - started, 1), "cells_s": round(learned - paired, 1),
         "report_s": round(time.perf_counter() - learned, 1), "cell_cpu_s_by_learner": by_learner,
-        "workers": workers}, indent=1))
+        "workers": scheduler or workers}, indent=1))
     return cells
 
 

@@ -149,12 +149,13 @@ def _cmd_features(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
 
 def _cmd_benchmark(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from cotbench.benchmark import run_benchmark
+    from cotbench.executors import ClusterError
 
     try:
         cells = run_benchmark(args.dataset, args.scenario, args.out, learners=args.learners,
                               feature_names=args.features, workers=args.workers, seed=args.seed,
-                              progress=sys.stderr.isatty())
-    except (ValueError, OSError) as exc:  # unknown names, missing or damaged data
+                              progress=sys.stderr.isatty(), scheduler=args.scheduler)
+    except (ValueError, OSError, ClusterError) as exc:  # unknown names, missing or damaged data, no cluster
         parser.error(str(exc))
     best = min((c for c in cells if c["mean_abs_error"] == c["mean_abs_error"]), key=lambda c: c["mean_abs_error"])
     print(f"{args.out}: {len(cells)} cells; best {best['learner']} with {best['feature']}: "
@@ -166,7 +167,8 @@ def _cmd_reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
     from cotbench.reproduce import reproduce
 
     try:
-        report = reproduce(args.out, quick=args.quick, workers=args.workers, progress=sys.stderr.isatty())
+        report = reproduce(args.out, quick=args.quick, workers=args.workers, progress=sys.stderr.isatty(),
+                           scheduler=args.scheduler)
     except (ValueError, OSError, RuntimeError) as exc:
         parser.error(str(exc))
     print(report)
@@ -258,6 +260,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--learners", nargs="+", help="learner names (default: igmn hoeffding svr tree mean)")
     p.add_argument("--features", nargs="+", help='feature names (default: the thesis grid), e.g. "Lab-M Ori"')
     p.add_argument("--workers", type=int, help="processes (default: all cores)")
+    p.add_argument("--scheduler", help="Dask scheduler address (needs the [dask] extra)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", required=True, help="results folder (re-run to resume)")
     p.set_defaults(func=_cmd_benchmark, parser=p)
@@ -266,6 +269,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="results folder: dataset, scenarios, REPORT.md")
     p.add_argument("--quick", action="store_true", help="a small dataset and grid (minutes)")
     p.add_argument("--workers", type=int, help="processes (default: all cores)")
+    p.add_argument("--scheduler", help="Dask scheduler address (needs the [dask] extra)")
     p.set_defaults(func=_cmd_reproduce, parser=p)
 
     p = sub.add_parser("report", help="rebuild REPORT.md, tables and figures from saved results")

@@ -7,12 +7,10 @@ of the same command skips the complete episodes and redoes any partial one.
 
 from __future__ import annotations
 
+import functools
 import json
-import multiprocessing
 import os
 import platform
-from collections.abc import Callable, Iterable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +18,7 @@ from tqdm import tqdm
 
 from cotbench import __version__
 from cotbench.dataset import DEPTH_SCALE, FORMAT, EpisodeWriter, is_complete
+from cotbench.executors import ClusterError, run_jobs
 from cotbench.recipe import EpisodeJob, Recipe
 
 
@@ -119,29 +118,6 @@ def _prepare(out: Path) -> None:
         raise GenerateError(f"{out}: cannot write the dataset here ({exc.strerror or exc})") from None
 
 
-def _local(jobs: list[EpisodeJob], out: Path, workers: int) -> Iterable[Callable[[], dict]]:
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                             initializer=_worker_init) as pool:
-        for future in as_completed([pool.submit(run_episode, j, str(out)) for j in jobs]):
-            yield future.result
-
-
-def _dask(jobs: list[EpisodeJob], out: Path, scheduler: str) -> Iterable[Callable[[], dict]]:
-    try:
-        from distributed import Client, as_completed as dask_completed
-    except ImportError:
-        raise GenerateError("--scheduler needs Dask: pip install 'cotbench[dask]'") from None
-    try:
-        client = Client(scheduler, timeout="10s")
-    except OSError as exc:
-        raise GenerateError(f"cannot reach the Dask scheduler at {scheduler} ({exc})") from None
-    with client:
-        client.run(_worker_init)
-        futures = client.map(run_episode, jobs, out=str(out), pure=False)
-        for future in dask_completed(futures):
-            yield future.result
-
-
 def generate(recipe: Recipe, out: str | Path, workers: int | None = None, scheduler: str | None = None,
              progress: bool = True) -> list[dict[str, Any]]:
     """Generate the recipe's missing episodes into ``out``; return their summaries."""
@@ -151,10 +127,14 @@ def generate(recipe: Recipe, out: str | Path, workers: int | None = None, schedu
     todo = [j for j in recipe.jobs if not is_complete(out / j.name)]
     if not todo:
         return []
-    results = _dask(todo, out, scheduler) if scheduler else _local(todo, out, workers or os.cpu_count() or 1)
     done = []
-    with tqdm(total=len(todo), desc=f"generate {recipe.name}", unit="episode", disable=not progress) as bar:
-        for result in results:
-            done.append(result())
-            bar.update()
+    try:
+        results = run_jobs(functools.partial(run_episode, out=str(out)), todo, workers, scheduler, _worker_init,
+                           ordered=False)
+        with tqdm(total=len(todo), desc=f"generate {recipe.name}", unit="episode", disable=not progress) as bar:
+            for result in results:
+                done.append(result())
+                bar.update()
+    except ClusterError as exc:
+        raise GenerateError(str(exc)) from None
     return done

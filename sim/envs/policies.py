@@ -16,7 +16,7 @@ from sim.kinematics import LegGeometry
 from sim.proprioception import Proprioception
 from sim.robot import N_JOINTS
 
-TRIPOD_ACTION = np.array([0.5, 0.0, -0.5], np.float32)  # stride 0.06 m, lift 0.0375 m, period 1.0 s
+TRIPOD_ACTION = np.array([0.5, 0.0, -0.5], np.float32)  # stride 0.08 m, lift 0.0375 m, period 0.95 s (GAIT_RANGES)
 
 
 class AdaptiveGaitPolicy:

@@ -180,3 +180,22 @@ def test_a_part_samples_alike_wherever_the_dataset_lies():
     moved = Part("elsewhere/walk-flat-0", "elsewhere/aerial-flat-0", "flat")
     assert _part_seed(here, 0) == _part_seed(moved, 0) != _part_seed(here, 1)
     assert _part_seed(here, 0) != _part_seed(Part("/data/a/walk-flat-1", "/data/a/aerial-flat-0", "flat"), 0)
+
+
+def test_a_dask_cluster_gives_the_local_results(reproduced, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    from cotbench.benchmark import run_benchmark
+
+    out, _ = reproduced
+    grid = {"learners": ("igmn", "hoeffding", "tree", "mean"), "feature_names": ("Lab-M", "RGB-M Shape"),
+            "progress": False, "cache": out / "cache"}
+    run_benchmark(out / "dataset", "walk-to-walk", tmp_path / "local", workers=2, **grid)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c:
+        run_benchmark(out / "dataset", "walk-to-walk", tmp_path / "dask", scheduler=c.scheduler_address, **grid)
+
+    def results(folder):  # every column but the wall time
+        rows = (folder / "results.csv").read_text().splitlines()
+        return [",".join(r.split(",")[:-1]) for r in rows]
+
+    assert results(tmp_path / "dask") == results(tmp_path / "local")
+    assert (tmp_path / "dask" / "predictions.csv").read_bytes() == (tmp_path / "local" / "predictions.csv").read_bytes()
