@@ -173,8 +173,9 @@ class DeformableGround:
     Call :meth:`apply` once per physics step, between ``mj_step1`` and ``mj_step2`` (so
     that it sees the present step's positions: forces from the last step's would lag by
     one step, and a lagging stiff soil pumps energy into the robot). It sets the probes'
-    bodies' ``xfrc_applied`` from the soil's response and accumulates the work done on
-    the ground and the stance slip.
+    bodies' ``xfrc_applied`` from the soil's response every step (those bodies' applied
+    wrenches are the soil's alone) and accumulates the work done on the ground and the
+    stance slip.
 
     Parameters
     ----------
@@ -185,6 +186,8 @@ class DeformableGround:
 
     def __init__(self, grids: Sequence[SoilGrid], model: mujoco.MjModel, probe_geoms: Sequence[str]) -> None:
         self.grids = tuple(grids)
+        if not self.grids:
+            raise ValueError("a deformable ground needs at least one soil grid")
         self.geom_ids = np.array([model.geom(n).id for n in probe_geoms])
         probes = {_Probe.of_geom(model, g) for g in self.geom_ids}
         if len(probes) != 1:
