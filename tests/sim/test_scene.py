@@ -52,6 +52,7 @@ def test_seed_streams_are_named_independent_and_recorded():
     assert EpisodeSeeds.from_seed(7).rng("plant").random() == draws["plant"]
     shared = EpisodeSeeds.from_seed(8, terrain_seed=3)
     assert shared.rng("terrain").random() == np.random.default_rng(np.random.SeedSequence(3)).random()
+    handler = mujoco.get_mju_user_warning()  # None, or dm_control's once it is imported
     record = Walk(WalkConfig(distance_m=0.2, seed=7)).terrain_record["episode_seeds"]
     assert record["plant"] == {"entropy": "7", "spawn_key": [1]}
-    assert mujoco.get_mju_user_warning() is None  # the factory restored MuJoCo's warning handler
+    assert mujoco.get_mju_user_warning() is handler  # the factory restored MuJoCo's warning handler
