@@ -149,7 +149,8 @@ def _physics_and_resets(env_id: str, steps: int = 1000, resets: int = 50, **kwar
     for seed in range(resets):
         env.reset(seed=seed)
     reset_ms = (time.perf_counter() - start) / resets * 1e3
-    frame_skip = env.unwrapped.frame_skip if hasattr(env.unwrapped, "frame_skip") else env.unwrapped.task.config.frame_skip
+    unwrapped = env.unwrapped
+    frame_skip = unwrapped.frame_skip if hasattr(unwrapped, "frame_skip") else unwrapped.task.config.frame_skip
     env.close()
     return {"physics_steps_per_s": steps * frame_skip / wall, "reset_ms": reset_ms}
 

@@ -1,4 +1,5 @@
-"""Environments: ``HexapodTerrain-v0`` (gymnasium) and a dm_env task over the same physics."""
+"""Environments over one physics: ``HexapodTerrain-v0`` (gymnasium) and a dm_control
+suite domain (``sim.envs.suite``)."""
 
 import gymnasium
 

@@ -24,7 +24,8 @@ class WalkEfficientTest(SuiteTaskTest):
 
 
 def test_suite_lists_both_tasks_and_rejects_unknown_ones():
-    assert set(suite.SUITE) == {"walk", "walk_efficient"} and set(suite.SUITE.tagged("benchmarking")) == set(suite.SUITE)
+    assert set(suite.SUITE) == {"walk", "walk_efficient"}
+    assert set(suite.SUITE.tagged("benchmarking")) == set(suite.SUITE)
     with pytest.raises(ValueError, match="walk_efficient"):
         suite.load("swim")
 
