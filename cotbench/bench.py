@@ -333,6 +333,48 @@ def bench_features(cloud_points: int = 500_000, warm_frames: int = 30, frames: i
     return out
 
 
+_DASK_RECIPE = """[dataset]
+name = "bench-dask"
+seed = 0
+[recording]
+rate_hz = 0.5
+width_px = 320
+height_px = 240
+""" + "".join(f'[[walk]]\nterrain = "{t}"\ndistance_m = 1.0\nrepeats = 2\n' for t in ("flat", "grass", "blocks"))
+
+
+def bench_dask() -> dict[str, Any]:
+    """``cotbench benchmark`` (walk-to-walk, 5 learners x 3 features, pairs computed
+    afresh) on a Dask LocalCluster of 1 and of 2 single-threaded worker processes, over a
+    small dataset generated first: wall times and the parallel efficiency t1 / (2 t2)."""
+    import tempfile
+    from pathlib import Path
+
+    try:
+        import distributed
+    except ImportError:
+        return {"skipped": "needs Dask: pip install 'cotbench[dask]'"}
+
+    from cotbench.benchmark import run_benchmark
+    from cotbench.generate import generate
+    from cotbench.recipe import load_recipe
+
+    out: dict[str, Any] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        (root / "recipe.toml").write_text(_DASK_RECIPE)
+        generate(load_recipe(root / "recipe.toml"), root / "dataset", progress=False)
+        for workers in (1, 2):
+            with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                          dashboard_address=None) as cluster:
+                start = time.perf_counter()
+                run_benchmark(root / "dataset", "walk-to-walk", root / f"w{workers}", progress=False,
+                              feature_names=("Lab-M", "RGB-M Shape", "Height"), scheduler=cluster.scheduler_address)
+                out[f"benchmark_{workers}_workers_s"] = round(time.perf_counter() - start, 1)
+    out["parallel_efficiency_2_workers"] = round(out["benchmark_1_workers_s"] / (2 * out["benchmark_2_workers_s"]), 3)
+    return out
+
+
 SECTIONS: dict[str, Callable[[], dict[str, Any]]] = {
     "physics": bench_physics,
     "learners": bench_learners,
@@ -340,6 +382,7 @@ SECTIONS: dict[str, Callable[[], dict[str, Any]]] = {
     "render": bench_render,
     "generate": bench_generate,
     "features": bench_features,
+    "dask": bench_dask,
 }
 
 
