@@ -287,7 +287,7 @@ class AdaptiveGait(Gait):
     def _body_move(self, obs: Proprioception) -> np.ndarray:
         """Foot targets after moving the torso forward, turning it, and levelling it."""
         p = self.params
-        roll, pitch = _roll_pitch(obs.imu_quat_wxyz)
+        roll, pitch, _ = euler_zyx(obs.imu_quat_wxyz)
         roll, pitch = np.clip([roll, pitch], -p.max_level_rad, p.max_level_rad)
         level = self.feet_m @ _rot_x(roll).T @ _rot_y(pitch).T  # gravity-aligned torso frame
         level[:, 2] -= level[:, 2].mean() + self.stance.height_m
@@ -340,9 +340,10 @@ def _rot_y(a: float) -> np.ndarray:
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
-def _roll_pitch(q_wxyz: np.ndarray) -> tuple[float, float]:
-    """Roll and pitch (ZYX Euler), rad, from a body -> world quaternion."""
+def euler_zyx(q_wxyz: np.ndarray) -> tuple[float, float, float]:
+    """Roll, pitch and yaw (ZYX Euler), rad, from a body -> world quaternion."""
     w, x, y, z = q_wxyz
     roll = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
     pitch = np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
-    return float(roll), float(pitch)
+    yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return float(roll), float(pitch), float(yaw)

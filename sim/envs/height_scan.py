@@ -10,6 +10,7 @@ visible surface of the soft layers, walls) are hit, never the robot.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import mujoco
@@ -32,6 +33,7 @@ class HeightScan:
     def shape(self) -> tuple[int, int]:
         return self.points_x, self.points_y
 
+    @functools.cached_property
     def offsets_m(self) -> np.ndarray:
         """Grid points in the torso's heading frame, (points_x, points_y, 2) m."""
         ax = (np.arange(self.points_x) - (self.points_x - 1) / 2) * self.spacing_m
@@ -42,7 +44,7 @@ class HeightScan:
                   ) -> np.ndarray:
         """Terrain height minus the torso's height at every grid point, (points_x, points_y) m."""
         c, s = np.cos(yaw_rad), np.sin(yaw_rad)
-        local = self.offsets_m().reshape(-1, 2)
+        local = self.offsets_m.reshape(-1, 2)
         targets = np.empty((len(local), 3))
         targets[:, 0] = torso_m[0] + c * local[:, 0] - s * local[:, 1]
         targets[:, 1] = torso_m[1] + s * local[:, 0] + c * local[:, 1]

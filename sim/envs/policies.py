@@ -11,7 +11,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from sim.gait import AdaptiveGait, AdaptiveParams
+from sim.gait import AdaptiveGait, AdaptiveParams, euler_zyx
 from sim.kinematics import LegGeometry
 from sim.proprioception import Proprioception
 from sim.robot import N_JOINTS
@@ -39,8 +39,7 @@ class AdaptiveGaitPolicy:
         joints, loads, quat, gyro, velocity = obs[:n], obs[n:2 * n], obs[2 * n:2 * n + 4], obs[2 * n + 4:2 * n + 7], \
             obs[2 * n + 7:2 * n + 10]
         self.base_xy_m = self.base_xy_m + velocity[:2] * self.control_dt_s
-        w, x, y, z = quat
-        yaw = float(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
+        _, _, yaw = euler_zyx(quat)
         sensed = Proprioception(self.time_s, joints, loads, quat, gyro, self.base_xy_m, yaw)
         self.time_s += self.control_dt_s
         goals = self.gait.step(sensed, self.control_dt_s)

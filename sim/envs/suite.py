@@ -43,7 +43,7 @@ from dm_control.suite import base
 from dm_control.utils import containers, rewards
 from dm_env import specs
 
-from sim.energy import G_M_S2, cost_of_transport
+from sim.energy import cost_of_transport
 from sim.envs.height_scan import HeightScan
 from sim.plant import Plant
 from sim.robot import N_JOINTS
@@ -128,8 +128,7 @@ class Physics(mujoco.Physics):
 
     def step_cot(self) -> float:
         """Cost of Transport over the last control step, P / (m g v) (inf without progress)."""
-        v = self.forward_velocity()
-        return self.battery_power() / (self.robot.mass_kg * G_M_S2 * v) if v > 0 else float("inf")
+        return cost_of_transport(self.battery_power(), self.robot.mass_kg, self.forward_velocity())
 
     def height_scan(self, scan: HeightScan) -> np.ndarray:
         r = self.robot

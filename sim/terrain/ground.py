@@ -282,36 +282,42 @@ def _press(cells: np.ndarray, geometry: np.ndarray, soil: np.ndarray, cx: float,
 
 
 @numba.njit(cache=True)
+def _material_step(pose: np.ndarray, x: np.ndarray, r: np.ndarray, px: float, py: float, pz: float
+                   ) -> tuple[float, float, float]:
+    """Displacement since the last step of the body point now at ``p`` (body at ``x``,
+    rotation ``r`` row-major now; ``pose`` = last step's position and rotation, NaN before
+    the first step: then zero). Stores the present pose in ``pose``."""
+    dx, dy, dz = px - x[0], py - x[1], pz - x[2]
+    rel0 = r[0] * dx + r[3] * dy + r[6] * dz  # body frame: R^T (p - x)
+    rel1 = r[1] * dx + r[4] * dy + r[7] * dz
+    rel2 = r[2] * dx + r[5] * dy + r[8] * dz
+    sx = sy = sz = 0.0
+    if not np.isnan(pose[0]):
+        sx = px - (pose[0] + pose[3] * rel0 + pose[4] * rel1 + pose[5] * rel2)
+        sy = py - (pose[1] + pose[6] * rel0 + pose[7] * rel1 + pose[8] * rel2)
+        sz = pz - (pose[2] + pose[9] * rel0 + pose[10] * rel1 + pose[11] * rel2)
+    pose[:3] = x
+    pose[3:] = r
+    return sx, sy, sz
+
+
+@numba.njit(cache=True)
 def _soil_step(cells, marks, geometry, soils, radius, flat_half, dt, geom_ids, body_ids, geom_xpos, xpos, xmat,
                xipos, xfrc_applied, pose, b_m, touching, shear_m, work_j, force_n, sinkage_m, slip_m) -> None:
     """One physics step of soil on every probe: see :class:`DeformableGround`."""
     reach = radius if flat_half < 0.0 else flat_half
     for k in range(len(geom_ids)):
         g_id, b_id = geom_ids[k], body_ids[k]
-        # the probe's underside now, and where that material point of the body was a step ago
+        # the probe's underside now, and how far that material point of the body moved since last step
         px, py, pz = geom_xpos[g_id, 0], geom_xpos[g_id, 1], geom_xpos[g_id, 2] - reach
-        rel = np.empty(3)
-        for a in range(3):  # body frame: R^T (p - x)
-            rel[a] = (xmat[b_id, a] * (px - xpos[b_id, 0]) + xmat[b_id, 3 + a] * (py - xpos[b_id, 1])
-                      + xmat[b_id, 6 + a] * (pz - xpos[b_id, 2]))
-        step = np.zeros(3)
-        if not np.isnan(pose[k, 0]):
-            now = (px, py, pz)
-            for a in range(3):
-                before = pose[k, a] + pose[k, 3 + 3 * a] * rel[0] + pose[k, 4 + 3 * a] * rel[1] \
-                    + pose[k, 5 + 3 * a] * rel[2]
-                step[a] = now[a] - before
-        for a in range(3):
-            pose[k, a] = xpos[b_id, a]
-        for a in range(9):
-            pose[k, 3 + a] = xmat[b_id, a]
+        sx, sy, sz = _material_step(pose[k], xpos[b_id], xmat[b_id], px, py, pz)
         normal = strength = area = janosi = deepest = 0.0
         for g in range(len(cells)):
             geo = geometry[g]
             if (pz >= geo[_TOP] or px <= geo[_LOX] - radius or px >= geo[_HIX] + radius
                     or py <= geo[_LOY] - radius or py >= geo[_HIY] + radius):
                 continue
-            fn, ts, a_g, s, trod = _press(cells[g], geo, soils[g], px, py, pz + reach, step[2] / dt, radius,
+            fn, ts, a_g, s, trod = _press(cells[g], geo, soils[g], px, py, pz + reach, sz / dt, radius,
                                           flat_half, b_m[k])
             normal += fn
             strength += ts
@@ -324,8 +330,8 @@ def _soil_step(cells, marks, geometry, soils, radius, flat_half, dt, geom_ids, b
         if area > 0.0:
             b_m[k] = np.sqrt(area / np.pi)
             if touching[k]:  # shear displacement: the contact point's motion over the stance
-                shear_m[k, 0] += step[0]
-                shear_m[k, 1] += step[1]
+                shear_m[k, 0] += sx
+                shear_m[k, 1] += sy
             else:
                 shear_m[k, 0] = shear_m[k, 1] = 0.0
             touching[k] = True
@@ -342,7 +348,7 @@ def _soil_step(cells, marks, geometry, soils, radius, flat_half, dt, geom_ids, b
                 fx, fy = -shear_m[k, 0] * magnitude, -shear_m[k, 1] * magnitude
         else:
             touching[k] = False
-        work_j[0] -= fx * step[0] + fy * step[1] + normal * step[2]
+        work_j[0] -= fx * sx + fy * sy + normal * sz
         force_n[k, 0], force_n[k, 1], force_n[k, 2] = fx, fy, normal
         sinkage_m[k] = deepest
         # the force acts at the underside: its moment about the body's centre of mass
