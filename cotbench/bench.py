@@ -130,8 +130,8 @@ def _env_rate(steps: int = 500, **kwargs: Any) -> float:
     return rate
 
 
-def _physics_and_resets(env_id: str, steps: int = 1000, resets: int = 50, **kwargs: Any) -> dict[str, float]:
-    """Physics steps per second under random actions, and the mean reset time (ms) over
+def _physics_and_resets(env_id: str, steps: int = 2500, resets: int = 50, **kwargs: Any) -> dict[str, float]:
+    """Physics steps per CPU second under random actions, and the mean reset time (ms) over
     ``resets`` seeded resets after 20 warm-up resets (a pool's scenes are built by then)."""
     import gymnasium as gym
 
@@ -139,10 +139,10 @@ def _physics_and_resets(env_id: str, steps: int = 1000, resets: int = 50, **kwar
     env.reset(seed=0)
     env.action_space.seed(0)
     actions = [env.action_space.sample() for _ in range(steps)]
-    start = time.perf_counter()
+    start = time.process_time()  # CPU time of this process: the other core's load does not count
     for action in actions:
         env.step(action)
-    wall = time.perf_counter() - start
+    wall = time.process_time() - start
     for seed in range(20):  # warm-up: a pool builds its scenes on first use
         env.reset(seed=seed)
     start = time.perf_counter()
@@ -157,12 +157,15 @@ def _physics_and_resets(env_id: str, steps: int = 1000, resets: int = 50, **kwar
 
 def bench_env() -> dict[str, Any]:
     """HexapodTerrain-v0 steps per second (10 physics steps each), one process; on blocks
-    beside Gymnasium's Ant-v5 in the same run: physics steps per second and reset time,
-    with a fresh terrain per reset and with a scene pool of 3."""
+    beside Gymnasium's Ant-v5 in the same run: physics steps per second and reset time
+    (the median of three alternated rounds), with a fresh terrain per reset and with a
+    scene pool of 3."""
     import sim.envs  # noqa: F401  registers the env
 
-    ant = _physics_and_resets("Ant-v5")
-    fresh = _physics_and_resets("HexapodTerrain-v0", terrains=("blocks",))
+    rounds = [(_physics_and_resets("Ant-v5"), _physics_and_resets("HexapodTerrain-v0", terrains=("blocks",)))
+              for _ in range(3)]  # alternated: this machine's speed drifts within a run
+    ratios = [f["physics_steps_per_s"] / a["physics_steps_per_s"] for a, f in rounds]
+    ant, fresh = rounds[int(np.argsort(ratios)[1])]  # the median round
     pooled = _physics_and_resets("HexapodTerrain-v0", terrains=("blocks",), scene_pool_size=3)
     return {
         "env_steps_per_s": round(_env_rate()),
@@ -172,6 +175,7 @@ def bench_env() -> dict[str, Any]:
         "ant_v5_physics_steps_per_s": round(ant["physics_steps_per_s"]),
         "blocks_physics_steps_per_s": round(fresh["physics_steps_per_s"]),
         "blocks_over_ant_v5": round(fresh["physics_steps_per_s"] / ant["physics_steps_per_s"], 3),
+        "blocks_over_ant_v5_all_rounds": [round(r, 3) for r in ratios],
         "ant_v5_reset_ms": round(ant["reset_ms"], 2),
         "blocks_reset_ms": round(fresh["reset_ms"], 1),
         "blocks_reset_ms_pool_3": round(pooled["reset_ms"], 2),
