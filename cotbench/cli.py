@@ -37,13 +37,15 @@ def _print(result: dict[str, Any], as_json: bool) -> None:
 
 
 def _cmd_walk(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from cotbench.planning import read_waypoints
     from cotbench.summary import walk_summary
     from sim.episode import Walk, WalkConfig
 
-    distance = args.distance if args.distance is not None or args.course else 1.0
+    distance = args.distance if args.distance is not None or args.course or args.path else 1.0
     try:
+        path = read_waypoints(args.path) if args.path else None
         walk = Walk(WalkConfig(terrain=args.terrain, gait=args.gait, distance_m=distance, seed=args.seed,
-                               course=args.course))
+                               course=args.course, path=path))
     except ValueError as exc:  # bad arguments, or a LayoutError naming file and key
         parser.error(str(exc))
     summary = walk_summary(walk.run())
@@ -147,6 +149,61 @@ def _cmd_features(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     return 0
 
 
+def _point(text: str) -> tuple[float, float]:
+    """``X,Y`` in metres (an argparse type)."""
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y in metres, got {text!r}") from None
+    if not (abs(x) < float("inf") and abs(y) < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected finite X,Y in metres, got {text!r}")
+    return x, y
+
+
+def _cmd_costmap(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from cotbench import mapfiles
+    from cotbench.costmap import build_costmap
+
+    given = {"learner": args.learner, "feature": args.feature, "cell_m": args.cell, "min_points": args.min_points}
+    try:
+        costmap = build_costmap(args.dataset, walks=args.walks, aerial=args.aerial, seed=args.seed,
+                                progress=sys.stderr.isatty(), **{k: v for k, v in given.items() if v is not None})
+        out = costmap.save(args.out)
+        mapfiles.write_nav2(costmap, out)
+        mapfiles.write_picture(costmap, out / "costmap.png")
+    except (ValueError, OSError) as exc:  # unknown names, missing or damaged data, unwritable output
+        parser.error(str(exc))
+    try:
+        mapfiles.write_geotiff(costmap, out / "costmap.tif")
+    except RuntimeError as exc:  # rasterio not installed: the other files stand
+        print(f"{out / 'costmap.tif'}: not written ({exc})", file=sys.stderr)
+    known = costmap.known
+    print(f"{out}: {costmap.grid.shape[1]} x {costmap.grid.shape[0]} cells of {costmap.grid.cell_m:g} m, "
+          f"{int(known.sum())} known; predicted CoT {float(costmap.cot[known].min()):.2f}"
+          f"..{float(costmap.cot[known].max()):.2f}")
+    return 0
+
+
+def _cmd_plan(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from cotbench import mapfiles
+    from cotbench.costmap import Costmap
+    from cotbench.planning import plan_path, write_waypoints
+
+    try:
+        costmap = Costmap.load(args.costmap)
+        simplify = {} if args.simplify is None else {"simplify_m": args.simplify}
+        planned = plan_path(costmap, args.start, args.goal, std_weight=args.std_weight, unknown_cot=args.unknown_cot,
+                            **simplify)
+        out = Path(args.out)
+        write_waypoints(out.with_suffix(".csv"), planned.waypoints_m)
+        mapfiles.write_picture(costmap, out.with_suffix(".png"), paths={"planned": planned.waypoints_m})
+    except (ValueError, OSError) as exc:
+        parser.error(str(exc))
+    print(f"{out.with_suffix('.csv')}: {len(planned.waypoints_m)} waypoints, {planned.length_m:.2f} m, "
+          f"predicted energy / (m g) {planned.cost_m:.2f} m")
+    return 0
+
+
 def _cmd_benchmark(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from cotbench.benchmark import run_benchmark
     from cotbench.executors import ClusterError
@@ -217,6 +274,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--course", help="course or patch-map TOML file (instead of --terrain)")
     p.add_argument("--gait", default="adaptive", help="adaptive, tripod or wave (default: adaptive)")
     p.add_argument("--distance", type=float, help="distance along +x, m (default: 1.0; the whole course)")
+    p.add_argument("--path", help="waypoints CSV (x_m,y_m, as `cotbench plan` writes): start on the first, "
+                   "follow them (instead of --distance)")
     p.add_argument("--seed", type=int, default=0, help="root seed (default: 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_walk, parser=p)
@@ -252,6 +311,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="sampling seed (default: 0)")
     p.add_argument("--out", required=True, help="output CSV")
     p.set_defaults(func=_cmd_features, parser=p)
+
+    p = sub.add_parser("costmap", help="predicted CoT over an aerial scan: nav2 map, GeoTIFF, picture")
+    p.add_argument("dataset", help="dataset folder")
+    p.add_argument("--walks", nargs="+", help="walk episodes to learn from (default: every walk)")
+    p.add_argument("--aerial", help="aerial episode to map (default: the dataset's only one)")
+    p.add_argument("--learner", help="learner name (default: igmn, which gives a std layer)")
+    p.add_argument("--feature", help='feature name (default: "Lab-M Height")')
+    p.add_argument("--cell", type=float, help="cell size, m (default: 0.05)")
+    p.add_argument("--min-points", type=int, help="fewer cloud points: unknown cell (default: 20)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", required=True, help="costmap folder to write")
+    p.set_defaults(func=_cmd_costmap, parser=p)
+
+    p = sub.add_parser("plan", help="minimum-energy path over a costmap")
+    p.add_argument("costmap", help="costmap folder (from cotbench costmap)")
+    p.add_argument("--start", type=_point, required=True, help="X,Y in metres")
+    p.add_argument("--goal", type=_point, required=True, help="X,Y in metres")
+    p.add_argument("--std-weight", type=float, default=0.0, help="add this times the predictive std to the CoT")
+    p.add_argument("--unknown-cot", type=float, help="CoT of unknown cells (default: impassable)")
+    p.add_argument("--simplify", type=float, help="waypoint simplification tolerance, m (default: 0.1)")
+    p.add_argument("--out", required=True, help="output prefix: writes PREFIX.csv (waypoints) and PREFIX.png")
+    p.set_defaults(func=_cmd_plan, parser=p)
 
     p = sub.add_parser("benchmark", help="learner x feature grid on one scenario")
     p.add_argument("dataset", help="dataset folder")

@@ -252,3 +252,16 @@ def iter_frames(episode_dir: str | Path):
         if rgb is None or depth is None or depth.dtype != np.uint16:
             raise DatasetError(f"{ep / (rgb_file if rgb is None else depth_file)}: missing or unreadable")
         yield t, rgb[..., ::-1], depth.astype(np.float32) / DEPTH_SCALE, p, q
+
+
+def read_label_map(episode_dir: str | Path) -> tuple[np.ndarray, dict[str, Any]]:
+    """The episode's terrain ids (uint8, row 0 at the lowest y) and their georeference."""
+    ep = Path(episode_dir)
+    labels = cv2.imread(str(ep / "terrain_labels.png"), cv2.IMREAD_UNCHANGED)
+    try:
+        georef = json.loads((ep / "terrain_labels.json").read_text())
+    except (FileNotFoundError, json.JSONDecodeError):
+        georef = None
+    if labels is None or georef is None or list(labels.shape) != list(georef.get("shape", [])):
+        raise DatasetError(f"{ep / 'terrain_labels.png'}: label map missing, unreadable or not matching its .json")
+    return labels[::-1], georef

@@ -40,6 +40,17 @@ def _pixels(points: np.ndarray, position: np.ndarray, quat: np.ndarray, k: dict)
     return np.column_stack([k["fx"] * local[:, 0] / local[:, 2] + k["cx"], k["fy"] * local[:, 1] / local[:, 2] + k["cy"]])
 
 
+def scan_cloud(episode: str | Path, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """The merged cloud of a whole scan (points, colours), as the features see it."""
+    episode = Path(episode)
+    meta = read_meta(episode)
+    cloud = MergedCloud(rng=rng)
+    max_range = WALK_RANGE_M if meta["kind"] == "walk" else AERIAL_RANGE_M
+    for _, rgb, depth, p, q in iter_frames(episode):
+        cloud.add(*frame_cloud(rgb, depth, meta["camera"], p, q, max_range))
+    return cloud.for_features()
+
+
 def episode_descriptors(episode: str | Path, names: Sequence[str], seed: int = 0, samples: int = 30,
                         views: str | Path | None = None) -> Iterator[StepDescriptors]:
     """Descriptors ``names`` (feature names, combinations allowed) at each step.
@@ -58,19 +69,17 @@ def episode_descriptors(episode: str | Path, names: Sequence[str], seed: int = 0
     rng, feature_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
     intrinsics = meta["camera"]
     view_intrinsics = read_meta(views)["camera"] if views is not None else intrinsics
-    cloud = MergedCloud(rng=rng)
-    max_range = WALK_RANGE_M if meta["kind"] == "walk" else AERIAL_RANGE_M
-    if not walk:  # one cloud from the whole scan
-        for _, rgb, depth, p, q in iter_frames(episode):
-            cloud.add(*frame_cloud(rgb, depth, intrinsics, p, q, max_range))
-        points, colours = cloud.for_features()
+    if walk:  # the cloud grows step by step
+        cloud = MergedCloud(rng=rng)
+    else:  # one cloud from the whole scan
+        points, colours = scan_cloud(episode, rng)
     if views is None:
         steps = iter_frames(episode)
     else:  # only the walk's camera poses are needed
         steps = ((t, None, None, p, q) for t, p, q in zip(*read_poses(Path(views) / "groundtruth.txt")))
     for k, (t, rgb, depth, p, q) in enumerate(steps):
         if walk:
-            cloud.add(*frame_cloud(rgb, depth, intrinsics, p, q, max_range))
+            cloud.add(*frame_cloud(rgb, depth, intrinsics, p, q, WALK_RANGE_M))
             points, colours = cloud.for_features()
         visible = np.flatnonzero(in_view(points, p, q, view_intrinsics, VIEW_MIN_RANGE_M, WALK_RANGE_M))
         if len(visible) == 0:

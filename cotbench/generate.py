@@ -60,13 +60,14 @@ def run_episode(job: EpisodeJob, out: str) -> dict[str, Any]:
     try:
         if job.kind == "walk":
             config = WalkConfig(terrain=job.terrain or "flat", course=job.course, distance_m=job.distance_m,
-                                seed=job.seed, gait=job.gait, terrain_seed=job.terrain_seed)
+                                seed=job.seed, gait=job.gait, terrain_seed=job.terrain_seed, path=job.path)
             scan = WalkScan(config, recording)
             for frame in scan:
                 writer.write(frame)
             layout, record, status = scan.walk.layout, scan.walk.terrain_record, scan.walk.status
             extra = {"robot": {"mass_kg": scan.walk.robot.mass_kg, "servo": asdict(AX12A())},
-                     "walk": {"gait": job.gait, "distance_m": scan.walk.distance_m}}
+                     "walk": {"gait": job.gait, "distance_m": scan.walk.distance_m,
+                              "path_m": [list(p) for p in job.path] if job.path else None}}
         else:
             layout = load_layout(job.course) if job.course else Course.single(job.terrain)
             scan = AerialScan(layout, job.terrain_seed, job.seed, recording, AerialPath(**job.aerial))

@@ -14,10 +14,12 @@
     distance_m = 1.0
     repeats = 2                   # walks of this entry (same track, different walks)
     gait = "adaptive"
+    # path = [[-0.3, 0.8], [2.1, 0.8]]  # instead of distance_m: waypoints (x, y) m to follow
 
     [[aerial]]                    # aerial scans of the same tracks
     terrain = "flat"
     height_m = 1.35
+    lane_spacing_m = 0.8          # optional: parallel passes this far apart over the width
 
 Every episode gets a seed from ``SeedSequence([root_seed, index])`` and every track (a
 terrain type or a course file) a terrain seed from its name, so walks and aerial scans
@@ -54,6 +56,7 @@ class EpisodeJob:
     seed: int
     terrain_seed: int
     distance_m: float | None
+    path: tuple[tuple[float, float], ...] | None  # waypoints of a path walk, m
     gait: str
     recording: dict[str, Any]
     aerial: dict[str, Any]
@@ -72,8 +75,8 @@ class Recipe:
 _TOP = {"dataset", "recording", "walk", "aerial"}
 _RECORDING = {"rate_hz": float, "width_px": int, "height_px": int, "depth_noise": bool}
 _DRIFT = {"drift_m_per_m", "yaw_drift_rad_per_m", "jitter_m"}
-_WALK = {"terrain", "course", "distance_m", "repeats", "gait"}
-_AERIAL = {"terrain", "course", "repeats", "height_m", "speed_m_s", "pitch_deg"}
+_WALK = {"terrain", "course", "distance_m", "repeats", "gait", "path"}
+_AERIAL = {"terrain", "course", "repeats", "height_m", "speed_m_s", "pitch_deg", "lane_spacing_m"}
 
 
 def _err(path: Path, key: str, expected: str, got: Any = None) -> RecipeError:
@@ -103,6 +106,26 @@ def _track(path: Path, prefix: str, entry: dict) -> tuple[str, str | None, str |
     except ValueError as exc:
         raise _err(path, f"{prefix}.course", f"a valid course file ({exc})") from None
     return course.stem, None, str(course)
+
+
+def _waypoints(path: Path, key: str, value: Any) -> tuple[tuple[float, float], ...]:
+    ok = isinstance(value, list) and len(value) >= 2 and all(
+        isinstance(p, list) and len(p) == 2 and all(isinstance(c, int | float) and not isinstance(c, bool)
+                                                    and np.isfinite(c) for c in p) for p in value)
+    if not ok:
+        raise _err(path, key, "a list of two or more [x, y] waypoints in metres", value)
+    return tuple((float(x), float(y)) for x, y in value)
+
+
+def _check_path(path: Path, key: str, terrain: str | None, course: str | None,
+                waypoints: tuple[tuple[float, float], ...], gait: str) -> None:
+    from sim.episode import WalkConfig
+
+    try:
+        config = WalkConfig(terrain=terrain or "flat", course=course, distance_m=None, path=waypoints, gait=gait)
+        config.route(config.layout())
+    except ValueError as exc:
+        raise _err(path, key, f"a path the walk can follow ({exc})") from None
 
 
 def _seed(root: int, *key: int) -> int:
@@ -135,18 +158,23 @@ def load_recipe(path: str | Path) -> Recipe:
             gait = entry.get("gait", "adaptive")
             if gait not in GAITS:
                 raise _err(path, f"{prefix}.gait", f"one of {', '.join(GAITS)}", gait)
-            distance = entry.get("distance_m", 3.0 if terrain else None)
+            waypoints = _waypoints(path, f"{prefix}.path", entry["path"]) if "path" in entry else None
+            if waypoints is not None and "distance_m" in entry:
+                raise _err(path, f"{prefix}.distance_m", "no distance_m beside a path (the path sets the distance)")
+            if waypoints is not None:
+                _check_path(path, f"{prefix}.path", terrain, course, waypoints, gait)
+            distance = entry.get("distance_m", 3.0 if terrain and waypoints is None else None)
             if distance is not None:
                 distance = _number(path, f"{prefix}.distance_m", distance)
-            aerial = {k: _number(path, f"{prefix}.{k}", entry[k]) for k in ("height_m", "speed_m_s", "pitch_deg")
-                      if k in entry}
+            aerial = {k: _number(path, f"{prefix}.{k}", entry[k])
+                      for k in ("height_m", "speed_m_s", "pitch_deg", "lane_spacing_m") if k in entry}
             for _ in range(repeats):
                 k = counts.get(track, 0)
                 counts[track] = k + 1
                 jobs.append(EpisodeJob(
                     name=f"{kind}-{track}-{k}", kind=kind, track=track, terrain=terrain, course=course,
                     seed=_seed(seed, len(jobs)), terrain_seed=_seed(seed, 1 << 20, zlib.crc32(track.encode())),
-                    distance_m=distance, gait=gait, recording=recording, aerial=aerial))
+                    distance_m=distance, path=waypoints, gait=gait, recording=recording, aerial=aerial))
     if not jobs:
         raise _err(path, "walk", "at least one [[walk]] or [[aerial]] entry (missing)")
     return Recipe(path, name, seed, recording, tuple(jobs), raw)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -114,15 +115,21 @@ def hoeffding_bounds(y_learn: np.ndarray) -> tuple[float, float]:
     return float(np.min(y_learn)), float(np.percentile(y_learn, HOEFFDING_TOP_PERCENTILE))
 
 
+def new_learner(learner: str, y_learn: np.ndarray, seed: int = 0) -> Any:
+    """An unfitted ``learner`` as the benchmark makes it: the binned Hoeffding tree's CoT
+    classes span ``y_learn`` (the learning targets), seeded learners get ``seed``."""
+    params: dict[str, Any] = {"bounds": hoeffding_bounds(y_learn)} if learner == "hoeffding" else {}
+    if learner in ("tree", "forest", "hgb"):
+        params["random_state"] = seed
+    return registry.make(learner, **params)
+
+
 def run_protocol(learner: str, X: np.ndarray, y: np.ndarray, learn: np.ndarray, seed: int = 0
                  ) -> tuple[np.ndarray, object]:
     """Predictions for every pair, and the learned model. Incremental learners: predict
     then learn, pair by pair (the first pair has no prediction: NaN). Batch learners:
     fit on ``learn`` pairs, predict all (the learning part's predictions are in-sample)."""
-    params = {"bounds": hoeffding_bounds(y[learn])} if learner == "hoeffding" else {}
-    if learner in ("tree", "forest", "hgb"):
-        params["random_state"] = seed
-    model = registry.make(learner, **params)
+    model = new_learner(learner, y[learn], seed)
     pred = np.full(len(y), np.nan)
     if registry.is_incremental(learner):
         for i in range(len(y)):

@@ -8,15 +8,13 @@ own scan, or from an aerial scan of the same track seen along the walk.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from cotbench.cot import cost_of_transport
-from cotbench.dataset import read_meta, read_poses, read_power
+from cotbench.dataset import read_label_map, read_meta, read_poses, read_power
 from cotbench.descriptors import episode_descriptors
 from cotbench.storage import FeatureStore
 from sim.terrain.layout import labels_at
@@ -53,9 +51,7 @@ class Pairs:
 
 def _terrain_under(episode: Path, xy_m: np.ndarray) -> np.ndarray:
     """Terrain names at the points, from the episode's saved label map."""
-    labels = cv2.imread(str(episode / "terrain_labels.png"), cv2.IMREAD_UNCHANGED)[::-1]  # row 0 = lowest y
-    georef = json.loads((episode / "terrain_labels.json").read_text())
-    return np.array(labels_at(labels, georef, xy_m))
+    return np.array(labels_at(*read_label_map(episode), xy_m))
 
 
 def walk_pairs(walk: str | Path, names: list[str], views_from: str | Path | None = None, seed: int = 0,

@@ -11,14 +11,15 @@ from sim.episode import WalkLog
 
 
 def walk_summary(log: WalkLog) -> dict[str, Any]:
-    """Figures of one walk: progress, time, power, speed, and CoT (median and inter-quartile
-    range of the valid smoothed CoT while the torso is on the course proper, x >= 0, i.e.
-    past the flat start pad; over the whole walk if it never got there)."""
+    """Figures of one walk: progress, time, energy, power, speed, and CoT (median and
+    inter-quartile range of the valid smoothed CoT while the torso is on the course proper,
+    x >= 0, i.e. past the flat start pad; over the whole walk if it never got there, or
+    if it followed a path)."""
     c = log.config
     sim_time = float(log.time_s[-1] - log.time_s[0])
     cot = cost_of_transport(log.power_time_s, log.power_w, log.time_s, log.position_m[:, :2], log.mass_kg)
     x_at_power = np.interp(log.power_time_s, log.time_s, log.position_m[:, 0])
-    on_course = cot.valid & (x_at_power >= 0.0)
+    on_course = cot.valid & (x_at_power >= 0.0) & (c.path is None)
     values = cot.cot[on_course] if on_course.any() else cot.cot[cot.valid]
     q1, median, q3 = np.percentile(values, [25, 50, 75]) if values.size else (np.nan,) * 3
     rate = (len(log.power_time_s) - 1) / float(log.power_time_s[-1] - log.power_time_s[0])
@@ -32,12 +33,14 @@ def walk_summary(log: WalkLog) -> dict[str, Any]:
         "sim_time_s": round(sim_time, 3),
         "wall_time_s": round(log.wall_time_s, 3),
         "real_time_factor": round(sim_time / log.wall_time_s, 1),
+        "energy_j": round(sum(log.energy_j.values()), 2),
         "mean_power_w": round(float(np.mean(log.power_w)), 3),
         "mean_speed_mps": round(log.distance_m / sim_time, 4),
         "cot_median": round(float(median), 3),
         "cot_iqr": round(float(q3 - q1), 3),
         "mass_kg": round(log.mass_kg, 4),
         "power_rate_hz": round(rate, 3),
+        **({"path": {"waypoints": len(c.path), "length_m": round(_length_m(c.path), 4)}} if c.path else {}),
         "mujoco_warnings": log.warnings,
         "energy_budget": _budget(log.energy_j),
         "footing": {k: (None if isinstance(v, float) and np.isnan(v) else round(v, 4)) for k, v in log.footing.items()},
@@ -51,3 +54,7 @@ def _budget(terms_j: dict[str, float]) -> dict[str, float]:
     for k, v in terms_j.items():
         out[f"{k}_j"], out[f"{k}_share"] = round(v, 2), (round(v / total, 4) if total > 0 else 0.0)
     return out
+
+
+def _length_m(path: tuple[tuple[float, float], ...]) -> float:
+    return float(np.linalg.norm(np.diff(np.asarray(path), axis=0), axis=1).sum())

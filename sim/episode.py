@@ -19,6 +19,7 @@ from sim.gait import GAITS, AdaptiveGait, make_gait
 from sim.kinematics import LegGeometry
 from sim.plant import Plant
 from sim.scene import START_X_M, EpisodeSeeds, robot_scene
+from sim.steering import Route
 from sim.terrain import TERRAIN_TYPES, Course, load_layout
 from sim.terrain.layout import Layout
 
@@ -28,7 +29,9 @@ SEGMENT_LENGTH_M = 3.0  # a terrain's track is one segment this long (the thesis
 @dataclass(frozen=True)
 class WalkConfig:
     """One walk along +x: over one ``terrain`` segment, or over the course in the TOML
-    file ``course`` (then ``distance_m`` None walks the whole course).
+    file ``course`` (then ``distance_m`` None walks the whole course). With ``path``
+    (waypoints, x y in m; adaptive gait) the robot is put down on the first waypoint,
+    heading for the second, follows the polyline and ends ``ok`` past the last.
 
     ``max_time_s`` defaults to the time the distance takes at 5 mm/s plus a minute; a walk
     that runs out of time or makes less than ``stuck_progress_m`` over ``stuck_window_s``
@@ -50,14 +53,21 @@ class WalkConfig:
     stuck_progress_m: float = 0.02
     fall_tilt_deg: float = 60.0
     deformable_ground: bool = True
+    path: tuple[tuple[float, float], ...] | None = None
 
     def __post_init__(self) -> None:
         if self.terrain not in TERRAIN_TYPES:
             raise ValueError(f"unknown terrain {self.terrain!r}; expected one of {', '.join(TERRAIN_TYPES)}")
         if self.gait not in GAITS:
             raise ValueError(f"unknown gait {self.gait!r}; expected one of {', '.join(GAITS)}")
-        if self.distance_m is None and self.course is None:
-            raise ValueError("distance must be given unless a course is")
+        if self.path is not None:
+            Route(np.array(self.path, dtype=float))  # raises for a bad polyline
+            if self.gait != "adaptive":
+                raise ValueError(f"a path needs the adaptive gait (it turns on the spot at corners), not {self.gait!r}")
+            if self.distance_m is not None:
+                raise ValueError("a walk follows a path or walks a distance, not both")
+        elif self.distance_m is None and self.course is None:
+            raise ValueError("distance must be given unless a course or a path is")
         if self.distance_m is not None and not self.distance_m > 0:
             raise ValueError(f"distance must be > 0 m, got {self.distance_m}")
 
@@ -65,9 +75,22 @@ class WalkConfig:
         """The course walked (raises ``LayoutError`` for a bad course file)."""
         if self.course is not None:
             return load_layout(self.course)
-        return Course.single(self.terrain, max(SEGMENT_LENGTH_M, self.distance_m))
+        return Course.single(self.terrain, max(SEGMENT_LENGTH_M, self.distance_m or 0.0))
+
+    def route(self, layout: Layout) -> Route | None:
+        """The path as a route, checked to lie inside ``layout``; None without a path."""
+        if self.path is None:
+            return None
+        (x0, x1), (y0, y1) = layout.bounds_m
+        for k, (x, y) in enumerate(self.path):
+            if not (x0 <= x <= x1 and y0 <= y <= y1):
+                raise ValueError(f"path waypoint {k} ({x:g}, {y:g}) m lies outside the terrain "
+                                 f"(x {x0:g}..{x1:g}, y {y0:g}..{y1:g} m)")
+        return Route(np.array(self.path, dtype=float))
 
     def distance_on(self, layout: Layout) -> float:
+        if self.path is not None:
+            return self.route(layout).length_m
         if self.distance_m is not None:
             return self.distance_m
         return layout.bounds_m[0][1] + START_X_M  # torso reaches the last end strip
@@ -103,6 +126,7 @@ class WalkLog:
     warnings: dict[str, int]
     energy_j: dict[str, float]  # battery energy by where it went (``sim.energy.TERMS``)
     footing: dict[str, float]  # sinkage, slip, touch-down delay (``sim.footing``)
+    path_progress_m: float = float("nan")  # distance along the path reached (path walks), m
 
     @property
     def power_w(self) -> np.ndarray:
@@ -110,7 +134,9 @@ class WalkLog:
 
     @property
     def distance_m(self) -> float:
-        """Progress along +x, m."""
+        """Progress along +x (along the path, for a path walk), m."""
+        if self.config.path is not None:
+            return self.path_progress_m
         return float(self.position_m[-1, 0] - self.position_m[0, 0])
 
     @property
@@ -125,9 +151,15 @@ class Walk:
         self.config = config
         self.seeds = EpisodeSeeds.from_seed(config.seed, config.terrain_seed)
         self.layout = config.layout()
+        self.route = config.route(self.layout)
         self.distance_m = config.distance_on(self.layout)
         yaw = config.initial_yaw_jitter_rad * self.seeds.rng("start").standard_normal()
-        scene = robot_scene(self.layout, self.seeds.terrain, yaw, config.deformable_ground)
+        if self.route is None:
+            scene = robot_scene(self.layout, self.seeds.terrain, yaw, config.deformable_ground)
+        else:
+            start = tuple(self.route.waypoints_m[0])
+            scene = robot_scene(self.layout, self.seeds.terrain, self.route.start_yaw_rad + yaw,
+                                config.deformable_ground, start)
         self.robot, self.ground = scene.robot, scene.ground
         self.terrain_record = {**scene.record, "episode_seeds": self.seeds.record()}
         self.plant = Plant(self.robot, self.seeds.rng("plant"), ground=self.ground)
@@ -144,14 +176,20 @@ class Walk:
         window = deque(maxlen=max(2, round(c.stuck_window_s / control_dt)))
         cos_fall = np.cos(np.deg2rad(c.fall_tilt_deg))
         time_limit_s = c.time_limit_s(self.distance_m)
+        route = self.route
         while True:
             yield Tick(robot.time_s, robot.torso_position_m.copy(), robot.torso_quat_wxyz.copy(),
                        robot.joint_angles_rad.copy())
-            x = float(robot.torso_position_m[0])
+            xy = robot.torso_position_m[:2]
+            if route is not None:
+                self.gait.line = route.update(xy)
+                x = route.progress_m(xy)
+            else:
+                x = float(xy[0])
             window.append(x)
             if robot.torso_up_z() < cos_fall:
                 self.status = "fallen"
-            elif x - start_x >= self.distance_m:
+            elif (route.done if route is not None else x - start_x >= self.distance_m):
                 self.status = "ok"
             elif robot.time_s >= time_limit_s or (
                 len(window) == window.maxlen and window[-1] - window[0] < c.stuck_progress_m
@@ -165,6 +203,11 @@ class Walk:
                 self.footing.update(self.gait.swings, self.gait.swing_leg)
             else:
                 self.footing.update(None, None)
+
+    def _path_progress_m(self) -> float:
+        if self.route is None:
+            return float("nan")
+        return self.distance_m if self.route.done else self.route.progress_m(self.robot.torso_position_m[:2])
 
     def run(self) -> WalkLog:
         start = time.perf_counter()
@@ -187,6 +230,7 @@ class Walk:
             warnings=self.robot.warnings(),
             energy_j=self.plant.energy_budget_j(),
             footing=self.footing.summary(),
+            path_progress_m=self._path_progress_m(),
         )
 
 

@@ -6,7 +6,8 @@ the torso frame with foot targets (6, 3) and uses :class:`~sim.kinematics.LegGeo
 for inverse kinematics (goals) and forward kinematics (where the servos say the feet
 are). It never sees the simulator: no contacts, no contact forces, no true foot poses.
 
-Heading control steers every gait toward the line y = 0 while walking along +x.
+Heading control (:mod:`sim.steering`) steers every gait onto a line: by default y = 0,
+heading +x; a route hands the gait one segment after another (``Gait.line``).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import numpy as np
 
 from sim.kinematics import LEG_NAMES, LegGeometry
 from sim.proprioception import Proprioception
+from sim.steering import ALONG_X, HeadingControl, Line
 
 
 @dataclass(frozen=True)
@@ -29,23 +31,6 @@ class Stance:
     height_m: float = 0.100  # torso origin above the foot centres
 
 
-@dataclass(frozen=True)
-class HeadingControl:
-    """Steer toward y = 0, heading +x: desired yaw = -atan(gain * y)."""
-
-    lateral_gain_rad_m: float = 3.0
-    max_heading_rad: float = 0.35
-    yaw_gain: float = 0.5  # fraction of the heading error corrected per body move
-    max_turn_rad: float = 0.05  # per body move (adaptive) or per stride (periodic)
-
-    def turn_rad(self, obs: Proprioception) -> float:
-        desired = -np.clip(
-            np.arctan(self.lateral_gain_rad_m * obs.base_xy_m[1]), -self.max_heading_rad, self.max_heading_rad
-        )
-        error = _wrap(desired - obs.base_yaw_rad)
-        return float(np.clip(self.yaw_gain * error, -self.max_turn_rad, self.max_turn_rad))
-
-
 class Gait(ABC):
     """Base class: stance, geometry, heading control; subclasses plan foot targets."""
 
@@ -53,6 +38,7 @@ class Gait(ABC):
 
     def __init__(self, geometry: LegGeometry, stance: Stance, heading: HeadingControl) -> None:
         self.geometry, self.stance, self.heading = geometry, stance, heading
+        self.line: Line = ALONG_X  # the line the heading control steers onto
         self.neutral_m = geometry.radial_stance(stance.radius_m, stance.height_m)
         self.feet_m = self.neutral_m.copy()
 
@@ -121,7 +107,8 @@ class PeriodicGait(Gait):
             -0.5 + _smoothstep((psi - p.duty_factor) / (1.0 - p.duty_factor)),
         )
         lift = np.where(in_stance, 0.0, p.lift_m * np.sin(np.pi * (psi - p.duty_factor) / (1.0 - p.duty_factor)))
-        turn = self.heading.turn_rad(obs) * s  # stance sweeps the feet through -turn
+        # stance sweeps the feet through -turn
+        turn = self.heading.turn_rad(obs.base_xy_m, obs.base_yaw_rad, self.line) * s
         feet = _rotate_z(self.neutral_m, turn)
         feet[:, 0] += p.stride_m * s
         feet[:, 2] += np.where(in_stance, 0.0, lift)
@@ -167,7 +154,9 @@ class AdaptiveGait(Gait):
     it held back by an obstacle), then lower at constant speed until the feedback shows the
     foot stopped (forward kinematics of the measured angles sits more than
     ``touchdown_error_m`` above the target: the ground holds the foot back). Then the torso
-    moves forward by a sixth of a stride, turns for heading, and levels: using the IMU
+    moves forward by a sixth of a stride (not at all while the heading error exceeds the
+    heading control's ``turn_in_place_rad``: at a route's corner it turns on the spot),
+    turns for heading, and levels: using the IMU
     roll/pitch, the stance is rotated so the torso becomes level at the nominal height
     above the mean foothold.
 
@@ -199,6 +188,7 @@ class AdaptiveGait(Gait):
         self.touchdowns = 0  # swings that ended by a detected touch-down
         self.replacements = 0  # feet re-placed after a slip
         self._firm = False  # this swing re-places a foot after a slip
+        self._advances = True  # the last body move carried the torso forward
         self._begin(_Phase.LIFT)
 
     @property
@@ -250,7 +240,7 @@ class AdaptiveGait(Gait):
             a = _smoothstep(self._elapsed / p.settle_s)
             self.feet_m = self._settle_from + a * (self._settle_to - self._settle_from)
             if self._elapsed >= p.settle_s:
-                self._firm = self._slipped(obs) and not self._firm  # one re-placement per foot
+                self._firm = self._advances and self._slipped(obs) and not self._firm  # one re-placement per foot
                 self.replacements += int(self._firm)
                 if not self._firm:
                     self._slot = (self._slot + 1) % len(self._order)
@@ -291,8 +281,10 @@ class AdaptiveGait(Gait):
         roll, pitch = np.clip([roll, pitch], -p.max_level_rad, p.max_level_rad)
         level = self.feet_m @ _rot_x(roll).T @ _rot_y(pitch).T  # gravity-aligned torso frame
         level[:, 2] -= level[:, 2].mean() + self.stance.height_m
-        level[:, 0] -= p.stride_m / len(self._order)
-        return _rotate_z(level, -self.heading.turn_rad(obs))
+        turn, self._advances = self.heading.body_move(obs.base_xy_m, obs.base_yaw_rad, self.line)
+        if self._advances:
+            level[:, 0] -= p.stride_m / len(self._order)
+        return _rotate_z(level, -turn)
 
 
 # --------------------------------------------------------------------------- helpers
@@ -315,10 +307,6 @@ def make_gait(name: str, geometry: LegGeometry) -> Gait:
 def _smoothstep(a: np.ndarray | float) -> np.ndarray | float:
     a = np.clip(a, 0.0, 1.0)
     return a * a * (3.0 - 2.0 * a)
-
-
-def _wrap(angle: float) -> float:
-    return (angle + np.pi) % (2.0 * np.pi) - np.pi
 
 
 def _rotate_z(points: np.ndarray, angle: np.ndarray | float) -> np.ndarray:

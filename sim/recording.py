@@ -36,12 +36,23 @@ class Recording:
 
 @dataclass(frozen=True)
 class AerialPath:
-    """A straight UAV pass along the course's centre line, camera tilted forward."""
+    """Straight UAV passes along +x, camera tilted forward: one along the centre line, or
+    with ``lane_spacing_m`` parallel lanes that far apart, centred on the layout and
+    covering its width (a lawn-mower survey of a patch map)."""
 
     height_m: float = 1.35
     speed_m_s: float = 0.25
     pitch_deg: float = 70.0  # below the horizon: 90 looks straight down
     margin_m: float = 0.3  # start before and end after the layout
+    lane_spacing_m: float | None = None
+
+    def lanes_y_m(self, y_bounds_m: tuple[float, float]) -> np.ndarray:
+        """The lanes' y, m."""
+        if self.lane_spacing_m is None:
+            return np.zeros(1)
+        y0, y1 = y_bounds_m
+        n = max(1, int(np.ceil((y1 - y0) / self.lane_spacing_m - 1e-9)))
+        return (y0 + y1) / 2.0 + (np.arange(n) - (n - 1) / 2.0) * self.lane_spacing_m
 
 
 @dataclass(frozen=True)
@@ -114,16 +125,19 @@ class AerialScan:
         self._localization = DriftingLocalization(recording.drift, seeds.rng("localization"))
 
     def __iter__(self) -> Iterator[Frame]:
-        (x0, x1), _ = self.layout.bounds_m
+        (x0, x1), y_bounds = self.layout.bounds_m
         p = self.path
         start, end = x0 - p.margin_m, x1 + p.margin_m
         n = int(np.floor((end - start) / p.speed_m_s * self.recording.rate_hz)) + 1
         cam = self.model.camera(AERIAL_CAMERA).id
         body_quat = _xyzw(self.model.cam_quat[cam])
+        lanes = p.lanes_y_m(y_bounds)
         with RGBDCamera(self.model, AERIAL_CAMERA, self.recording.camera, self.recording.depth_noise) as camera:
-            for k in range(n):
+            for k in range(n * len(lanes)):
                 t = k / self.recording.rate_hz
-                self.model.cam_pos[cam] = [start + p.speed_m_s * t, 0.0, p.height_m]
+                lane, along = divmod(k, n)
+                self.model.cam_pos[cam] = [start + p.speed_m_s * along / self.recording.rate_hz, lanes[lane],
+                                           p.height_m]
                 mujoco.mj_kinematics(self.model, self.data)
                 mujoco.mj_camlight(self.model, self.data)
                 rgb, depth = camera.capture(self.data, self._noise_rng)

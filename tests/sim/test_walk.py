@@ -116,3 +116,33 @@ def test_slip_reflex_replaces_the_foot_once_when_the_body_move_carries_nothing()
     gripping = AdaptiveGait(geometry)
     _drive(gripping, lambda k: (0.0015 * k, 0.0), 120)  # the torso advances 15 mm per body move
     assert gripping.replacements == 0 and gripping.swings >= 2
+
+
+FLAT_MAP = '[patch_map]\ncell_m = 1.0\nrows = [["flat", "flat"], ["flat", "flat"], ["flat", "flat"]]\n'
+
+
+def test_a_path_walk_reaches_every_waypoint_within_5_cm(tmp_path):
+    (tmp_path / "flat.toml").write_text(FLAT_MAP)
+    path = ((-0.3, 0.0), (0.5, 0.0), (0.5, 0.6), (1.2, 0.9))  # a left turn of 90 degrees, then one of 67
+    log = walk(WalkConfig(course=str(tmp_path / "flat.toml"), path=path, distance_m=None, seed=0))
+    assert log.status == "ok" and log.distance_m == pytest.approx(0.8 + 0.6 + np.hypot(0.7, 0.3))
+    xy = log.position_m[:, :2]
+    for waypoint in path:
+        assert np.hypot(*(xy - waypoint).T).min() < 0.05, waypoint
+
+
+@pytest.mark.parametrize("config, word", [
+    (dict(path=((0.0, 0.0),)), "two or more"),
+    (dict(path=((0.0, 0.0), (0.0, 0.0))), "repeats"),
+    (dict(path=((0.0, 0.0), (1.0, float("nan")))), "finite"),
+    (dict(path=((0.0, 0.0), (1.0, 0.0)), gait="tripod"), "adaptive"),
+    (dict(path=((0.0, 0.0), (1.0, 0.0)), distance_m=1.0), "not both"),
+])
+def test_bad_paths_are_refused(config, word):
+    with pytest.raises(ValueError, match=word):
+        WalkConfig(**{"distance_m": None, **config})
+
+
+def test_a_path_off_the_terrain_is_refused():
+    with pytest.raises(ValueError, match="outside"):
+        Walk(WalkConfig(path=((-0.3, 0.0), (1.0, 2.0)), distance_m=None))
