@@ -41,21 +41,45 @@ class TaskConfig:
     scene_pool_seed: int = 0
 
     def __post_init__(self) -> None:
+        if isinstance(self.terrains, str) or not isinstance(self.terrains, tuple | list):
+            raise ValueError(f"terrains must be a tuple of terrain names, got {self.terrains!r}")
         unknown = [t for t in self.terrains if t not in TERRAIN_TYPES]
         if unknown or not self.terrains:
             raise ValueError(f"unknown terrain {unknown[:1]}; expected some of {', '.join(TERRAIN_TYPES)}")
         if self.action_type not in ("joints", "gait"):
             raise ValueError(f"unknown action_type {self.action_type!r}; expected 'joints' or 'gait'")
-        if self.terrain_probs is not None and len(self.terrain_probs) != len(self.terrains):
-            raise ValueError("terrain_probs must have one probability per terrain")
+        if self.terrain_probs is not None:
+            probs = np.asarray(self.terrain_probs, dtype=float)
+            if probs.shape != (len(self.terrains),) or not np.isfinite(probs).all() or (probs < 0).any() \
+                    or probs.sum() <= 0:
+                raise ValueError(f"terrain_probs must be one finite weight >= 0 per terrain, not all 0; "
+                                 f"got {self.terrain_probs!r}")
+        if isinstance(self.frame_skip, bool) or not isinstance(self.frame_skip, int | np.integer) \
+                or self.frame_skip < 1:
+            raise ValueError(f"frame_skip must be an integer >= 1 (physics steps per env step), got {self.frame_skip!r}")
+        _check_number("segment_length_m", self.segment_length_m, low=0.1, high=100.0)
+        _check_number("max_tilt_deg", self.max_tilt_deg, low=1.0, high=180.0)
+        _check_number("reset_noise_scale", self.reset_noise_scale, low=0.0, high=0.5)
+        for name in ("forward_reward_weight", "energy_cost_weight", "healthy_reward"):
+            _check_number(name, getattr(self, name))
         if not 0.0 <= self.difficulty <= 1.0:
             raise ValueError(f"difficulty must be in [0, 1], got {self.difficulty}")
-        if self.scene_pool_size < 0:
-            raise ValueError(f"scene_pool_size must be >= 0, got {self.scene_pool_size}")
+        for name in ("scene_pool_size", "scene_pool_seed"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
+                raise ValueError(f"{name} must be an integer >= 0, got {value!r}")
 
     @property
     def action_size(self) -> int:
         return N_JOINTS if self.action_type == "joints" else len(GAIT_RANGES)
+
+
+def _check_number(name: str, value: float, low: float = -np.inf, high: float = np.inf) -> None:
+    """``value`` is a finite real number in [low, high], or ``ValueError`` naming it."""
+    ok = isinstance(value, int | float | np.floating | np.integer) and not isinstance(value, bool)
+    if not ok or not np.isfinite(value) or not low <= value <= high:
+        bounds = f" in [{low:g}, {high:g}]" if np.isfinite(low) or np.isfinite(high) else ""
+        raise ValueError(f"{name} must be a finite number{bounds}, got {value!r}")
 
 
 class HexapodTask:
@@ -95,8 +119,15 @@ class HexapodTask:
         return self.config.frame_skip * self.robot.timestep_s
 
     def goals(self, action: np.ndarray) -> np.ndarray:
-        """Servo goals (18,) for an action in [-1, 1]."""
-        a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
+        """Servo goals (18,) for an action in [-1, 1] (values beyond are clipped; a wrong
+        shape or a non-finite value raises ``ValueError``)."""
+        try:
+            a = np.asarray(action, dtype=float)
+        except (TypeError, ValueError):
+            a = np.full(0, np.nan)
+        if a.shape != (self.config.action_size,) or not np.isfinite(a).all():
+            raise ValueError(f"action must be {self.config.action_size} finite numbers in [-1, 1], got {action!r}")
+        a = np.clip(a, -1.0, 1.0)
         if self.config.action_type == "joints":
             return self._lo + (a + 1.0) / 2.0 * (self._hi - self._lo)
         values = {k: lo + (v + 1.0) / 2.0 * (hi - lo) for (k, (lo, hi)), v in zip(GAIT_RANGES.items(), a)}

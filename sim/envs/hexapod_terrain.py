@@ -111,11 +111,16 @@ class HexapodTerrainEnv(gym.Env):
         render_mode: str | None = None,
     ) -> None:
         self.task = HexapodTask(TaskConfig(
-            terrains=tuple(terrains), terrain_probs=terrain_probs, segment_length_m=segment_length_m,
+            terrains=terrains if isinstance(terrains, str) else tuple(terrains), terrain_probs=terrain_probs, segment_length_m=segment_length_m,
             action_type=action_type, frame_skip=frame_skip, forward_reward_weight=forward_reward_weight,
             energy_cost_weight=energy_cost_weight, healthy_reward=healthy_reward, max_tilt_deg=max_tilt_deg,
             reset_noise_scale=reset_noise_scale, difficulty=difficulty, scene_pool_size=scene_pool_size,
             scene_pool_seed=scene_pool_seed))
+        for name, value in (("camera_width", camera_width), ("camera_height", camera_height)):
+            if isinstance(value, bool) or not isinstance(value, int) or not 16 <= value <= 4096:
+                raise ValueError(f"{name} must be an integer number of pixels in [16, 4096], got {value!r}")
+        if not isinstance(depth_max_m, int | float) or not 0.1 <= depth_max_m <= 100.0:
+            raise ValueError(f"depth_max_m must be a number of metres in [0.1, 100], got {depth_max_m!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"unknown render_mode {render_mode!r}; expected one of {self.metadata['render_modes']}")
         self.render_mode = render_mode

@@ -77,7 +77,11 @@ class Physics(mujoco.Physics):
         self._velocity = np.zeros(3)
 
     def set_goals(self, goal_rad: np.ndarray) -> None:
-        self.goal_rad = np.asarray(goal_rad, dtype=float)
+        """Servo goals (18,) rad; a wrong shape or a non-finite goal raises ``ValueError``."""
+        goal = np.asarray(goal_rad, dtype=float)
+        if goal.shape != (N_JOINTS,) or not np.isfinite(goal).all():
+            raise ValueError(f"servo goals must be {N_JOINTS} finite angles in rad, got {goal_rad!r}")
+        self.goal_rad = goal
 
     def step(self, nstep: int = 1) -> None:
         before = self.robot.torso_position_m.copy()

@@ -92,3 +92,25 @@ def test_tripod_through_the_gait_action_walks_a_metre_on_flat():
         assert not terminated
     assert info["x_position"] - x0 >= 1.0
     env.close()
+
+
+@pytest.mark.parametrize("action", [None, "go", [0.0] * 17, [float("nan")] + [0.0] * 17, [float("inf")] * 18])
+def test_a_bad_action_is_refused_and_the_episode_stays_finite(action):
+    env = gym.make("HexapodTerrain-v0", terrains=("flat",))
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="18 finite numbers"):
+        env.step(action)
+    _, reward, *_ , info = env.step(np.zeros(18))
+    assert np.isfinite(reward) and np.isfinite(info["power_w"]) and np.isfinite(info["episode_energy_j"])
+
+
+@pytest.mark.parametrize("kwargs, word", [
+    (dict(frame_skip=-1), "frame_skip"), (dict(frame_skip=0), "frame_skip"), (dict(frame_skip=2.5), "frame_skip"),
+    (dict(max_tilt_deg=float("nan")), "max_tilt_deg"), (dict(camera_width=0), "camera_width"),
+    (dict(terrains="flat"), "tuple"), (dict(segment_length_m=float("inf")), "segment_length_m"),
+    (dict(terrain_probs=(float("nan"),)), "terrain_probs"), (dict(energy_cost_weight=float("nan")), "energy_cost"),
+    (dict(scene_pool_size=-2), "scene_pool_size"), (dict(depth_max_m=0), "depth_max_m"),
+])
+def test_bad_constructor_arguments_are_one_line_value_errors(kwargs, word):
+    with pytest.raises(ValueError, match=word):
+        gym.make("HexapodTerrain-v0", **{"terrains": ("flat",), **kwargs})
