@@ -12,7 +12,8 @@ from the start pad (-0.3, 0) to (2.1, 0) are walked on the same terrain, no came
 - ``straight``: the line from start to goal;
 - ``planned``: the minimum-energy path over the predicted costmap;
 - ``oracle``: the minimum-energy path over the *true* map, each cell costing the median
-  CoT measured on its terrain in the learning walks.
+  CoT measured on its terrain in the learning walks (not walked, marked n/a, when a
+  learning walk ended before it measured every terrain of the map).
 
 Prints per seed: energy (J), time (s) and path length (m) of each walk, and the
 costmap's mean absolute error against the CoT walked on all three paths; then the mean
@@ -148,10 +149,10 @@ def run_seed(seed: int, out: Path, workers: int) -> dict:
     mapfiles.write_nav2(costmap, folder / "costmap")
     layout = load_layout(folder / "map.toml")
     truth = measured_cot_by_terrain(dataset)
-    oracle_map = oracle_costmap(costmap, layout, truth)
-    paths = {"straight": np.array([START_M, GOAL_M]),
-             "planned": plan_path(costmap, START_M, GOAL_M).waypoints_m,
-             "oracle": plan_path(oracle_map, START_M, GOAL_M).waypoints_m}
+    paths = {"straight": np.array([START_M, GOAL_M]), "planned": plan_path(costmap, START_M, GOAL_M).waypoints_m}
+    unmeasured = sorted({t for row in rows for t in row} - set(truth))
+    if not unmeasured:
+        paths["oracle"] = plan_path(oracle_costmap(costmap, layout, truth), START_M, GOAL_M).waypoints_m
     terrain_seed = read_meta(dataset / "aerial-map-0")["terrain_seed"]
     jobs = [(str(folder / "map.toml"), terrain_seed, 1000 + seed, p.tolist()) for p in paths.values()]
     walked = dict(zip(paths, (r() for r in run_jobs(walk_path, jobs, workers, None, None, ordered=True))))
@@ -160,8 +161,9 @@ def run_seed(seed: int, out: Path, workers: int) -> dict:
                            title=f"seed {seed}: predicted CoT and the three paths")
     for w in walked.values():
         del w["track"]
-    return {"seed": seed, "rows": rows, "measured_cot": truth, "costmap_mae": error,
-            "paths": {k: v.tolist() for k, v in paths.items()}, "walks": walked}
+    learning = {w: read_meta(dataset / w)["status"] for w in ("walk-map-0", "walk-map-1")}
+    return {"seed": seed, "rows": rows, "measured_cot": truth, "unmeasured": unmeasured, "learning_walks": learning,
+            "costmap_mae": error, "paths": {k: v.tolist() for k, v in paths.items()}, "walks": walked}
 
 
 def main() -> None:
@@ -174,14 +176,17 @@ def main() -> None:
     start = time.perf_counter()
     results = [run_seed(s, out, args.workers) for s in range(args.seeds)]
     (out / "results.json").write_text(json.dumps(results, indent=1))
-    print("| seed | middle row | straight J / s / m | planned J / s / m | oracle J / s / m | costmap MAE |")
-    print("|---|---|---|---|---|---|")
+    print("| seed | middle row | learning walks | straight J / s / m | planned J / s / m | oracle J / s / m "
+          "| costmap MAE |")
+    print("|---|---|---|---|---|---|---|")
     savings = []
     for r in results:
         w = r["walks"]
         cols = [f"{w[k]['energy_j']:.0f} / {w[k]['time_s']:.0f} / {w[k]['length_m']:.2f}"
-                + ("" if w[k]["status"] == "ok" else f" ({w[k]['status']})") for k in ("straight", "planned", "oracle")]
-        print(f"| {r['seed']} | {' '.join(r['rows'][1])} | {' | '.join(cols)} | {r['costmap_mae']:.2f} |")
+                + ("" if w[k]["status"] == "ok" else f" ({w[k]['status']})") if k in w
+                else f"n/a ({', '.join(r['unmeasured'])} not walked)" for k in ("straight", "planned", "oracle")]
+        learning = ", ".join(r["learning_walks"].values())
+        print(f"| {r['seed']} | {' '.join(r['rows'][1])} | {learning} | {' | '.join(cols)} | {r['costmap_mae']:.2f} |")
         savings.append(1.0 - w["planned"]["energy_j"] / w["straight"]["energy_j"])
     print(f"\nmean saving of planned vs straight: {100 * np.mean(savings):.1f} %; "
           f"wall time {time.perf_counter() - start:.0f} s")
