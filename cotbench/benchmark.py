@@ -3,6 +3,11 @@
 Pairs are built once per part (in parallel over parts, cached in ``<out>/cache``); each
 cell (learner, feature) runs the protocol (in parallel over cells) and is saved on its
 own, so an interrupted benchmark re-run reuses the finished cells and parts.
+
+What is reused is what matches: a part's cache key hashes the content of its episodes
+(every file), its features, its sampling seed and the cotbench version; a cell's key
+hashes its parts' keys, the learner, the feature and the seed. Anything else is
+computed afresh, and cells of another configuration are removed from ``<out>/cells``.
 """
 
 from __future__ import annotations
@@ -11,6 +16,7 @@ import csv
 import hashlib
 import json
 import os
+import tempfile
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -18,7 +24,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from cotbench import features
+from cotbench import __version__, features
 from cotbench.executors import run_jobs
 from cotbench.scenarios import Part, Plan, plan, run_protocol
 from cotbench.streams import Pairs, walk_pairs
@@ -35,11 +41,25 @@ def default_features(p: Plan) -> tuple[str, ...]:
     return CLOUD_FEATURES + (IMAGE_FEATURES if p.uses_images else ())
 
 
-def _part_key(part: Part, names: tuple[str, ...], seed: int) -> str:
-    """Cache key of a part's pairs: its episodes (wherever the dataset lies), features, seed."""
-    episodes = [str(Path(e).resolve()) if e else None for e in (part.walk, part.aerial)]
-    text = json.dumps([episodes, part.terrain, sorted(names), seed])
+def episode_sha1(episode: str | Path) -> str:
+    """Hash of an episode's content: every file's name and bytes (wherever it lies)."""
+    root = Path(episode)
+    digest = hashlib.sha1()
+    for path in sorted(p for p in root.rglob("*") if p.is_file()):
+        digest.update(str(path.relative_to(root)).encode() + b"\0")
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def _part_key(part: Part, names: tuple[str, ...], seed: int, content: dict[str, str]) -> str:
+    """Cache key of a part's pairs: its episodes' content, terrain, features, seed, version."""
+    episodes = [content[e] if e else None for e in (part.walk, part.aerial)]
+    text = json.dumps([episodes, part.terrain, sorted(names), seed, __version__])
     return hashlib.sha1(text.encode()).hexdigest()[:16]
+
+
+def _cell_key(part_keys: list[str], learner: str, feature: str, seed: int) -> str:
+    return hashlib.sha1(json.dumps([part_keys, learner, feature, seed, __version__]).encode()).hexdigest()[:16]
 
 
 def _part_features(part: Part, requested: tuple[str, ...]) -> tuple[str, ...]:
@@ -56,16 +76,17 @@ def _part_seed(part: Part, seed: int) -> int:
     return int(hashlib.sha1(f"{names[0]}|{names[1]}|{seed}".encode()).hexdigest()[:8], 16)
 
 
-def _pairs_job(args: tuple[Part, tuple[str, ...], int, str]) -> str:
-    part, names, seed, cache = args
-    path = Path(cache) / f"{_part_key(part, names, seed)}.npz"
+def _pairs_job(args: tuple[Part, tuple[str, ...], int, str, str]) -> str:
+    part, names, seed, cache, key = args
+    path = Path(cache) / f"{key}.npz"
     if not path.exists():
         os.environ["LP_NUM_THREADS"] = "1"
         p = walk_pairs(part.walk, list(names), views_from=part.aerial, seed=seed)
-        tmp = path.with_name(path.stem + ".partial.npz")
-        np.savez(tmp, y=p.y, time_s=p.time_s, robot_xy_m=p.robot_xy_m, position_m=p.position_m,
-                 terrain=p.terrain.astype(str), **{f"X:{n}": p.X[n] for n in names})
-        tmp.rename(path)
+        handle, tmp = tempfile.mkstemp(prefix=f".{key}-", suffix=".npz", dir=cache)  # one per writer
+        with os.fdopen(handle, "wb") as f:
+            np.savez(f, y=p.y, time_s=p.time_s, robot_xy_m=p.robot_xy_m, position_m=p.position_m,
+                     terrain=p.terrain.astype(str), **{f"X:{n}": p.X[n] for n in names})
+        os.replace(tmp, path)  # atomic; identical parts computed twice write the same content
     return str(path)
 
 
@@ -74,8 +95,8 @@ def _load_pairs(path: str, names: tuple[str, ...]) -> Pairs:
     return Pairs({n: d[f"X:{n}"] for n in names}, d["y"], d["time_s"], d["robot_xy_m"], d["position_m"], d["terrain"])
 
 
-def _cell_job(args: tuple[str, str, np.ndarray, np.ndarray, np.ndarray, int]) -> dict:
-    learner, feature, X, y, learn, seed = args
+def _cell_job(args: tuple[str, str, np.ndarray, np.ndarray, np.ndarray, int, str]) -> dict:
+    learner, feature, X, y, learn, seed, key = args
     start = time.perf_counter()
     pred, model = run_protocol(learner, X, y, learn, seed)
     wall = time.perf_counter() - start
@@ -84,20 +105,20 @@ def _cell_job(args: tuple[str, str, np.ndarray, np.ndarray, np.ndarray, int]) ->
     return {"learner": learner, "feature": feature, "mean_abs_error": float(err.mean()) if err.size else np.nan,
             "var_abs_error": float(err.var()) if err.size else np.nan, "n_learn": int(learn.sum()),
             "n_infer": int(infer.sum()), "leaves": registry.n_leaves(model), "wall_s": round(wall, 3),
-            "prediction": pred.tolist()}
+            "key": key, "prediction": pred.tolist()}
 
 
 def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners: tuple[str, ...] | None = None,
                   feature_names: tuple[str, ...] | None = None, workers: int | None = None, seed: int = 0,
-                  progress: bool = True, cache: str | Path | None = None, scheduler: str | None = None
-                  ) -> list[dict]:
+                  progress: bool = True, cache: str | Path | None = None, scheduler: str | None = None,
+                  in_sample: bool = False) -> list[dict]:
     """Run the grid; write results.csv, predictions.csv, tables.md and figures to ``out``,
     and where its wall time went to ``timing.json`` (pairs, cells, report; cell time by
     learner, summed over the workers). Parts and cells run on the local cores
     (``workers``), or as tasks on the Dask cluster at ``scheduler`` (same results)."""
     from cotbench.report import write_scenario_report
 
-    p = plan(dataset, scenario)
+    p = plan(dataset, scenario, in_sample)
     learners = tuple(learners or DEFAULT_LEARNERS)
     for name in learners:
         registry.make(name)  # unknown names fail here, listing the known ones
@@ -113,7 +134,12 @@ def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners:
     workers = workers or os.cpu_count() or 1
     where = {"workers": workers, "scheduler": scheduler}
     parts = p.learn + p.infer
-    jobs = [(part, _part_features(part, names), _part_seed(part, seed), str(cache)) for part in parts]
+    content = {e: episode_sha1(e) for part in parts for e in (part.walk, part.aerial) if e}
+    jobs = []
+    for part in parts:
+        part_names, part_seed = _part_features(part, names), _part_seed(part, seed)
+        jobs.append((part, part_names, part_seed, str(cache), _part_key(part, part_names, part_seed, content)))
+    part_keys = [job[-1] for job in jobs]
     started = time.perf_counter()
     paths = [result() for result in tqdm(run_jobs(_pairs_job, jobs, **where), total=len(jobs),
                                          desc=f"{scenario}: pairs", disable=not progress)]
@@ -124,21 +150,26 @@ def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners:
     learn = np.concatenate([np.full(len(lp), i < len(p.learn)) for i, lp in enumerate(loaded)])
     part_index = np.concatenate([np.full(len(lp), i) for i, lp in enumerate(loaded)])
     paired = time.perf_counter()
-    cells, todo = [], []
+    cells, todo, wanted = [], [], set()
     for learner in learners:
         for feature in names:
-            cell = out / "cells" / f"{learner}__{feature.replace(' ', '_')}.json"
-            if cell.exists():
-                cells.append(json.loads(cell.read_text()))
+            cell, key = _cell_path(out, learner, feature), _cell_key(part_keys, learner, feature, seed)
+            wanted.add(cell)
+            saved = _read_cell(cell)
+            if saved is not None and saved.get("key") == key:
+                cells.append(saved)
             else:
-                todo.append((learner, feature, stream.X[feature], stream.y, learn, seed))
+                todo.append((learner, feature, stream.X[feature], stream.y, learn, seed, key))
+    for stale in set((out / "cells").glob("*.json")) - wanted:  # another configuration's
+        stale.unlink()
     for result in tqdm(run_jobs(_cell_job, todo, **where), total=len(todo), desc=f"{scenario}: cells",
                        disable=not progress):
         result = result()
-        path = out / "cells" / f"{result['learner']}__{result['feature'].replace(' ', '_')}.json"
-        tmp = path.with_suffix(".partial")
-        tmp.write_text(json.dumps(result))
-        tmp.rename(path)
+        path = _cell_path(out, result["learner"], result["feature"])
+        handle, tmp = tempfile.mkstemp(prefix=f".{path.stem}-", suffix=".partial", dir=path.parent)
+        with os.fdopen(handle, "w") as f:
+            f.write(json.dumps(result))
+        os.replace(tmp, path)
         cells.append(result)
     learned = time.perf_counter()
     _write_results(out, scenario, p, cells, stream, learn, part_index)
@@ -149,6 +180,17 @@ def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners:
         "report_s": round(time.perf_counter() - learned, 1), "cell_cpu_s_by_learner": by_learner,
         "workers": scheduler or workers}, indent=1))
     return cells
+
+
+def _cell_path(out: Path, learner: str, feature: str) -> Path:
+    return out / "cells" / f"{learner}__{feature.replace(' ', '_')}.json"
+
+
+def _read_cell(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text())
+    except (FileNotFoundError, json.JSONDecodeError):
+        return None
 
 
 def _write_results(out: Path, scenario: str, p: Plan, cells: list[dict], stream: Pairs, learn: np.ndarray,
@@ -172,4 +214,4 @@ def _write_results(out: Path, scenario: str, p: Plan, cells: list[dict], stream:
                                  f"{stream.y[i]:.4f}", "" if not np.isfinite(pred) else f"{pred:.4f}"])
     (out / "scenario.json").write_text(json.dumps({
         "scenario": scenario, "learn": [asdict(x) for x in p.learn], "infer": [asdict(x) for x in p.infer],
-        "pairs": len(stream), "learn_pairs": int(learn.sum())}, indent=1))
+        "in_sample": p.in_sample, "pairs": len(stream), "learn_pairs": int(learn.sum())}, indent=1))

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 from pathlib import Path
 from collections.abc import Sequence
@@ -99,7 +100,7 @@ def _cmd_generate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
         parser.error(str(exc))
     try:
         done = generate(recipe, args.out, workers=args.workers, scheduler=args.scheduler,
-                        progress=sys.stderr.isatty())
+                        progress=sys.stderr.isatty(), overwrite=args.overwrite)
     except GenerateError as exc:
         parser.error(str(exc))
     print(f"{args.out}: {len(done)} episodes generated, {len(recipe.jobs) - len(done)} already there")
@@ -211,7 +212,7 @@ def _cmd_benchmark(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
     try:
         cells = run_benchmark(args.dataset, args.scenario, args.out, learners=args.learners,
                               feature_names=args.features, workers=args.workers, seed=args.seed,
-                              progress=sys.stderr.isatty(), scheduler=args.scheduler)
+                              progress=sys.stderr.isatty(), scheduler=args.scheduler, in_sample=args.in_sample)
     except (ValueError, OSError, ClusterError) as exc:  # unknown names, missing or damaged data, no cluster
         parser.error(str(exc))
     best = min((c for c in cells if c["mean_abs_error"] == c["mean_abs_error"]), key=lambda c: c["mean_abs_error"])
@@ -296,6 +297,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("generate", help="generate a dataset from a recipe")
     p.add_argument("recipe", help="recipe TOML (see datasets/)")
     p.add_argument("--out", required=True, help="dataset folder (created; re-run to resume)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the episodes of another dataset found in --out (default: refuse)")
     p.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
     p.add_argument("--scheduler", help="Dask scheduler address (needs the [dask] extra)")
     p.set_defaults(func=_cmd_generate, parser=p)
@@ -343,6 +346,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, help="processes (default: all cores)")
     p.add_argument("--scheduler", help="Dask scheduler address (needs the [dask] extra)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--in-sample", action="store_true", help="allow learning and inferring on the same walk "
+                   "(a dataset with one walk per terrain); results are marked in-sample")
     p.add_argument("--out", required=True, help="results folder (re-run to resume)")
     p.set_defaults(func=_cmd_benchmark, parser=p)
 
@@ -369,10 +374,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    return args.func(args, args.parser)  # errors are reported by the subcommand's own parser
+    previous = signal.signal(signal.SIGTERM, _interrupt)  # SIGTERM stops a run as Ctrl-C does
+    try:
+        return args.func(args, args.parser)  # errors are reported by the subcommand's own parser
+    except KeyboardInterrupt:
+        print(f"cotbench {args.command}: interrupted (workers stopped); run the same command again to resume",
+              file=sys.stderr)
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import shutil
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -30,14 +32,22 @@ def stamp(t: float) -> str:
     return f"{t:.6f}"
 
 
+PARTIAL = ".partial-"  # in the hidden folder name of an episode being written
+
+
+def remove_partials(root: Path) -> None:
+    """Delete what interrupted writers left (``.<name>.partial-*`` folders)."""
+    for folder in Path(root).glob(f".*{PARTIAL}*"):
+        shutil.rmtree(folder, ignore_errors=True)
+
+
 class EpisodeWriter:
-    """Streams frames of one episode to ``<root>/.<name>.partial``; :meth:`finish` renames."""
+    """Streams frames of one episode to a hidden ``<root>/.<name>.partial-<pid>-<n>``
+    folder of its own (two writers never share one); :meth:`finish` renames it."""
 
     def __init__(self, root: Path, name: str) -> None:
         self.root, self.name = Path(root), name
-        self.tmp = self.root / f".{name}.partial"
-        if self.tmp.exists():
-            shutil.rmtree(self.tmp)
+        self.tmp = Path(tempfile.mkdtemp(prefix=f".{name}{PARTIAL}{os.getpid()}-", dir=self.root))
         (self.tmp / "rgb").mkdir(parents=True)
         (self.tmp / "depth").mkdir()
         self._files = {n: open(self.tmp / n, "w", newline="") for n in
@@ -114,6 +124,14 @@ def read_tum_list(path: Path) -> list[tuple[float, list[str]]]:
 
 def is_complete(episode_dir: Path) -> bool:
     return (episode_dir / "meta.json").is_file()
+
+
+def provenance_of(episode_dir: Path) -> str | None:
+    """The hash of what made a complete episode (``meta.json``'s ``provenance.job_sha1``)."""
+    try:
+        return json.loads((episode_dir / "meta.json").read_text())["provenance"]["job_sha1"]
+    except (FileNotFoundError, json.JSONDecodeError, KeyError, TypeError):
+        return None
 
 
 # --------------------------------------------------------------------------- validation
@@ -221,12 +239,40 @@ def read_meta(episode_dir: str | Path) -> dict[str, Any]:
 
 
 def read_poses(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(t (n,), position (n, 3), quaternion xyzw (n, 4)) of a TUM trajectory file."""
+    """(t (n,), position (n, 3), quaternion xyzw (n, 4)) of a TUM trajectory file, in time
+    order (TUM files are matched by timestamp, whatever the order of their lines)."""
     try:
         rows = np.array([[t, *map(float, r)] for t, r in read_tum_list(path)]).reshape(-1, 8)
     except (FileNotFoundError, ValueError):
         raise DatasetError(f"{path}: missing or not 'timestamp tx ty tz qx qy qz qw'") from None
+    rows = rows[np.argsort(rows[:, 0], kind="stable")]
+    if (np.diff(rows[:, 0]) <= 0).any():
+        raise DatasetError(f"{path}: a timestamp appears twice")
     return rows[:, 0], rows[:, 1:4], rows[:, 4:8]
+
+
+ASSOCIATE_TOLERANCE_S = 0.02  # TUM RGB-D associate.py's default max_difference
+
+
+def associate(times_s: np.ndarray, other_s: np.ndarray, what: str, tolerance_s: float = ASSOCIATE_TOLERANCE_S
+              ) -> np.ndarray:
+    """For each time of ``times_s``, the index of the nearest time of ``other_s``, one to
+    one and within ``tolerance_s`` (as TUM's associate.py pairs RGB, depth and poses);
+    ``DatasetError`` naming ``what`` where a time has no partner."""
+    times, other = np.asarray(times_s, float), np.asarray(other_s, float)
+    if len(other) == 0:
+        raise DatasetError(f"{what}: no entries to pair the frames with")
+    order = np.argsort(other, kind="stable")
+    ranked = other[order]
+    right = np.clip(np.searchsorted(ranked, times), 0, len(other) - 1)
+    left = np.clip(right - 1, 0, len(other) - 1)
+    index = order[np.where(np.abs(ranked[left] - times) <= np.abs(ranked[right] - times), left, right)]
+    far = np.abs(other[index] - times) > tolerance_s
+    if far.any():
+        raise DatasetError(f"{what}: no entry within {tolerance_s} s of the frame at t = {times[far][0]:.6f} s")
+    if len(np.unique(index)) != len(index):
+        raise DatasetError(f"{what}: two frames pair with one entry (duplicated or missing timestamps)")
+    return index
 
 
 def read_power(episode_dir: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -242,11 +288,18 @@ def iter_frames(episode_dir: str | Path):
     """(t, rgb uint8 HxWx3, depth m float32, camera position, camera quaternion xyzw) per
     frame, read as needed."""
     ep = Path(episode_dir)
-    _, positions, quats = read_poses(ep / "groundtruth.txt")
-    rgbs, depths = read_tum_list(ep / "rgb.txt"), read_tum_list(ep / "depth.txt")
-    if not len(rgbs) == len(depths) == len(positions):
-        raise DatasetError(f"{ep}: rgb, depth and groundtruth counts differ")
-    for (t, (rgb_file,)), (_, (depth_file,)), p, q in zip(rgbs, depths, positions, quats):
+    pose_t, positions, quats = read_poses(ep / "groundtruth.txt")
+    try:
+        rgbs = sorted(read_tum_list(ep / "rgb.txt"))
+        depths = read_tum_list(ep / "depth.txt")
+    except (FileNotFoundError, ValueError):
+        raise DatasetError(f"{ep}: rgb.txt or depth.txt missing or not 'timestamp filename'") from None
+    rgb_t = np.array([t for t, _ in rgbs])
+    to_depth = associate(rgb_t, np.array([t for t, _ in depths]), f"{ep / 'depth.txt'}")
+    to_pose = associate(rgb_t, pose_t, f"{ep / 'groundtruth.txt'}")
+    for (t, (rgb_file, *_)), d, k in zip(rgbs, to_depth, to_pose):
+        depth_file = depths[d][1][0]
+        p, q = positions[k], quats[k]
         rgb = cv2.imread(str(ep / rgb_file), cv2.IMREAD_COLOR)
         depth = cv2.imread(str(ep / depth_file), cv2.IMREAD_UNCHANGED)
         if rgb is None or depth is None or depth.dtype != np.uint16:

@@ -5,15 +5,26 @@ returns the job's result (or raises its error), in job order or as jobs finish. 
 the workers are spawned processes (MuJoCo and OpenGL state stay out of the parent);
 with ``scheduler`` the jobs go to the Dask cluster at that address (``cotbench[dask]``),
 whose workers must see the same files (a shared filesystem).
+
+Local workers never outlive the run: each watches its parent and exits as soon as the
+parent is gone (killed, even by SIGKILL), and an interrupt or error in the parent
+terminates them before it propagates. Workers ignore SIGINT (Ctrl-C reaches the whole
+process group; the parent alone decides what stops).
 """
 
 from __future__ import annotations
 
+import functools
 import multiprocessing
 import os
+import signal
+import threading
+import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
+
+PARENT_POLL_S = 0.5  # how often a worker checks that its parent is alive
 
 
 class ClusterError(RuntimeError):
@@ -27,11 +38,36 @@ def run_jobs(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int | None 
     if scheduler is not None:
         yield from _dask(fn, jobs, scheduler, initializer, ordered)
         return
-    with ProcessPoolExecutor(workers or os.cpu_count() or 1, mp_context=multiprocessing.get_context("spawn"),
-                             initializer=initializer) as pool:
+    pool = ProcessPoolExecutor(workers or os.cpu_count() or 1, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=functools.partial(_worker_start, os.getpid(), initializer))
+    try:
         futures = [pool.submit(fn, job) for job in jobs]
         for future in futures if ordered else as_completed(futures):
             yield future.result
+    except BaseException:  # an interrupt, an error, or the consumer gone: no worker may go on
+        _terminate(pool)
+        raise
+    pool.shutdown(wait=True)
+
+
+def _worker_start(parent_pid: int, initializer: Callable[[], None] | None) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_exit_with_parent, args=(parent_pid,), daemon=True).start()
+    if initializer is not None:
+        initializer()
+
+
+def _exit_with_parent(parent_pid: int) -> None:
+    while os.getppid() == parent_pid:
+        time.sleep(PARENT_POLL_S)
+    os._exit(1)
+
+
+def _terminate(pool: ProcessPoolExecutor) -> None:
+    """Cancel what has not started and kill the workers now (the pool has no public way)."""
+    for process in list(getattr(pool, "_processes", {}).values()):
+        process.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
 
 
 def _dask(fn: Callable[[Any], Any], jobs: Sequence[Any], scheduler: str, initializer: Callable[[], None] | None,

@@ -3,21 +3,30 @@
 Episodes run in local worker processes (spawned, one llvmpipe thread each) or on a Dask
 cluster. Each is written atomically (:class:`cotbench.dataset.EpisodeWriter`); a re-run
 of the same command skips the complete episodes and redoes any partial one.
+
+Provenance: every episode's ``meta.json`` carries the hash of what made it (its recipe
+entry, seeds, recording settings, the course file's content and the cotbench version),
+and ``dataset.json`` the hash of all of them. A run into a folder that holds another
+dataset (another recipe, seed or version) is refused, unless ``overwrite``: then the
+episodes that do not match are deleted and made anew, the matching ones kept.
 """
 
 from __future__ import annotations
 
 import functools
+import hashlib
 import json
 import os
 import platform
+import shutil
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
 from tqdm import tqdm
 
 from cotbench import __version__
-from cotbench.dataset import DEPTH_SCALE, FORMAT, EpisodeWriter, is_complete
+from cotbench.dataset import DEPTH_SCALE, FORMAT, EpisodeWriter, is_complete, provenance_of, remove_partials
 from cotbench.executors import ClusterError, run_jobs
 from cotbench.recipe import EpisodeJob, Recipe
 
@@ -35,6 +44,18 @@ def software() -> dict[str, str]:
             "python": platform.python_version()}
 
 
+def job_sha1(job: EpisodeJob) -> str:
+    """The hash of everything that makes an episode (a moved recipe folder keeps it)."""
+    fields = asdict(job)
+    if job.course is not None:
+        fields["course"] = hashlib.sha1(Path(job.course).read_bytes()).hexdigest()
+    return hashlib.sha1(json.dumps([fields, __version__], sort_keys=True).encode()).hexdigest()
+
+
+def dataset_sha1(recipe: Recipe) -> str:
+    return hashlib.sha1(" ".join(job_sha1(j) for j in recipe.jobs).encode()).hexdigest()
+
+
 def _recording(job: EpisodeJob):
     from sim.recording import Recording
     from sim.sensors import DriftSpec, XtionSpec
@@ -48,8 +69,6 @@ def _recording(job: EpisodeJob):
 
 def run_episode(job: EpisodeJob, out: str) -> dict[str, Any]:
     """Record one episode into ``out`` (runs in a worker). Returns a short summary."""
-    from dataclasses import asdict
-
     from sim.episode import WalkConfig
     from sim.recording import AerialPath, AerialScan, WalkScan
     from sim.servo import AX12A
@@ -85,7 +104,7 @@ def run_episode(job: EpisodeJob, out: str) -> dict[str, Any]:
             "units": {"time": "s", "length": "m", "angle": "rad", "voltage": "V", "current": "A",
                       "quaternion": "x y z w (TUM)", "depth_png": "1/5000 m, 0 = no data"},
             "localization": asdict(recording.drift), "status": status, "terrain_record": record,
-            "software": software(), **extra,
+            "software": software(), "provenance": {"job_sha1": job_sha1(job)}, **extra,
         }
         writer.finish(meta, labels_from=layout)
     except BaseException:
@@ -101,7 +120,7 @@ def _worker_init() -> None:
 
 def _write_index(recipe: Recipe, out: Path) -> None:
     index = {"format": FORMAT, "name": recipe.name, "recipe_file": str(recipe.path), "recipe": recipe.raw,
-             "root_seed": recipe.seed, "software": software(),
+             "root_seed": recipe.seed, "software": software(), "provenance": {"dataset_sha1": dataset_sha1(recipe)},
              "episodes": [j.name for j in recipe.jobs],
              "seeds": {j.name: {"seed": j.seed, "terrain_seed": j.terrain_seed} for j in recipe.jobs}}
     tmp = out / ".dataset.json.partial"
@@ -119,11 +138,35 @@ def _prepare(out: Path) -> None:
         raise GenerateError(f"{out}: cannot write the dataset here ({exc.strerror or exc})") from None
 
 
+def _claim(recipe: Recipe, out: Path, overwrite: bool) -> None:
+    """Refuse a folder holding another dataset; with ``overwrite``, delete what does not match."""
+    try:
+        index = json.loads((out / "dataset.json").read_text())
+    except FileNotFoundError:
+        index = None
+    except json.JSONDecodeError:
+        index = {}
+    wanted = {j.name: job_sha1(j) for j in recipe.jobs}
+    held = sorted(p.name for p in out.iterdir() if p.is_dir() and is_complete(p))
+    same = isinstance(index, dict) and (index.get("provenance") or {}).get("dataset_sha1") == dataset_sha1(recipe)
+    stale = [n for n in held if provenance_of(out / n) != wanted.get(n)]
+    if (index is not None and not same) or stale:
+        if not overwrite:
+            what = (f"recipe {index.get('recipe_file', '?')}, seed {index.get('root_seed', '?')}"
+                    if isinstance(index, dict) and index else "episodes of another recipe")
+            raise GenerateError(f"{out}: already holds a different dataset ({what}); choose another --out "
+                                "or pass --overwrite")
+        for name in stale:
+            shutil.rmtree(out / name)
+
+
 def generate(recipe: Recipe, out: str | Path, workers: int | None = None, scheduler: str | None = None,
-             progress: bool = True) -> list[dict[str, Any]]:
+             progress: bool = True, overwrite: bool = False) -> list[dict[str, Any]]:
     """Generate the recipe's missing episodes into ``out``; return their summaries."""
     out = Path(out)
     _prepare(out)
+    _claim(recipe, out, overwrite)
+    remove_partials(out)
     _write_index(recipe, out)
     todo = [j for j in recipe.jobs if not is_complete(out / j.name)]
     if not todo:

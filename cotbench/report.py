@@ -128,7 +128,10 @@ def write_scenario_report(out: str | Path) -> Path:
                            f"(mean error {best['mean_abs_error']:.2f})", {registry.label(learner): s["pred"]},
                            s["truth"], s["terrain"], s["phase"])
         figures.append(path.name)
-    text = [f"# {name}", "", table(rows), "", "![heat map](heatmap.png)", ""]
+    for stale in set(p.name for p in out.glob("best_*.png")) - set(figures):  # another run's learners
+        (out / stale).unlink()
+    title = f"# {name}" + (" (in-sample: learning and inference share walks)" if meta.get("in_sample") else "")
+    text = [title, "", table(rows), "", "![heat map](heatmap.png)", ""]
     text += [f"![{f}]({f})" for f in figures]
     (out / "tables.md").write_text("\n".join(text) + "\n")
     return out / "tables.md"

@@ -12,6 +12,10 @@ track's terrain order) with the view their descriptors come from:
   infer on grass_rough, black_rough and flat (a second flat walk where there is one),
   from walk or aerial scans.
 
+A scenario never learns and infers on the same walk: where the dataset has one walk of a
+terrain that both parts need, it is refused, or run with ``in_sample=True`` (and marked
+so in its results).
+
 Incremental learners predict every pair before learning it, over the whole stream
 (learning part, then inference part); batch learners fit on the learning part and
 predict the inference part. Errors are reported on the inference part for every learner.
@@ -48,6 +52,7 @@ class Plan:
     scenario: str
     learn: tuple[Part, ...]
     infer: tuple[Part, ...]
+    in_sample: bool = False  # some walk is in both parts (only when asked for)
 
     @property
     def uses_images(self) -> bool:
@@ -76,9 +81,10 @@ def _episodes(root: Path) -> dict[str, list[str]]:
     return out
 
 
-def plan(root: str | Path, scenario: str) -> Plan:
+def plan(root: str | Path, scenario: str, in_sample: bool = False) -> Plan:
     """The parts of ``scenario`` on the dataset at ``root``; a clear error when the data
-    the scenario needs is not there."""
+    the scenario needs is not there, or when learning and inference would share a walk
+    (unless ``in_sample``)."""
     if scenario not in SCENARIOS:
         raise ValueError(f"unknown scenario {scenario!r}; expected one of {', '.join(SCENARIOS)}")
     root = Path(root)
@@ -106,7 +112,12 @@ def plan(root: str | Path, scenario: str) -> Plan:
             raise DatasetError(f"{root}: scenario {scenario} needs walks; the dataset has none")
         learn = tuple(part(t, 0, flight_learn) for t in present)
         infer = tuple(part(t, 1, flight_infer) for t in present)
-    return Plan(scenario, learn, infer)
+    shared = sorted({p.terrain for p in infer} & {p.terrain for p in learn if p.walk in {q.walk for q in infer}})
+    if shared and not in_sample:
+        raise DatasetError(f"{root}: scenario {scenario} would learn and infer on the same walk over "
+                           f"{', '.join(shared)} (one walk each; it needs two: repeats = 2 in the recipe), "
+                           "or pass --in-sample to run it in-sample")
+    return Plan(scenario, learn, infer, in_sample=bool(shared))
 
 
 def hoeffding_bounds(y_learn: np.ndarray) -> tuple[float, float]:

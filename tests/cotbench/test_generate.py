@@ -92,15 +92,15 @@ def test_interrupted_generation_resumes_without_partial_episodes(tmp_path):
     cmd = [sys.executable, "-m", "cotbench.cli", "generate", str(recipe), "--out", str(out), "--workers", "1"]
     proc = subprocess.Popen(cmd, start_new_session=True)
     deadline = time.time() + 120
-    while time.time() < deadline and not any(out.glob(".*.partial")):
+    while time.time() < deadline and not any(out.glob(".*.partial-*")):
         time.sleep(0.2)
     time.sleep(1.0)  # mid-episode
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    assert any(out.glob(".*.partial")), "the kill should have caught an episode half-written"
+    assert any(out.glob(".*.partial-*")), "the kill should have caught an episode half-written"
     assert validate(out) != []  # incomplete, and validate says so
     assert subprocess.run(cmd, capture_output=True).returncode == 0
-    assert validate(out) == [] and not list(out.glob(".*.partial"))
+    assert validate(out) == [] and not list(out.glob(".*.partial-*"))
 
 
 def test_dask_local_cluster(tiny_recipe, tmp_path):
@@ -170,3 +170,73 @@ def test_episode_exports_to_a_ros2_bag(dataset, tmp_path):
         counts = {c.topic: c.msgcount for c in reader.connections}
     assert counts["/camera/color/image_raw"] == counts["/camera/depth/image_raw"] == frames
     assert counts["/battery"] > 10 * frames and counts["/joint_states"] == frames
+
+
+def _same_files(a: Path, b: Path) -> None:
+    """Poses, power and every PNG byte for byte (meta.json holds wall times)."""
+    for episode in ("walk-flat-0", "walk-blocks-0", "aerial-blocks-0"):
+        files = sorted(p.relative_to(a / episode) for p in (a / episode).rglob("*") if p.is_file())
+        assert files == sorted(p.relative_to(b / episode) for p in (b / episode).rglob("*") if p.is_file())
+        for f in files:
+            if f.name != "meta.json":
+                assert (a / episode / f).read_bytes() == (b / episode / f).read_bytes(), f
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return (Path("/proc") / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def test_another_seed_into_the_same_folder_is_refused_and_overwrite_replaces(dataset, tmp_path):
+    import shutil
+
+    out = tmp_path / "tiny"
+    shutil.copytree(dataset, out)
+    other = tmp_path / "other.toml"
+    other.write_text(TINY.format(distance=0.15).replace("seed = 3", "seed = 4"))
+    cmd = [sys.executable, "-m", "cotbench.cli", "generate", str(other), "--out", str(out), "--workers", "2"]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    assert proc.returncode == 2 and "already holds a different dataset" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    _same_files(dataset, out)  # nothing touched
+    assert subprocess.run([*cmd, "--overwrite"], capture_output=True).returncode == 0
+    fresh = tmp_path / "fresh"
+    generate(load_recipe(other), fresh, workers=2, progress=False)
+    _same_files(fresh, out)
+    seeds = json.loads((out / "dataset.json").read_text())["seeds"]
+    assert all(json.loads((out / n / "meta.json").read_text())["seed"] == s["seed"] for n, s in seeds.items())
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
+def test_a_killed_generate_takes_its_workers_and_the_rerun_matches_a_clean_run(tiny_recipe, dataset, tmp_path, sig):
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "cotbench.cli", "generate", str(tiny_recipe), "--out", str(out), "--workers", "2"]
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not any(out.glob(".*.partial-*")):
+        time.sleep(0.1)
+    workers = _children(proc.pid)
+    assert workers, "the run should have started its workers"
+    os.kill(proc.pid, sig)  # the main process only, not its group
+    proc.wait(timeout=30)
+    if sig == signal.SIGTERM:
+        assert proc.returncode == 130 and "interrupted" in proc.stderr.read()
+    time.sleep(10)
+    assert not [w for w in workers if _alive(w)], "a worker outlived the run"
+    assert subprocess.run(cmd, capture_output=True).returncode == 0
+    assert validate(out) == []
+    _same_files(dataset, out)
