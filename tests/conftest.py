@@ -6,11 +6,16 @@ import pytest
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 
+OPT_IN = ("thesis_targets", "stress")  # run only when asked for by name: pytest -m stress
+
+
 def pytest_collection_modifyitems(config, items):
-    """``thesis_targets`` tests run only when asked for by name (``-m thesis_targets``)."""
-    if "thesis_targets" in (config.getoption("-m") or ""):
-        return
-    skip = pytest.mark.skip(reason="opt in with -m thesis_targets")
-    for item in items:
-        if "thesis_targets" in item.keywords:
-            item.add_marker(skip)
+    """Tests marked with an ``OPT_IN`` marker run only when ``-m`` names it."""
+    asked = config.getoption("-m") or ""
+    for marker in OPT_IN:
+        if marker in asked:
+            continue
+        skip = pytest.mark.skip(reason=f"opt in with -m {marker}")
+        for item in items:
+            if marker in item.keywords:
+                item.add_marker(skip)

@@ -199,3 +199,122 @@ def test_a_dask_cluster_gives_the_local_results(reproduced, tmp_path):
 
     assert results(tmp_path / "dask") == results(tmp_path / "local")
     assert (tmp_path / "dask" / "predictions.csv").read_bytes() == (tmp_path / "local" / "predictions.csv").read_bytes()
+
+
+def _results(folder):  # every column but the wall time
+    return [",".join(r.split(",")[:-1]) for r in (folder / "results.csv").read_text().splitlines()]
+
+
+SMALL = {"learners": ("igmn", "mean"), "feature_names": ("Lab-M", "RGB-M Shape"), "progress": False, "workers": 2}
+
+
+def test_a_rerun_with_another_seed_gives_what_a_fresh_folder_gives(reproduced, tmp_path):
+    import shutil
+
+    from cotbench.benchmark import run_benchmark
+
+    out, _ = reproduced
+    reused = tmp_path / "reused"
+    shutil.copytree(out / "walk-to-walk", reused)  # the seed-0 run's cells, full grid
+    run_benchmark(out / "dataset", "walk-to-walk", reused, seed=5, cache=out / "cache", **SMALL)
+    run_benchmark(out / "dataset", "walk-to-walk", tmp_path / "fresh", seed=5, cache=out / "cache", **SMALL)
+    assert _results(reused) == _results(tmp_path / "fresh")
+    assert (reused / "predictions.csv").read_bytes() == (tmp_path / "fresh" / "predictions.csv").read_bytes()
+    assert len(list((reused / "cells").glob("*.json"))) == 4 and not list(reused.glob("best_svr.png"))
+
+
+def test_frames_pair_by_timestamp_so_shuffled_lines_change_nothing(reproduced, tmp_path):
+    import shutil
+
+    from cotbench.benchmark import run_benchmark
+
+    out, _ = reproduced
+    shuffled = tmp_path / "dataset"
+    shutil.copytree(out / "dataset", shuffled)
+    rgb = shuffled / "walk-blocks-1" / "rgb.txt"
+    header, rows = [], []
+    for line in rgb.read_text().splitlines():
+        (header if line.startswith("#") else rows).append(line)
+    rgb.write_text("\n".join(header + rows[::-1]) + "\n")
+    run_benchmark(shuffled, "walk-to-walk", tmp_path / "shuffled", cache=out / "cache", **SMALL)
+    run_benchmark(out / "dataset", "walk-to-walk", tmp_path / "ordered", cache=out / "cache", **SMALL)
+    assert _results(tmp_path / "shuffled") == _results(tmp_path / "ordered")
+
+
+def test_an_episode_stripped_of_its_data_is_refused_not_reused(reproduced, tmp_path):
+    import shutil
+
+    out, _ = reproduced
+    damaged = tmp_path / "dataset"
+    shutil.copytree(out / "dataset", damaged)
+    for name in ("rgb", "depth"):
+        shutil.rmtree(damaged / "walk-grass-1" / name)
+    (damaged / "walk-grass-1" / "power.csv").unlink()
+    proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "benchmark", str(damaged), "--scenario",
+                           "walk-to-walk", "--learners", "mean", "--features", "Lab-M", "--out", str(tmp_path / "r")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "walk-grass-1" in proc.stderr and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_one_walk_per_terrain_is_refused_unless_in_sample(reproduced, tmp_path):
+    import shutil
+
+    out, _ = reproduced
+    single = tmp_path / "single"
+    shutil.copytree(out / "dataset", single)
+    index = json.loads((single / "dataset.json").read_text())
+    index["episodes"] = [e for e in index["episodes"] if not e.endswith("-1")]
+    (single / "dataset.json").write_text(json.dumps(index))
+    for scenario in ("walk-to-walk", "walk-to-flight", "exploration-walk"):
+        with pytest.raises(Exception, match="same walk"):
+            plan(single, scenario)
+    assert plan(single, "walk-to-walk", in_sample=True).in_sample
+    proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "benchmark", str(single), "--scenario",
+                           "walk-to-walk", "--out", str(tmp_path / "r")], capture_output=True, text=True)
+    assert proc.returncode == 2 and "--in-sample" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_a_killed_benchmark_takes_its_workers_and_the_rerun_matches_a_clean_run(reproduced, tmp_path):
+    import os
+    import signal
+    import time
+
+    from tests.cotbench.test_generate import _alive, _children
+
+    out, _ = reproduced
+    cmd = [sys.executable, "-m", "cotbench.cli", "benchmark", str(out / "dataset"), "--scenario", "exploration-walk",
+           "--learners", "igmn", "mean", "--features", "Lab-M", "--workers", "2", "--out", str(tmp_path / "killed")]
+    proc = subprocess.Popen(cmd, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 60
+    cache = tmp_path / "killed" / "cache"
+    while time.time() < deadline and not (cache.is_dir() and any(cache.iterdir())):
+        time.sleep(0.1)  # the first part is done, the others under way
+    workers = _children(proc.pid)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    time.sleep(10)
+    assert workers and not [w for w in workers if _alive(w)], "a worker outlived the run"
+    assert subprocess.run(cmd, capture_output=True).returncode == 0
+    clean = [*cmd[:-1], str(tmp_path / "clean")]
+    assert subprocess.run(clean, capture_output=True).returncode == 0
+    assert _results(tmp_path / "killed") == _results(tmp_path / "clean")
+
+
+@pytest.mark.stress
+def test_twenty_parallel_benchmarks_on_one_walk_per_terrain_never_race(reproduced, tmp_path):
+    """Opt in: ``pytest -m stress``. One walk per terrain, in-sample: the learning and the
+    inference part are the same part, computed by two workers at once."""
+    import shutil
+
+    out, _ = reproduced
+    single = tmp_path / "single"
+    shutil.copytree(out / "dataset", single)
+    index = json.loads((single / "dataset.json").read_text())
+    index["episodes"] = [e for e in index["episodes"] if not e.endswith("-1")]
+    (single / "dataset.json").write_text(json.dumps(index))
+    for k in range(20):
+        proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "benchmark", str(single), "--scenario",
+                               "walk-to-walk", "--in-sample", "--learners", "mean", "--features", "Lab-M",
+                               "--workers", "2", "--out", str(tmp_path / f"r{k}")], capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
