@@ -177,16 +177,26 @@ def build_costmap(dataset: str | Path, walks: list[str] | None = None, aerial: s
         raise ValueError(f"cell size must be a positive number of metres, got {cell_m}")
     if min_points < 1:
         raise ValueError(f"min points must be >= 1, got {min_points}")
-    walks = walks or _episode_names(dataset, "walk")
     aerials = _episode_names(dataset, "aerial")
     if aerial is None:
         if len(aerials) != 1:
             raise DatasetError(f"{dataset}: {len(aerials)} aerial scans ({', '.join(aerials) or 'none'}); "
                                "name the one to map with --aerial")
         aerial = aerials[0]
-    for name, kind in [(aerial, "aerial"), *((w, "walk") for w in walks)]:
-        if read_meta(dataset / name)["kind"] != kind:
-            raise DatasetError(f"{dataset / name}: not a {kind} episode")
+    scan = read_meta(dataset / aerial)
+    if scan.get("kind") != "aerial":
+        raise DatasetError(f"{dataset / aerial}: not an aerial episode")
+    if walks is None:  # the walks over the surveyed terrain
+        walks = [w for w in _episode_names(dataset, "walk") if _track(dataset / w) == _track(dataset / aerial)]
+        if not walks:
+            raise DatasetError(f"{dataset}: no walk over the terrain of {aerial} (track {scan.get('terrain')})")
+    for w in walks:
+        meta = read_meta(dataset / w)
+        if meta.get("kind") != "walk":
+            raise DatasetError(f"{dataset / w}: not a walk episode")
+        if _track(dataset / w) != _track(dataset / aerial):
+            raise DatasetError(f"{dataset / w}: walks track {meta.get('terrain')}, not the surveyed one "
+                               f"({scan.get('terrain')} in {aerial}): its CoT cannot pair with that scan")
     pairs = learning_pairs(dataset, walks, aerial, feature, seed)
     model = new_learner(learner, pairs.y, seed).fit(pairs.X[feature], pairs.y)
     cloud_rng, feature_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
@@ -215,6 +225,12 @@ def build_costmap(dataset: str | Path, walks: list[str] | None = None, aerial: s
     meta = {"dataset": str(dataset), "learn_walks": walks, "aerial": aerial, "learner": learner, "feature": feature,
             "min_points": min_points, "seed": seed, "learning_pairs": len(pairs)}
     return Costmap(grid, cot, std, count, elevation, rgb, meta)
+
+
+def _track(episode: Path) -> tuple[Any, Any]:
+    """Which terrain an episode saw: its track and the seed that built it."""
+    meta = read_meta(episode)
+    return meta.get("terrain"), meta.get("terrain_seed")
 
 
 def _gives_std(model: Any) -> bool:

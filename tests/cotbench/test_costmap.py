@@ -191,3 +191,22 @@ def test_bad_costmap_and_plan_requests_give_one_line(mapped, tmp_path, args, wor
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and word in lines[0] and "Traceback" not in proc.stderr
+
+
+def test_walks_over_another_terrain_are_refused(mapped, tmp_path):
+    import json
+    import shutil
+
+    from cotbench.costmap import build_costmap
+    from cotbench.dataset import DatasetError
+
+    data = tmp_path / "data"
+    shutil.copytree(mapped / "data", data)
+    meta_path = data / "walk-map-0" / "meta.json"
+    meta = json.loads(meta_path.read_text())
+    meta["terrain_seed"] += 1  # as if it had walked another build of the map
+    meta_path.write_text(json.dumps(meta))
+    with pytest.raises(DatasetError, match="no walk over the terrain"):
+        build_costmap(data)
+    with pytest.raises(DatasetError, match="cannot pair"):
+        build_costmap(data, walks=["walk-map-0"])
