@@ -221,7 +221,7 @@ def test_another_seed_into_the_same_folder_is_refused_and_overwrite_replaces(dat
     assert all(json.loads((out / n / "meta.json").read_text())["seed"] == s["seed"] for n, s in seeds.items())
 
 
-@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM, signal.SIGINT])
 def test_a_killed_generate_takes_its_workers_and_the_rerun_matches_a_clean_run(tiny_recipe, dataset, tmp_path, sig):
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "cotbench.cli", "generate", str(tiny_recipe), "--out", str(out), "--workers", "2"]
@@ -233,8 +233,9 @@ def test_a_killed_generate_takes_its_workers_and_the_rerun_matches_a_clean_run(t
     assert workers, "the run should have started its workers"
     os.kill(proc.pid, sig)  # the main process only, not its group
     proc.wait(timeout=30)
-    if sig == signal.SIGTERM:
-        assert proc.returncode == 130 and "interrupted" in proc.stderr.read()
+    if sig != signal.SIGKILL:  # SIGINT or SIGTERM to the main process alone: one line, exit 130
+        message = proc.stderr.read()
+        assert proc.returncode == 130 and "interrupted" in message and "Traceback" not in message
     time.sleep(10)
     assert not [w for w in workers if _alive(w)], "a worker outlived the run"
     assert subprocess.run(cmd, capture_output=True).returncode == 0
