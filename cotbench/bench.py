@@ -214,16 +214,17 @@ def bench_render() -> dict[str, Any]:
 
 
 def bench_generate() -> dict[str, Any]:
-    """``datasets/quick.toml`` end to end on the local cores: simulated seconds recorded
+    """The bundled ``quick`` recipe end to end on the local cores: simulated seconds recorded
     per wall second (at the recipe's recording rate)."""
     import json
     import tempfile
     from pathlib import Path
 
+    from cotbench import recipes
     from cotbench.generate import generate
     from cotbench.recipe import load_recipe
 
-    recipe = load_recipe(Path(__file__).resolve().parent.parent / "datasets" / "quick.toml")
+    recipe = load_recipe(recipes.folder() / "quick.toml")
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
         generate(recipe, tmp, progress=False)

@@ -8,13 +8,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import signal
 import sys
 from pathlib import Path
 from collections.abc import Sequence
 from typing import Any, NoReturn
 
-from cotbench import __version__
+from cotbench import __version__, recipes
 
 
 class _Parser(argparse.ArgumentParser):
@@ -45,8 +46,9 @@ def _cmd_walk(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     distance = args.distance if args.distance is not None or args.course or args.path else 1.0
     try:
         path = read_waypoints(args.path) if args.path else None
+        course = str(recipes.resolve(args.course, "course")) if args.course else None
         walk = Walk(WalkConfig(terrain=args.terrain, gait=args.gait, distance_m=distance, seed=args.seed,
-                               course=args.course, path=path))
+                               course=course, path=path))
     except ValueError as exc:  # bad arguments, or a LayoutError naming file and key
         parser.error(str(exc))
     summary = walk_summary(walk.run())
@@ -59,7 +61,7 @@ def _layout(args: argparse.Namespace, parser: argparse.ArgumentParser):
 
     try:
         if args.course:
-            return load_layout(args.course)
+            return load_layout(recipes.resolve(args.course, "course"))
         if args.terrain not in TERRAIN_TYPES:
             parser.error(f"unknown terrain {args.terrain!r}; expected one of {', '.join(TERRAIN_TYPES)}")
         return Course.single(args.terrain, args.length)
@@ -95,7 +97,10 @@ def _cmd_generate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     from cotbench.recipe import load_recipe
 
     try:
-        recipe = load_recipe(args.recipe)
+        path = recipes.resolve(args.recipe)
+        if not path.exists():
+            parser.error(f"{args.recipe}: no such recipe file, nor a bundled recipe ({', '.join(recipes.names())})")
+        recipe = load_recipe(path)
     except ValueError as exc:
         parser.error(str(exc))
     try:
@@ -272,7 +277,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("walk", help="walk the hexapod and print a summary")
     p.add_argument("--terrain", default="flat", help="terrain type (default: flat)")
-    p.add_argument("--course", help="course or patch-map TOML file (instead of --terrain)")
+    p.add_argument("--course", help="course or patch-map TOML file, or a bundled one: "
+                   f"{', '.join(recipes.names('course'))} (instead of --terrain)")
     p.add_argument("--gait", default="adaptive", help="adaptive, tripod or wave (default: adaptive)")
     p.add_argument("--distance", type=float, help="distance along +x, m (default: 1.0; the whole course)")
     p.add_argument("--path", help="waypoints CSV (x_m,y_m, as `cotbench plan` writes): start on the first, "
@@ -288,14 +294,14 @@ def build_parser() -> argparse.ArgumentParser:
         p = terrain.add_parser(name, help=help_text)
         source = p.add_mutually_exclusive_group(required=True)
         source.add_argument("--terrain", help="one segment of this terrain type")
-        source.add_argument("--course", help="course or patch-map TOML file")
+        source.add_argument("--course", help="course or patch-map TOML file, or a bundled one")
         p.add_argument("--length", type=float, default=3.0, help="segment length with --terrain, m (default: 3)")
         p.add_argument("--seed", type=int, default=0, help="terrain seed (default: 0)")
         p.add_argument("--out", required=True, help="output PNG")
         p.set_defaults(func=func, parser=p)
 
     p = sub.add_parser("generate", help="generate a dataset from a recipe")
-    p.add_argument("recipe", help="recipe TOML (see datasets/)")
+    p.add_argument("recipe", help=f"recipe TOML, or a bundled one: {', '.join(recipes.names())}")
     p.add_argument("--out", required=True, help="dataset folder (created; re-run to resume)")
     p.add_argument("--overwrite", action="store_true",
                    help="replace the episodes of another dataset found in --out (default: refuse)")
@@ -388,6 +394,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"cotbench {args.command}: interrupted (workers stopped); run the same command again to resume",
               file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader of our output went away (| head): nothing more to say
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     finally:
         signal.signal(signal.SIGTERM, previous)
 

@@ -6,13 +6,13 @@ import json
 import time
 from pathlib import Path
 
+from cotbench import recipes
 from cotbench.benchmark import run_benchmark
 from cotbench.generate import software, generate
 from cotbench.recipe import load_recipe
 from cotbench.report import write_report
 from cotbench.scenarios import SCENARIOS
 
-RECIPES = Path(__file__).resolve().parent.parent / "datasets"
 QUICK_FEATURES = ("Lab-M", "RGB-M", "Lab-M Ori", "RGB-M Shape", "Shape", "Lab-S")
 
 
@@ -22,7 +22,7 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
     and write ``out/REPORT.md``; on the local cores, or on the Dask cluster at
     ``scheduler``. Re-running resumes."""
     out = Path(out)
-    recipe = Path(recipe) if recipe else RECIPES / ("reproduce-quick.toml" if quick else "thesis-lab.toml")
+    recipe = Path(recipe) if recipe else recipes.folder() / ("reproduce-quick.toml" if quick else "thesis-lab.toml")
     start = time.perf_counter()
     generate(load_recipe(recipe), out / "dataset", workers=workers, scheduler=scheduler, progress=progress)
     stages = {"generate_s": round(time.perf_counter() - start, 1)}

@@ -1,0 +1,50 @@
+"""The package as users install it: a wheel, in a fresh environment, outside the source tree."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+TINY = """[dataset]
+name = "wheel"
+[recording]
+rate_hz = 1.0
+width_px = 80
+height_px = 60
+[[walk]]
+terrain = "flat"
+distance_m = 0.05
+gait = "tripod"
+"""
+
+
+@pytest.mark.slow
+def test_the_wheel_installs_cleanly_and_runs_outside_the_source_tree(tmp_path):
+    build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-w", str(tmp_path / "dist"), str(ROOT)],
+                           capture_output=True, text=True)
+    assert build.returncode == 0, build.stderr
+    assert "SetuptoolsDeprecationWarning" not in build.stdout + build.stderr
+    wheel = next((tmp_path / "dist").glob("cotbench-*.whl"))
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True)
+    python, cotbench = venv / "bin" / "python", venv / "bin" / "cotbench"
+    subprocess.run([str(python), "-m", "pip", "install", "--no-deps", "-q", str(wheel)], check=True)
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+    (work / "tiny.toml").write_text(TINY)
+
+    def run(*args: str) -> str:
+        proc = subprocess.run([*args], cwd=work, capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
+        return proc.stdout
+
+    where = run(str(python), "-c", "import cotbench, cotbench.recipes as r; print(cotbench.__file__); "
+                                   "print(r.resolve('reproduce-quick'))").split()
+    assert all(str(venv) in w for w in where), where  # the wheel's files, not the source tree's
+    assert run(str(cotbench), "--version").startswith("cotbench ")
+    run(str(cotbench), "generate", "tiny.toml", "--out", "data", "--workers", "1")
+    assert run(str(cotbench), "validate", "data").strip().endswith("valid")
+    license_files = [p.name for p in (venv / "lib").rglob("cotbench-*.dist-info/licenses/*")]
+    assert license_files == ["LICENSE"]
