@@ -16,6 +16,11 @@ from collections.abc import Sequence
 from typing import Any, NoReturn
 
 from cotbench import __version__, recipes
+from cotbench.arguments import integer, out_file, out_folder, out_prefix, real
+from sim import limits
+
+SEED = integer(*limits.SEED)
+WORKERS = integer(*limits.WORKERS)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -47,7 +52,7 @@ def _cmd_walk(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     try:
         path = read_waypoints(args.path) if args.path else None
         course = str(recipes.resolve(args.course, "course")) if args.course else None
-        walk = Walk(WalkConfig(terrain=args.terrain, gait=args.gait, distance_m=distance, seed=args.seed,
+        walk = Walk(WalkConfig(terrain=args.terrain or "flat", gait=args.gait, distance_m=distance, seed=args.seed,
                                course=course, path=path))
     except ValueError as exc:  # bad arguments, or a LayoutError naming file and key
         parser.error(str(exc))
@@ -276,14 +281,16 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("walk", help="walk the hexapod and print a summary")
-    p.add_argument("--terrain", default="flat", help="terrain type (default: flat)")
-    p.add_argument("--course", help="course or patch-map TOML file, or a bundled one: "
-                   f"{', '.join(recipes.names('course'))} (instead of --terrain)")
+    source = p.add_mutually_exclusive_group()
+    source.add_argument("--terrain", help="terrain type (default: flat)")
+    source.add_argument("--course", help="course or patch-map TOML file, or a bundled one: "
+                        f"{', '.join(recipes.names('course'))} (instead of --terrain)")
     p.add_argument("--gait", default="adaptive", help="adaptive, tripod or wave (default: adaptive)")
-    p.add_argument("--distance", type=float, help="distance along +x, m (default: 1.0; the whole course)")
+    p.add_argument("--distance", type=real(*limits.WALK_DISTANCE_M),
+                   help="distance along +x, m (default: 1.0; the whole course)")
     p.add_argument("--path", help="waypoints CSV (x_m,y_m, as `cotbench plan` writes): start on the first, "
                    "follow them (instead of --distance)")
-    p.add_argument("--seed", type=int, default=0, help="root seed (default: 0)")
+    p.add_argument("--seed", type=SEED, default=0, help="root seed (default: 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_walk, parser=p)
 
@@ -295,17 +302,18 @@ def build_parser() -> argparse.ArgumentParser:
         source = p.add_mutually_exclusive_group(required=True)
         source.add_argument("--terrain", help="one segment of this terrain type")
         source.add_argument("--course", help="course or patch-map TOML file, or a bundled one")
-        p.add_argument("--length", type=float, default=3.0, help="segment length with --terrain, m (default: 3)")
-        p.add_argument("--seed", type=int, default=0, help="terrain seed (default: 0)")
-        p.add_argument("--out", required=True, help="output PNG")
+        p.add_argument("--length", type=real(*limits.COURSE_LENGTH_M), default=3.0,
+                       help="segment length with --terrain, m (default: 3)")
+        p.add_argument("--seed", type=SEED, default=0, help="terrain seed (default: 0)")
+        p.add_argument("--out", type=out_file(".png"), required=True, help="output PNG")
         p.set_defaults(func=func, parser=p)
 
     p = sub.add_parser("generate", help="generate a dataset from a recipe")
     p.add_argument("recipe", help=f"recipe TOML, or a bundled one: {', '.join(recipes.names())}")
-    p.add_argument("--out", required=True, help="dataset folder (created; re-run to resume)")
+    p.add_argument("--out", type=out_folder, required=True, help="dataset folder (created; re-run to resume)")
     p.add_argument("--overwrite", action="store_true",
                    help="replace the episodes of another dataset found in --out (default: refuse)")
-    p.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    p.add_argument("--workers", type=WORKERS, help="local worker processes (default: all cores)")
     p.add_argument("--scheduler", help="Dask scheduler address (needs the [dask] extra)")
     p.set_defaults(func=_cmd_generate, parser=p)
 
@@ -316,9 +324,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("features", help="terrain descriptors of an episode (CSV)")
     p.add_argument("episode", help="episode folder of a dataset")
     p.add_argument("--features", nargs="+", required=True, help='feature names, e.g. "Lab-M Ori" Wave')
-    p.add_argument("--samples", type=int, default=30, help="points of interest per step (default: 30)")
-    p.add_argument("--seed", type=int, default=0, help="sampling seed (default: 0)")
-    p.add_argument("--out", required=True, help="output CSV")
+    p.add_argument("--samples", type=integer(1, 10_000), default=30, help="points of interest per step (default: 30)")
+    p.add_argument("--seed", type=SEED, default=0, help="sampling seed (default: 0)")
+    p.add_argument("--out", type=out_file(".csv"), required=True, help="output CSV")
     p.set_defaults(func=_cmd_features, parser=p)
 
     p = sub.add_parser("costmap", help="predicted CoT over an aerial scan: nav2 map, GeoTIFF, picture")
@@ -327,20 +335,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--aerial", help="aerial episode to map (default: the dataset's only one)")
     p.add_argument("--learner", help="learner name (default: igmn, which gives a std layer)")
     p.add_argument("--feature", help='feature name (default: "Lab-M Height")')
-    p.add_argument("--cell", type=float, help="cell size, m (default: 0.05)")
-    p.add_argument("--min-points", type=int, help="fewer cloud points: unknown cell (default: 20)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", required=True, help="costmap folder to write")
+    p.add_argument("--cell", type=real(0.005, 5.0), help="cell size, m (default: 0.05)")
+    p.add_argument("--min-points", type=integer(1, 1_000_000), help="fewer cloud points: unknown cell (default: 20)")
+    p.add_argument("--seed", type=SEED, default=0)
+    p.add_argument("--out", type=out_folder, required=True, help="costmap folder to write")
     p.set_defaults(func=_cmd_costmap, parser=p)
 
     p = sub.add_parser("plan", help="minimum-energy path over a costmap")
     p.add_argument("costmap", help="costmap folder (from cotbench costmap)")
     p.add_argument("--start", type=_point, required=True, help="X,Y in metres")
     p.add_argument("--goal", type=_point, required=True, help="X,Y in metres")
-    p.add_argument("--std-weight", type=float, default=0.0, help="add this times the predictive std to the CoT")
-    p.add_argument("--unknown-cot", type=float, help="CoT of unknown cells (default: impassable)")
-    p.add_argument("--simplify", type=float, help="waypoint simplification tolerance, m (default: 0.1)")
-    p.add_argument("--out", required=True, help="output prefix: writes PREFIX.csv (waypoints) and PREFIX.png")
+    p.add_argument("--std-weight", type=real(0.0, 1000.0), default=0.0,
+                   help="add this times the predictive std to the CoT")
+    p.add_argument("--unknown-cot", type=real(0.0, 1e6, low_open=True),
+                   help="CoT of unknown cells (default: impassable)")
+    p.add_argument("--simplify", type=real(0.0, 1.0), help="waypoint simplification tolerance, m (default: 0.1)")
+    p.add_argument("--out", type=out_prefix, required=True,
+                   help="output prefix: writes PREFIX.csv (waypoints) and PREFIX.png")
     p.set_defaults(func=_cmd_plan, parser=p)
 
     p = sub.add_parser("benchmark", help="learner x feature grid on one scenario")
@@ -349,18 +360,18 @@ def build_parser() -> argparse.ArgumentParser:
                    "exploration-walk or exploration-flight")
     p.add_argument("--learners", nargs="+", help="learner names (default: igmn hoeffding svr tree mean)")
     p.add_argument("--features", nargs="+", help='feature names (default: the thesis grid), e.g. "Lab-M Ori"')
-    p.add_argument("--workers", type=int, help="processes (default: all cores)")
+    p.add_argument("--workers", type=WORKERS, help="processes (default: all cores)")
     p.add_argument("--scheduler", help="Dask scheduler address (needs the [dask] extra)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=SEED, default=0)
     p.add_argument("--in-sample", action="store_true", help="allow learning and inferring on the same walk "
                    "(a dataset with one walk per terrain); results are marked in-sample")
-    p.add_argument("--out", required=True, help="results folder (re-run to resume)")
+    p.add_argument("--out", type=out_folder, required=True, help="results folder (re-run to resume)")
     p.set_defaults(func=_cmd_benchmark, parser=p)
 
     p = sub.add_parser("reproduce", help="generate the thesis dataset and run all five scenarios")
-    p.add_argument("--out", required=True, help="results folder: dataset, scenarios, REPORT.md")
+    p.add_argument("--out", type=out_folder, required=True, help="results folder: dataset, scenarios, REPORT.md")
     p.add_argument("--quick", action="store_true", help="a small dataset and grid (minutes)")
-    p.add_argument("--workers", type=int, help="processes (default: all cores)")
+    p.add_argument("--workers", type=WORKERS, help="processes (default: all cores)")
     p.add_argument("--scheduler", help="Dask scheduler address (needs the [dask] extra)")
     p.set_defaults(func=_cmd_reproduce, parser=p)
 
@@ -370,7 +381,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("export-rosbag", help="export an episode to a ROS 2 bag (needs the [ros] extra)")
     p.add_argument("episode", help="episode folder of a dataset")
-    p.add_argument("--out", required=True, help="bag folder to create")
+    p.add_argument("--out", type=out_folder, required=True, help="bag folder to create")
     p.set_defaults(func=_cmd_export_rosbag, parser=p)
 
     p = sub.add_parser("bench", help="performance benchmark")

@@ -123,7 +123,8 @@ class Costmap:
             raise DatasetError(f"{exc.filename}: missing (not a cotbench costmap folder)") from None
         except (ValueError, KeyError, TypeError, OSError) as exc:
             raise DatasetError(f"{path}: damaged costmap ({exc})") from None
-        if any(layers.get(k) is None or layers[k].shape[:2] != grid.shape for k in ("cot", "count", "elevation", "rgb")):
+        if any(layers.get(k) is None or layers[k].shape[:2] != grid.shape
+               for k in ("cot", "count", "elevation", "rgb")):
             raise DatasetError(f"{folder / 'layers.npz'}: layers missing or not of shape {grid.shape}")
         meta = {k: v for k, v in doc.items() if k not in ("origin_m", "cell_m", "shape", "row_axis", "column_axis",
                                                          "layers")}

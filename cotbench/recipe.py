@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from sim import limits
 from sim.config import ConfigError, check_keys, key_error, number, read_toml
 from sim.gait import GAITS
 from sim.terrain import TERRAIN_TYPES
@@ -87,8 +88,16 @@ def _keys(path: Path, prefix: str, table: Any, allowed: set[str]) -> None:
     check_keys(RecipeError, path, prefix, table, allowed)
 
 
+_BOUNDS = {"rate_hz": limits.FRAME_RATE_HZ, "width_px": limits.IMAGE_WIDTH_PX, "height_px": limits.IMAGE_HEIGHT_PX,
+           "drift_m_per_m": limits.DRIFT_M_PER_M, "yaw_drift_rad_per_m": limits.YAW_DRIFT_RAD_PER_M,
+           "jitter_m": limits.JITTER_M, "seed": limits.SEED, "repeats": limits.REPEATS,
+           "distance_m": limits.WALK_DISTANCE_M, "height_m": limits.AERIAL_HEIGHT_M,
+           "speed_m_s": limits.AERIAL_SPEED_M_S, "pitch_deg": limits.AERIAL_PITCH_DEG,
+           "lane_spacing_m": limits.LANE_SPACING_M}  # sim.limits, by the key's last part
+
+
 def _number(path: Path, key: str, value: Any, kind: type = float, positive: bool = True) -> Any:
-    return number(RecipeError, path, key, value, kind, positive)
+    return number(RecipeError, path, key, value, kind, positive, _BOUNDS.get(key.rsplit(".", 1)[-1]))
 
 
 def _track(path: Path, prefix: str, entry: dict) -> tuple[str, str | None, str | None]:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim import limits
 from sim.footing import FootingMonitor
 from sim.gait import GAITS, AdaptiveGait, make_gait
 from sim.kinematics import LegGeometry
@@ -68,8 +69,9 @@ class WalkConfig:
                 raise ValueError("a walk follows a path or walks a distance, not both")
         elif self.distance_m is None and self.course is None:
             raise ValueError("distance must be given unless a course or a path is")
-        if self.distance_m is not None and not self.distance_m > 0:
-            raise ValueError(f"distance must be > 0 m, got {self.distance_m}")
+        low, high = limits.WALK_DISTANCE_M
+        if self.distance_m is not None and not low <= self.distance_m <= high:
+            raise ValueError(f"distance must be in [{low:g}, {high:g}] m, got {self.distance_m}")
 
     def layout(self) -> Layout:
         """The course walked (raises ``LayoutError`` for a bad course file)."""

@@ -25,6 +25,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from sim import limits
 from sim.config import ConfigError, check_keys, key_error, number, read_toml
 from sim.terrain.spec import TERRAIN_TYPES
 
@@ -112,9 +113,10 @@ Layout = Course | PatchMap
 # --------------------------------------------------------------------------- TOML
 
 
-def _positive(path: Path, key: str, table: dict, default: float) -> float:
+def _positive(path: Path, key: str, table: dict, default: float, bounds: tuple[float, float]) -> float:
     name = key.split(".")[-1]
-    return default if name not in table else number(LayoutError, path, key, table[name])
+    return default if name not in table else number(LayoutError, path, key, table[name], float,
+                                                    positive=bounds[0] > 0, bounds=bounds)
 
 
 def _terrain(path: Path, key: str, value: Any) -> str:
@@ -134,6 +136,8 @@ def load_layout(path: str | Path) -> Layout:
     """Read a course or patch map from a TOML file."""
     path = Path(path)
     doc = read_toml(LayoutError, path, "course")
+    if "course" in doc and "patch_map" in doc:
+        raise key_error(LayoutError, path, "patch_map", "one of [course] or [patch_map] in a file, not both")
     if "course" in doc:
         return _load_course(path, doc["course"])
     if "patch_map" in doc:
@@ -153,14 +157,17 @@ def _load_course(path: Path, table: dict) -> Course:
         if "terrain" not in seg:
             raise key_error(LayoutError, path, f"{prefix}.terrain", f"one of {', '.join(TERRAIN_TYPES)} (missing)")
         parsed.append(Segment(_terrain(path, f"{prefix}.terrain", seg["terrain"]),
-                              _positive(path, f"{prefix}.length_m", seg, 3.0),
+                              _positive(path, f"{prefix}.length_m", seg, 3.0, limits.COURSE_LENGTH_M),
                               _difficulty(path, f"{prefix}.difficulty", seg)))
+    if sum(s.length_m for s in parsed) > limits.COURSE_LENGTH_M[1]:
+        raise key_error(LayoutError, path, "course.segment", f"segments of {limits.COURSE_LENGTH_M[1]:g} m "
+                        "in all at most", f"{sum(s.length_m for s in parsed):g} m")
     return Course(
         tuple(parsed),
-        width_m=_positive(path, "course.width_m", table, 0.8),
-        end_strip_m=_positive(path, "course.end_strip_m", table, 0.3),
-        start_pad_m=_positive(path, "course.start_pad_m", table, 0.6),
-        wall_height_m=_positive(path, "course.wall_height_m", table, 0.10),
+        width_m=_positive(path, "course.width_m", table, 0.8, limits.COURSE_WIDTH_M),
+        end_strip_m=_positive(path, "course.end_strip_m", table, 0.3, limits.STRIP_M),
+        start_pad_m=_positive(path, "course.start_pad_m", table, 0.6, limits.STRIP_M),
+        wall_height_m=_positive(path, "course.wall_height_m", table, 0.10, limits.WALL_HEIGHT_M),
     )
 
 
@@ -174,11 +181,14 @@ def _load_patch_map(path: Path, table: dict) -> PatchMap:
         tuple(_terrain(path, f"patch_map.rows[{r}][{k}]", name) for k, name in enumerate(row))
         for r, row in enumerate(rows)
     )
+    if sum(len(r) for r in parsed) > limits.PATCH_CELLS:
+        raise key_error(LayoutError, path, "patch_map.rows", f"at most {limits.PATCH_CELLS} cells",
+                        sum(len(r) for r in parsed))
     return PatchMap(
         parsed,
-        cell_m=_positive(path, "patch_map.cell_m", table, 1.0),
-        wall_height_m=_positive(path, "patch_map.wall_height_m", table, 0.10),
-        start_pad_m=_positive(path, "patch_map.start_pad_m", table, 0.6),
+        cell_m=_positive(path, "patch_map.cell_m", table, 1.0, limits.PATCH_CELL_M),
+        wall_height_m=_positive(path, "patch_map.wall_height_m", table, 0.10, limits.WALL_HEIGHT_M),
+        start_pad_m=_positive(path, "patch_map.start_pad_m", table, 0.6, limits.STRIP_M),
     )
 
 

@@ -1,0 +1,35 @@
+"""What the simulation accepts, and why: a request that could not end, or could not fit
+in memory, is refused before anything runs. One owner for every bound that recipes,
+courses, the CLI and the episode configs check.
+
+Each bound is ``(low, high)``, inclusive, in the unit its name says.
+"""
+
+from __future__ import annotations
+
+# a walk: the adaptive gait makes ~0.018 m/s, so 100 m is ~1.5 h of simulated time
+WALK_DISTANCE_M = (1e-3, 100.0)
+# a course: the thesis track is 18 m; 100 m of blocks is ~8,000 geoms at 0.8 m width
+COURSE_LENGTH_M = (0.1, 100.0)
+COURSE_WIDTH_M = (0.3, 5.0)
+STRIP_M = (0.0, 10.0)  # start pad, end strips
+WALL_HEIGHT_M = (0.0, 1.0)
+# a patch map: square cells; at most this many cells (each up to a few hundred geoms)
+PATCH_CELL_M = (0.1, 5.0)
+PATCH_CELLS = 400
+# the Xtion Pro Live: 1280 x 1024 colour at most, 30 frames/s
+IMAGE_WIDTH_PX = (16, 1280)
+IMAGE_HEIGHT_PX = (16, 1024)
+FRAME_RATE_HZ = (0.01, 30.0)
+# localization drift: beyond these the estimate is no localization at all
+DRIFT_M_PER_M = (0.0, 1.0)
+YAW_DRIFT_RAD_PER_M = (0.0, 1.0)
+JITTER_M = (0.0, 1.0)
+# an aerial pass: above the robot's height, below the room's; a scan of minutes, not days
+AERIAL_HEIGHT_M = (0.3, 20.0)
+AERIAL_SPEED_M_S = (0.01, 10.0)
+AERIAL_PITCH_DEG = (10.0, 90.0)
+LANE_SPACING_M = (0.1, 10.0)
+REPEATS = (1, 1000)
+SEED = (0, 2**63 - 1)
+WORKERS = (1, 1024)
