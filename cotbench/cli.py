@@ -248,7 +248,9 @@ def _cmd_report(args: argparse.Namespace, parser: argparse.ArgumentParser) -> in
 
     try:
         print(write_report(args.results))
-    except (ValueError, OSError, KeyError) as exc:
+    except ValueError as exc:
+        parser.error(str(exc))
+    except (OSError, KeyError) as exc:
         parser.error(f"{args.results}: cannot rebuild the report ({exc})")
     return 0
 

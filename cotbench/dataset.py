@@ -22,6 +22,8 @@ import numpy as np
 
 from sim.recording import Frame
 
+# OpenCV's own warnings about unreadable files stay out: the checks name them
+cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)
 FORMAT = "cotbench-dataset/1"
 DEPTH_SCALE = 5000.0  # depth PNG units per metre (TUM): 16-bit, 0 = no data
 META_KEYS = ("kind", "name", "seed", "terrain", "camera", "depth_scale", "units", "status", "frames")
@@ -137,75 +139,192 @@ def provenance_of(episode_dir: Path) -> str | None:
 # --------------------------------------------------------------------------- validation
 
 
-def _check_episode(root: Path, name: str) -> list[str]:
-    ep = root / name
+def _is_number(value: Any, low: float = -np.inf, integer: bool = False) -> bool:
+    ok = isinstance(value, int if integer else int | float) and not isinstance(value, bool)
+    return ok and bool(np.isfinite(value)) and value >= low
+
+
+def _meta_problems(path: Path, meta: Any, name: str) -> list[str]:
+    """What ``meta.json`` must hold, with the types the pipeline reads."""
+    if not isinstance(meta, dict):
+        return [f"{path}: expected a JSON object, got {type(meta).__name__}"]
+    problems = [f"{path}: key '{k}' missing" for k in META_KEYS if k not in meta]
+    if problems:
+        return problems
+    if meta["kind"] not in ("walk", "aerial"):
+        problems.append(f"{path}: key 'kind': expected 'walk' or 'aerial', got {meta['kind']!r}")
+    if meta["name"] != name:
+        problems.append(f"{path}: key 'name': expected {name!r} (the folder's name), got {meta['name']!r}")
+    if not _is_number(meta["seed"], 0, integer=True):
+        problems.append(f"{path}: key 'seed': expected an integer >= 0, got {meta['seed']!r}")
+    camera = meta["camera"]
+    if not isinstance(camera, dict):
+        return problems + [f"{path}: key 'camera': expected an object, got {camera!r}"]
+    for key in ("width", "height"):
+        if not _is_number(camera.get(key), 1, integer=True):
+            problems.append(f"{path}: key 'camera.{key}': expected a positive integer, got {camera.get(key)!r}")
+    for key in ("fx", "fy", "cx", "cy"):
+        if not _is_number(camera.get(key), 0) or camera.get(key) == 0:
+            problems.append(f"{path}: key 'camera.{key}': expected a positive number, got {camera.get(key)!r}")
+    if not problems and not (camera["cx"] < camera["width"] and camera["cy"] < camera["height"]):
+        problems.append(f"{path}: key 'camera': principal point ({camera['cx']}, {camera['cy']}) outside the "
+                        f"{camera['width']} x {camera['height']} image")
+    for key in ("depth_scale", "rate_hz"):
+        if not _is_number(meta[key], 0) or meta[key] == 0:
+            problems.append(f"{path}: key '{key}': expected a positive number, got {meta[key]!r}")
+    if not _is_number(meta["frames"], 0, integer=True):
+        problems.append(f"{path}: key 'frames': expected an integer >= 0, got {meta['frames']!r}")
+    if meta["kind"] == "walk":
+        mass = (meta.get("robot") or {}).get("mass_kg") if isinstance(meta.get("robot"), dict) else None
+        if not _is_number(mass, 0) or mass == 0:
+            problems.append(f"{path}: key 'robot.mass_kg': expected a positive number (walks), got {mass!r}")
+    return problems
+
+
+def _times_problems(path: Path, times: list[float]) -> list[str]:
+    t = np.asarray(times, float)
+    if not np.isfinite(t).all():
+        return [f"{path}: line with a timestamp that is not a finite number"]
+    bad = np.flatnonzero(np.diff(t) <= 0)
+    return [f"{path}: timestamps out of order (at t = {t[bad[0] + 1]:.6f} s)"] if bad.size else []
+
+
+def image_problem(path: Path, image: np.ndarray | None, kind: str, camera: dict) -> str | None:
+    """What is wrong with a frame's image (None if nothing): readable, 8-bit RGB or
+    16-bit depth, of the camera's size."""
+    if image is None:
+        return f"{path}: missing or unreadable PNG"
+    if kind == "depth" and (image.dtype != np.uint16 or image.ndim != 2):
+        return f"{path}: depth must be 16-bit, one channel, got {image.dtype} x {image.shape[2:] or 1}"
+    if kind == "rgb" and (image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3):
+        return f"{path}: rgb must be 8-bit, 3 channels"
+    if image.shape[:2] != (camera["height"], camera["width"]):
+        return (f"{path}: {image.shape[1]} x {image.shape[0]} pixels, meta.json's camera says "
+                f"{camera['width']} x {camera['height']}")
+    return None
+
+
+def _pose_problems(path: Path, n_frames: int | None) -> list[str]:
+    try:
+        rows = read_tum_list(path)
+    except FileNotFoundError:
+        return [f"{path}: missing"]
+    except ValueError:
+        return [f"{path}: a line is not 'timestamp tx ty tz qx qy qz qw'"]
+    if any(len(r) != 7 for _, r in rows):
+        return [f"{path}: a line is not 'timestamp tx ty tz qx qy qz qw'"]
+    try:
+        values = np.array([[float(v) for v in r] for _, r in rows]).reshape(-1, 7)
+    except ValueError:
+        return [f"{path}: a pose value is not a number"]
+    problems = _times_problems(path, [t for t, _ in rows])
+    finite = np.isfinite(values).all(axis=1)
+    if not finite.all():
+        problems.append(f"{path}: pose at t = {rows[int(np.argmin(finite))][0]:.6f} s is not finite")
+    norms = np.linalg.norm(values[:, 3:], axis=1)
+    off = np.flatnonzero(finite & (np.abs(norms - 1.0) > 1e-3))
+    if off.size:
+        problems.append(f"{path}: quaternion at t = {rows[off[0]][0]:.6f} s is not of unit length "
+                        f"(|q| = {norms[off[0]]:.4f})")
+    if n_frames is not None and len(rows) != n_frames:
+        problems.append(f"{path}: {len(rows)} poses for {n_frames} frames")
+    return problems
+
+
+def _power_problems(path: Path, walk: bool) -> list[str]:
+    if not path.is_file():
+        return [f"{path}: missing"]
+    try:
+        with open(path, newline="") as f:
+            rows = list(csv.reader(f))
+    except UnicodeDecodeError:
+        rows = []
+    if not rows or rows[0] != ["t", "voltage_v", "current_a"]:
+        return [f"{path}: line 1: header must be t,voltage_v,current_a"]
+    values = []
+    for line, row in enumerate(rows[1:], start=2):
+        try:
+            t, v, i = (float(x) for x in row)
+        except ValueError:
+            return [f"{path}: line {line}: expected three numbers t,voltage_v,current_a, got {','.join(row)!r}"]
+        if not (np.isfinite(t) and np.isfinite(v) and np.isfinite(i)):
+            return [f"{path}: line {line}: values must be finite, got {','.join(row)!r}"]
+        if v <= 0:
+            return [f"{path}: line {line}: battery voltage must be positive, got {v}"]
+        values.append(t)
+    if walk and len(values) < 2:
+        return [f"{path}: a walk needs power samples, it has {len(values)}"]
+    return _times_problems(path, values)
+
+
+def check_episode(ep: Path, images: bool = True) -> list[str]:
+    """Every problem of one episode, each naming the file (and line or key): what the
+    pipeline reads, with the values it needs. ``images=False`` skips decoding the PNGs
+    (readers check each image as they load it, with the same messages)."""
     problems: list[str] = []
     if not ep.is_dir():
-        return [f"{ep}: episode listed in dataset.json is missing"]
+        return [f"{ep}: episode missing"]
     try:
         meta = json.loads((ep / "meta.json").read_text())
     except FileNotFoundError:
         return [f"{ep / 'meta.json'}: missing (incomplete episode)"]
-    except json.JSONDecodeError as exc:
-        return [f"{ep / 'meta.json'}: not valid JSON ({exc.msg})"]
-    problems += [f"{ep / 'meta.json'}: key '{k}' missing" for k in META_KEYS if k not in meta]
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        return [f"{ep / 'meta.json'}: not valid JSON ({getattr(exc, 'msg', exc)})"]
+    problems += _meta_problems(ep / "meta.json", meta, ep.name)
+    if problems:
+        return problems
     lists = {}
     for name_, kind in [("rgb.txt", "rgb"), ("depth.txt", "depth")]:
         path = ep / name_
-        if not path.is_file():
-            problems.append(f"{path}: missing")
-            continue
         try:
             rows = read_tum_list(path)
+        except FileNotFoundError:
+            problems.append(f"{path}: missing")
+            continue
         except ValueError:
             problems.append(f"{path}: a line is not 'timestamp filename'")
             continue
         lists[kind] = rows
-        times = [t for t, _ in rows]
-        if any(b <= a for a, b in zip(times, times[1:])):
-            problems.append(f"{path}: timestamps out of order")
+        problems += _times_problems(path, [t for t, _ in rows])
         for _, (fname, *_) in rows:
-            image = cv2.imread(str(ep / fname), cv2.IMREAD_UNCHANGED)
-            if image is None:
-                problems.append(f"{ep / fname}: missing or unreadable PNG")
-            elif kind == "depth" and image.dtype != np.uint16:
-                problems.append(f"{ep / fname}: depth must be 16-bit, got {image.dtype}")
-            elif kind == "rgb" and (image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3):
-                problems.append(f"{ep / fname}: rgb must be 8-bit, 3 channels")
+            if not images:
+                if not (ep / fname).is_file():
+                    problems.append(f"{ep / fname}: missing or unreadable PNG")
+                continue
+            problem = image_problem(ep / fname, cv2.imread(str(ep / fname), cv2.IMREAD_UNCHANGED), kind,
+                                    meta["camera"])
+            if problem:
+                problems.append(problem)
     n_frames = len(lists.get("rgb", []))
+    if "rgb" in lists and n_frames != meta["frames"]:
+        problems.append(f"{ep / 'meta.json'}: key 'frames': {meta['frames']}, but rgb.txt lists {n_frames}")
     if "depth" in lists and len(lists["depth"]) != n_frames:
         problems.append(f"{ep / 'depth.txt'}: {len(lists['depth'])} depth frames for {n_frames} rgb frames")
     for pose_file in ("groundtruth.txt", "trajectory.txt"):
-        path = ep / pose_file
-        if not path.is_file():
-            problems.append(f"{path}: missing")
-            continue
-        try:
-            rows = read_tum_list(path)
-            bad = [r for r in rows if len(r[1]) != 7]
-        except ValueError:
-            rows, bad = [], [None]
-        if bad:
-            problems.append(f"{path}: a line is not 'timestamp tx ty tz qx qy qz qw'")
-        elif len(rows) != n_frames:
-            problems.append(f"{path}: {len(rows)} poses for {n_frames} frames")
-    power = ep / "power.csv"
-    if not power.is_file():
-        problems.append(f"{power}: missing")
-    else:
-        with open(power) as f:
-            header = next(csv.reader(f), [])
-        if header != ["t", "voltage_v", "current_a"]:
-            problems.append(f"{power}: header must be t,voltage_v,current_a")
-    for label in ("terrain_labels.png", "terrain_labels.json"):
-        if not (ep / label).is_file():
-            problems.append(f"{ep / label}: missing")
+        problems += _pose_problems(ep / pose_file, n_frames if "rgb" in lists else None)
+    problems += _power_problems(ep / "power.csv", meta["kind"] == "walk")
+    try:
+        read_label_map(ep)
+    except DatasetError as exc:
+        problems.append(str(exc))
     return problems
+
+
+def require_episode(ep: str | Path) -> dict[str, Any]:
+    """The episode's meta, after the checks ``validate`` makes (images as they are read);
+    ``DatasetError`` with the first problem otherwise."""
+    problems = check_episode(Path(ep), images=False)
+    if problems:
+        raise DatasetError(problems[0] + (f" (and {len(problems) - 1} more: cotbench validate)"
+                                          if len(problems) > 1 else ""))
+    return read_meta(ep)
 
 
 def validate(root: str | Path) -> list[str]:
     """Every problem of the dataset at ``root``, one line each (empty when valid)."""
     root = Path(root)
+    if not root.is_dir():
+        return [f"{root}: not a dataset folder" + (" (a file)" if root.exists() else " (missing)")]
     index = root / "dataset.json"
     try:
         meta = json.loads(index.read_text())
@@ -213,11 +332,17 @@ def validate(root: str | Path) -> list[str]:
         return [f"{index}: missing (not a cotbench dataset)"]
     except json.JSONDecodeError as exc:
         return [f"{index}: not valid JSON ({exc.msg})"]
+    if not isinstance(meta, dict):
+        return [f"{index}: expected a JSON object, got {type(meta).__name__}"]
     if meta.get("format") != FORMAT:
         return [f"{index}: key 'format': expected {FORMAT!r}, got {meta.get('format')!r}"]
+    episodes = meta.get("episodes")
+    if not isinstance(episodes, list) or not all(isinstance(e, str) and e and "/" not in e for e in episodes):
+        return [f"{index}: key 'episodes': expected a list of episode folder names, got {episodes!r}"]
     problems = []
-    for name in meta.get("episodes", []):
-        problems += _check_episode(root, name)
+    for name in episodes:
+        problems += check_episode(root / name) if (root / name).is_dir() else [
+            f"{root / name}: episode listed in dataset.json is missing"]
     return problems
 
 
@@ -288,6 +413,7 @@ def iter_frames(episode_dir: str | Path):
     """(t, rgb uint8 HxWx3, depth m float32, camera position, camera quaternion xyzw) per
     frame, read as needed."""
     ep = Path(episode_dir)
+    camera = require_episode(ep)["camera"]
     pose_t, positions, quats = read_poses(ep / "groundtruth.txt")
     try:
         rgbs = sorted(read_tum_list(ep / "rgb.txt"))
@@ -300,10 +426,12 @@ def iter_frames(episode_dir: str | Path):
     for (t, (rgb_file, *_)), d, k in zip(rgbs, to_depth, to_pose):
         depth_file = depths[d][1][0]
         p, q = positions[k], quats[k]
-        rgb = cv2.imread(str(ep / rgb_file), cv2.IMREAD_COLOR)
+        rgb = cv2.imread(str(ep / rgb_file), cv2.IMREAD_UNCHANGED)
         depth = cv2.imread(str(ep / depth_file), cv2.IMREAD_UNCHANGED)
-        if rgb is None or depth is None or depth.dtype != np.uint16:
-            raise DatasetError(f"{ep / (rgb_file if rgb is None else depth_file)}: missing or unreadable")
+        problem = image_problem(ep / rgb_file, rgb, "rgb", camera) or image_problem(ep / depth_file, depth, "depth",
+                                                                                     camera)
+        if problem:
+            raise DatasetError(problem)
         yield t, rgb[..., ::-1], depth.astype(np.float32) / DEPTH_SCALE, p, q
 
 

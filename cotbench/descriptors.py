@@ -16,7 +16,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from cotbench import features
-from cotbench.dataset import iter_frames, read_meta, read_poses
+from cotbench.dataset import iter_frames, read_meta, read_poses, require_episode
 from cotbench.features import FeatureContext, GroundFrame
 from cotbench.pointcloud import MergedCloud, frame_cloud, in_view, sample_points
 
@@ -60,7 +60,7 @@ def episode_descriptors(episode: str | Path, names: Sequence[str], seed: int = 0
     an aerial scan's cloud seen along the robot's walk (walk-to-flight, flight-to-flight).
     """
     episode = Path(episode)
-    meta = read_meta(episode)
+    meta = require_episode(episode)
     walk = meta["kind"] == "walk" and views is None
     for name in names:
         if features.needs_image(name) and not walk:
@@ -68,7 +68,7 @@ def episode_descriptors(episode: str | Path, names: Sequence[str], seed: int = 0
     # separate streams: which points are sampled does not depend on which features are asked
     rng, feature_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
     intrinsics = meta["camera"]
-    view_intrinsics = read_meta(views)["camera"] if views is not None else intrinsics
+    view_intrinsics = require_episode(views)["camera"] if views is not None else intrinsics
     if walk:  # the cloud grows step by step
         cloud = MergedCloud(rng=rng)
     else:  # one cloud from the whole scan

@@ -155,13 +155,17 @@ def _stage_table(stages: dict) -> list[str]:
 def write_report(root: str | Path) -> Path:
     """``REPORT.md`` over every scenario folder under ``root``, with the run's commands."""
     root = Path(root)
+    folders = sorted(p.parent for p in root.glob("*/scenario.json"))
+    if not root.is_dir() or not folders:
+        raise ValueError(f"{root}: no scenario results here (a folder made by cotbench reproduce, with "
+                         "<scenario>/scenario.json in it)")
     run = json.loads((root / "run.json").read_text()) if (root / "run.json").exists() else {}
     lines = ["# cotbench report", ""]
     if run:
         lines += ["Made by:", "", "```", *run.get("commands", []), "```", "",
                   f"Versions: `{json.dumps(run.get('software', {}))}`; wall time {run.get('wall_s', '?')} s.", ""]
         lines += _stage_table(run.get("stages", {}))
-    for folder in sorted(p.parent for p in root.glob("*/scenario.json")):
+    for folder in folders:
         write_scenario_report(folder)
         body = (folder / "tables.md").read_text().splitlines()
         lines += [f"## {body[0].lstrip('# ')}", ""]

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from cotbench.cot import cost_of_transport
-from cotbench.dataset import read_label_map, read_meta, read_poses, read_power
+from cotbench.dataset import read_label_map, read_poses, read_power, require_episode
 from cotbench.descriptors import episode_descriptors
 from cotbench.storage import FeatureStore
 from sim.terrain.layout import labels_at
@@ -59,7 +59,7 @@ def walk_pairs(walk: str | Path, names: list[str], views_from: str | Path | None
     """Pairs of one walk; descriptors from the walk's scan, or from the aerial scan
     ``views_from`` seen along this walk."""
     walk = Path(walk)
-    meta = read_meta(walk)
+    meta = require_episode(walk)
     t_traj, p_traj, _ = read_poses(walk / "trajectory.txt")
     pt, volts, amps = read_power(walk)
     cot = cost_of_transport(pt, volts * amps, t_traj, p_traj[:, :2], meta["robot"]["mass_kg"])

@@ -132,7 +132,7 @@ def test_unwritable_out_is_one_message(tiny_recipe, tmp_path):
     blocker.write_text("")
     proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "generate", str(tiny_recipe), "--out",
                            str(blocker / "data")], capture_output=True, text=True)
-    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1 and "cannot write" in proc.stderr
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1 and "not a folder" in proc.stderr
 
 
 def test_validate_names_the_damage(dataset, tmp_path):
@@ -241,3 +241,82 @@ def test_a_killed_generate_takes_its_workers_and_the_rerun_matches_a_clean_run(t
     assert subprocess.run(cmd, capture_output=True).returncode == 0
     assert validate(out) == []
     _same_files(dataset, out)
+
+
+def _edit_lines(path: Path, edit) -> None:
+    lines = path.read_text().splitlines()
+    head = [line for line in lines if line.startswith("#")]
+    body = [line for line in lines if not line.startswith("#")]
+    path.write_text("\n".join(head + edit(body)) + "\n")
+
+
+def _edit_meta(ep: Path, edit) -> None:
+    meta = json.loads((ep / "meta.json").read_text())
+    edit(meta)
+    (ep / "meta.json").write_text(json.dumps(meta))
+
+
+def _nan_pose(body):
+    t, *rest = body[1].split()
+    return [body[0], " ".join([t, "nan", *rest[1:]]), *body[2:]]
+
+
+def _zero_quaternion(body):
+    t, x, y, z, *_ = body[0].split()
+    return [" ".join([t, x, y, z, "0", "0", "0", "0"]), *body[1:]]
+
+
+CORRUPTIONS = {
+    "NaN in groundtruth": (lambda ep: _edit_lines(ep / "groundtruth.txt", _nan_pose), "groundtruth.txt", "finite"),
+    "NaN in trajectory": (lambda ep: _edit_lines(ep / "trajectory.txt", _nan_pose), "trajectory.txt", "finite"),
+    "NaN in power": (lambda ep: _edit_lines(ep / "power.csv", lambda b: [b[0], "0.5,nan,0.3", *b[2:]]),
+                     "power.csv", "line 2"),
+    "zero quaternion": (lambda ep: _edit_lines(ep / "groundtruth.txt", _zero_quaternion), "groundtruth.txt",
+                        "unit length"),
+    "shuffled poses": (lambda ep: _edit_lines(ep / "trajectory.txt", lambda b: b[::-1]), "trajectory.txt",
+                       "out of order"),
+    "header-only power": (lambda ep: _edit_lines(ep / "power.csv", lambda b: b[:1]), "power.csv", "needs power"),
+    "garbage power": (lambda ep: (ep / "power.csv").write_bytes(b"\x00\xffgarbage\n1,2\n"), "power.csv", "header"),
+    "wrong type in meta": (lambda ep: _edit_meta(ep, lambda m: m["camera"].update(cx="a")), "meta.json",
+                           "camera.cx"),
+    "changed kind": (lambda ep: _edit_meta(ep, lambda m: m.update(kind="flight")), "meta.json", "kind"),
+    "mass 0": (lambda ep: _edit_meta(ep, lambda m: m["robot"].update(mass_kg=0)), "meta.json", "mass_kg"),
+    "frames not the row count": (lambda ep: _edit_meta(ep, lambda m: m.update(frames=m["frames"] + 3)), "meta.json",
+                                 "frames"),
+    "rgb of the wrong size": (lambda ep: __import__("cv2").imwrite(str(sorted((ep / "rgb").iterdir())[0]),
+                                                                   np.zeros((30, 40, 3), np.uint8)), ".png",
+                              "pixels"),
+    "no label map": (lambda ep: (ep / "terrain_labels.png").unlink(), "terrain_labels.png", "label map"),
+}
+
+
+@pytest.mark.parametrize("corruption", list(CORRUPTIONS))
+def test_validate_and_the_readers_refuse_each_corruption_naming_the_file(dataset, tmp_path, corruption):
+    import shutil
+
+    from cotbench.dataset import DatasetError
+    from cotbench.streams import walk_pairs
+
+    damage, file, word = CORRUPTIONS[corruption]
+    damaged = tmp_path / "damaged"
+    shutil.copytree(dataset, damaged)
+    damage(damaged / "walk-flat-0")
+    problems = validate(damaged)
+    assert any(file in p and word in p for p in problems), problems
+    with pytest.raises(DatasetError, match=word):
+        list(walk_pairs(damaged / "walk-flat-0", ["Lab-M"]))
+
+
+def test_features_refuses_damaged_data_with_validate_s_words(dataset, tmp_path):
+    import shutil
+
+    damaged = tmp_path / "damaged"
+    shutil.copytree(dataset, damaged)
+    _edit_meta(damaged / "walk-blocks-0", lambda m: m["camera"].pop("cx"))
+    proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "features", str(damaged / "walk-blocks-0"),
+                           "--features", "Lab-M", "--out", str(tmp_path / "f.csv")], capture_output=True, text=True)
+    assert proc.returncode == 2 and "camera.cx" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "f.csv").exists()
+    proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "validate", str(damaged)], capture_output=True,
+                          text=True)
+    assert proc.returncode == 1 and "camera.cx" in proc.stderr and "WARN" not in proc.stderr
