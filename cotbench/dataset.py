@@ -284,6 +284,9 @@ def check_episode(ep: Path, images: bool = True) -> list[str]:
         except ValueError:
             problems.append(f"{path}: a line is not 'timestamp filename'")
             continue
+        if any(len(r) != 1 for _, r in rows):
+            problems.append(f"{path}: a line is not 'timestamp filename'")
+            continue
         lists[kind] = rows
         problems += _times_problems(path, [t for t, _ in rows])
         for _, (fname, *_) in rows:
@@ -441,8 +444,13 @@ def read_label_map(episode_dir: str | Path) -> tuple[np.ndarray, dict[str, Any]]
     labels = cv2.imread(str(ep / "terrain_labels.png"), cv2.IMREAD_UNCHANGED)
     try:
         georef = json.loads((ep / "terrain_labels.json").read_text())
-    except (FileNotFoundError, json.JSONDecodeError):
+    except (OSError, ValueError):  # missing, not JSON, not text
         georef = None
-    if labels is None or georef is None or list(labels.shape) != list(georef.get("shape", [])):
+    if isinstance(georef, dict):
+        origin, resolution = georef.get("origin_m"), georef.get("resolution_m")
+        if not (isinstance(origin, list) and len(origin) == 2 and all(_is_number(v) for v in origin)
+                and _is_number(resolution, 0) and resolution > 0 and isinstance(georef.get("classes"), dict)):
+            georef = None
+    if labels is None or not isinstance(georef, dict) or list(labels.shape) != list(georef.get("shape", [])):
         raise DatasetError(f"{ep / 'terrain_labels.png'}: label map missing, unreadable or not matching its .json")
     return labels[::-1], georef
