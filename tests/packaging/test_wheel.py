@@ -22,8 +22,8 @@ gait = "tripod"
 
 @pytest.mark.slow
 def test_the_wheel_installs_cleanly_and_runs_outside_the_source_tree(tmp_path):
-    build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-w", str(tmp_path / "dist"), str(ROOT)],
-                           capture_output=True, text=True)
+    build = subprocess.run([sys.executable, "-m", "pip", "wheel", "-v", "--no-deps", "-w", str(tmp_path / "dist"),
+                            str(ROOT)], capture_output=True, text=True)  # -v: the build backend's warnings too
     assert build.returncode == 0, build.stderr
     assert "SetuptoolsDeprecationWarning" not in build.stdout + build.stderr
     wheel = next((tmp_path / "dist").glob("cotbench-*.whl"))
