@@ -257,15 +257,21 @@ def test_an_episode_stripped_of_its_data_is_refused_not_reused(reproduced, tmp_p
     assert len(proc.stderr.strip().splitlines()) == 1
 
 
-def test_one_walk_per_terrain_is_refused_unless_in_sample(reproduced, tmp_path):
+def _one_walk_per_terrain(dataset, into):
+    """A copy of ``dataset`` that lists only each terrain's first walk and scan."""
     import shutil
 
-    out, _ = reproduced
-    single = tmp_path / "single"
-    shutil.copytree(out / "dataset", single)
-    index = json.loads((single / "dataset.json").read_text())
+    shutil.copytree(dataset, into)
+    index = json.loads((into / "dataset.json").read_text())
     index["episodes"] = [e for e in index["episodes"] if not e.endswith("-1")]
-    (single / "dataset.json").write_text(json.dumps(index))
+    (into / "dataset.json").write_text(json.dumps(index))
+    return into
+
+
+def test_one_walk_per_terrain_is_refused_unless_in_sample(reproduced, tmp_path):
+
+    out, _ = reproduced
+    single = _one_walk_per_terrain(out / "dataset", tmp_path / "single")
     for scenario in ("walk-to-walk", "walk-to-flight", "exploration-walk"):
         with pytest.raises(Exception, match="same walk"):
             plan(single, scenario)
@@ -305,14 +311,9 @@ def test_a_killed_benchmark_takes_its_workers_and_the_rerun_matches_a_clean_run(
 def test_twenty_parallel_benchmarks_on_one_walk_per_terrain_never_race(reproduced, tmp_path):
     """Opt in: ``pytest -m stress``. One walk per terrain, in-sample: the learning and the
     inference part are the same part, computed by two workers at once."""
-    import shutil
 
     out, _ = reproduced
-    single = tmp_path / "single"
-    shutil.copytree(out / "dataset", single)
-    index = json.loads((single / "dataset.json").read_text())
-    index["episodes"] = [e for e in index["episodes"] if not e.endswith("-1")]
-    (single / "dataset.json").write_text(json.dumps(index))
+    single = _one_walk_per_terrain(out / "dataset", tmp_path / "single")
     for k in range(20):
         proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "benchmark", str(single), "--scenario",
                                "walk-to-walk", "--in-sample", "--learners", "mean", "--features", "Lab-M",
