@@ -12,13 +12,12 @@ Topics (frame ids: ``world``, ``camera_optical``, ``base_link``):
 from __future__ import annotations
 
 import csv
-import json
+import shutil
 from pathlib import Path
 
-import cv2
 import numpy as np
 
-from cotbench.dataset import DEPTH_SCALE, read_tum_list
+from cotbench.dataset import DatasetError, iter_frames, read_tum_list, require_episode
 
 
 class ExportError(RuntimeError):
@@ -37,9 +36,9 @@ def export_episode(episode: str | Path, bag: str | Path) -> Path:
         raise ExportError("export-rosbag needs rosbags: pip install 'cotbench[ros]'") from None
     episode, bag = Path(episode), Path(bag)
     try:
-        meta = json.loads((episode / "meta.json").read_text())
-    except (FileNotFoundError, json.JSONDecodeError):
-        raise ExportError(f"{episode / 'meta.json'}: missing or damaged (not a complete episode)") from None
+        meta = require_episode(episode)
+    except DatasetError as exc:
+        raise ExportError(str(exc)) from None
     if bag.exists():
         raise ExportError(f"{bag}: exists already")
     ts = get_typestore(Stores.ROS2_HUMBLE)
@@ -62,52 +61,55 @@ def export_episode(episode: str | Path, bag: str | Path) -> Path:
                 r=np.eye(3).ravel(), p=np.array([cam["fx"], 0, cam["cx"], 0, 0, cam["fy"], cam["cy"], 0, 0, 0, 1, 0.0]),
                 binning_x=0, binning_y=0,
                 roi=T["sensor_msgs/msg/RegionOfInterest"](x_offset=0, y_offset=0, height=0, width=0, do_rectify=False))
-    with Writer(bag, version=9) as writer:
-        topics = {name: writer.add_connection(name, kind, typestore=ts) for name, kind in [
-            ("/camera/color/image_raw", "sensor_msgs/msg/Image"), ("/camera/depth/image_raw", "sensor_msgs/msg/Image"),
-            ("/camera/color/camera_info", "sensor_msgs/msg/CameraInfo"), ("/camera/pose", "geometry_msgs/msg/PoseStamped"),
-            ("/base/pose", "geometry_msgs/msg/PoseStamped"), ("/base/pose_estimate", "geometry_msgs/msg/PoseStamped"),
-            ("/battery", "sensor_msgs/msg/BatteryState"), ("/joint_states", "sensor_msgs/msg/JointState")]}
+    try:
+        with Writer(bag, version=9) as writer:
+            topics = {name: writer.add_connection(name, kind, typestore=ts) for name, kind in [
+                ("/camera/color/image_raw", "sensor_msgs/msg/Image"), ("/camera/depth/image_raw", "sensor_msgs/msg/Image"),
+                ("/camera/color/camera_info", "sensor_msgs/msg/CameraInfo"),
+                ("/camera/pose", "geometry_msgs/msg/PoseStamped"), ("/base/pose", "geometry_msgs/msg/PoseStamped"),
+                ("/base/pose_estimate", "geometry_msgs/msg/PoseStamped"),
+                ("/battery", "sensor_msgs/msg/BatteryState"), ("/joint_states", "sensor_msgs/msg/JointState")]}
 
-        def put(topic: str, t: float, msg) -> None:
-            writer.write(topics[topic], _ns(t), ts.serialize_cdr(msg, msg.__msgtype__))
+            def put(topic: str, t: float, msg) -> None:
+                writer.write(topics[topic], _ns(t), ts.serialize_cdr(msg, msg.__msgtype__))
 
-        for (t, (rgb_file,)), (_, (depth_file,)) in zip(read_tum_list(episode / "rgb.txt"),
-                                                       read_tum_list(episode / "depth.txt")):
-            rgb = cv2.imread(str(episode / rgb_file), cv2.IMREAD_COLOR)[..., ::-1]
-            depth = cv2.imread(str(episode / depth_file), cv2.IMREAD_UNCHANGED).astype(np.float64)
-            depth_mm = np.round(depth / DEPTH_SCALE * 1000.0).astype(np.uint16)
-            h, w = rgb.shape[:2]
-            put("/camera/color/image_raw", t, T["sensor_msgs/msg/Image"](
-                header=header(t, "camera_optical"), height=h, width=w, encoding="rgb8", is_bigendian=0, step=3 * w,
-                data=np.ascontiguousarray(rgb).ravel()))
-            put("/camera/depth/image_raw", t, T["sensor_msgs/msg/Image"](
-                header=header(t, "camera_optical"), height=h, width=w, encoding="16UC1", is_bigendian=0, step=2 * w,
-                data=depth_mm.view(np.uint8).ravel()))
-            put("/camera/color/camera_info", t, T["sensor_msgs/msg/CameraInfo"](header=header(t, "camera_optical"),
-                                                                                **info))
-        for topic, name, frame in [("/camera/pose", "groundtruth.txt", "world"),
-                                   ("/base/pose", "base_groundtruth.txt", "world"),
-                                   ("/base/pose_estimate", "trajectory.txt", "world")]:
-            for t, values in read_tum_list(episode / name):
-                put(topic, t, pose(t, values, frame))
-        with open(episode / "power.csv") as f:
-            for row in csv.DictReader(f):
-                t = float(row["t"])
-                put("/battery", t, T["sensor_msgs/msg/BatteryState"](
-                    header=header(t, "base_link"), voltage=float(row["voltage_v"]), temperature=float("nan"),
-                    current=-float(row["current_a"]), charge=float("nan"), capacity=float("nan"),
-                    design_capacity=2.2, percentage=float("nan"), power_supply_status=2, power_supply_health=0,
-                    power_supply_technology=3, present=True, cell_voltage=np.zeros(0, np.float32),
-                    cell_temperature=np.zeros(0, np.float32), location="battery", serial_number=""))
-        joints = episode / "joints.csv"
-        if joints.is_file() and joints.stat().st_size > 0:
-            with open(joints) as f:
-                reader = csv.reader(f)
-                names = [n.removesuffix("_rad") for n in next(reader)[1:]]
-                for row in reader:
-                    t = float(row[0])
-                    put("/joint_states", t, T["sensor_msgs/msg/JointState"](
-                        header=header(t, "base_link"), name=names, position=np.array(row[1:], float),
-                        velocity=np.zeros(0), effort=np.zeros(0)))
+            frames = iter_frames(episode)  # paired by timestamp, each image checked as it is read
+            for t, rgb, depth_m, _, _ in frames:
+                depth_mm = np.round(depth_m.astype(np.float64) * 1000.0).astype(np.uint16)
+                h, w = rgb.shape[:2]
+                put("/camera/color/image_raw", t, T["sensor_msgs/msg/Image"](
+                    header=header(t, "camera_optical"), height=h, width=w, encoding="rgb8", is_bigendian=0, step=3 * w,
+                    data=np.ascontiguousarray(rgb).ravel()))
+                put("/camera/depth/image_raw", t, T["sensor_msgs/msg/Image"](
+                    header=header(t, "camera_optical"), height=h, width=w, encoding="16UC1", is_bigendian=0, step=2 * w,
+                    data=depth_mm.view(np.uint8).ravel()))
+                put("/camera/color/camera_info", t, T["sensor_msgs/msg/CameraInfo"](header=header(t, "camera_optical"),
+                                                                                    **info))
+            for topic, name, frame in [("/camera/pose", "groundtruth.txt", "world"),
+                                       ("/base/pose", "base_groundtruth.txt", "world"),
+                                       ("/base/pose_estimate", "trajectory.txt", "world")]:
+                for t, values in read_tum_list(episode / name):
+                    put(topic, t, pose(t, values, frame))
+            with open(episode / "power.csv") as f:
+                for row in csv.DictReader(f):
+                    t = float(row["t"])
+                    put("/battery", t, T["sensor_msgs/msg/BatteryState"](
+                        header=header(t, "base_link"), voltage=float(row["voltage_v"]), temperature=float("nan"),
+                        current=-float(row["current_a"]), charge=float("nan"), capacity=float("nan"),
+                        design_capacity=2.2, percentage=float("nan"), power_supply_status=2, power_supply_health=0,
+                        power_supply_technology=3, present=True, cell_voltage=np.zeros(0, np.float32),
+                        cell_temperature=np.zeros(0, np.float32), location="battery", serial_number=""))
+            joints = episode / "joints.csv"
+            if joints.is_file() and joints.stat().st_size > 0:
+                with open(joints) as f:
+                    reader = csv.reader(f)
+                    names = [n.removesuffix("_rad") for n in next(reader)[1:]]
+                    for row in reader:
+                        t = float(row[0])
+                        put("/joint_states", t, T["sensor_msgs/msg/JointState"](
+                            header=header(t, "base_link"), name=names, position=np.array(row[1:], float),
+                            velocity=np.zeros(0), effort=np.zeros(0)))
+    except DatasetError as exc:  # an image or file found damaged while exporting: no half bag stays
+        shutil.rmtree(bag, ignore_errors=True)
+        raise ExportError(str(exc)) from None
     return bag
