@@ -223,22 +223,33 @@ def test_a_rerun_with_another_seed_gives_what_a_fresh_folder_gives(reproduced, t
     assert len(list((reused / "cells").glob("*.json"))) == 4 and not list(reused.glob("best_svr.png"))
 
 
-def test_frames_pair_by_timestamp_so_shuffled_lines_change_nothing(reproduced, tmp_path):
+def test_frames_pair_by_timestamp_and_shuffled_lists_are_refused(reproduced, tmp_path):
+    """Depth stamped 5 ms after its colour frame (as in TUM's own recordings) pairs by
+    timestamp and changes nothing; a shuffled frame list is refused as validate refuses it."""
     import shutil
 
     from cotbench.benchmark import run_benchmark
+    from cotbench.dataset import DatasetError, validate
 
     out, _ = reproduced
-    shuffled = tmp_path / "dataset"
-    shutil.copytree(out / "dataset", shuffled)
-    rgb = shuffled / "walk-blocks-1" / "rgb.txt"
+    data = tmp_path / "dataset"
+    shutil.copytree(out / "dataset", data)
+    depth = data / "walk-blocks-1" / "depth.txt"
+    lines = depth.read_text().splitlines()
+    depth.write_text("\n".join(line if line.startswith("#") else f"{float(line.split()[0]) + 0.005:.6f} "
+                               f"{line.split()[1]}" for line in lines) + "\n")
+    run_benchmark(data, "walk-to-walk", tmp_path / "offset", cache=out / "cache", **SMALL)
+    run_benchmark(out / "dataset", "walk-to-walk", tmp_path / "ordered", cache=out / "cache", **SMALL)
+    assert _results(tmp_path / "offset") == _results(tmp_path / "ordered")
+    rgb = data / "walk-blocks-1" / "rgb.txt"
     header, rows = [], []
     for line in rgb.read_text().splitlines():
         (header if line.startswith("#") else rows).append(line)
     rgb.write_text("\n".join(header + rows[::-1]) + "\n")
-    run_benchmark(shuffled, "walk-to-walk", tmp_path / "shuffled", cache=out / "cache", **SMALL)
-    run_benchmark(out / "dataset", "walk-to-walk", tmp_path / "ordered", cache=out / "cache", **SMALL)
-    assert _results(tmp_path / "shuffled") == _results(tmp_path / "ordered")
+    problem = next(p for p in validate(data) if "rgb.txt" in p)
+    with pytest.raises(DatasetError, match="out of order"):
+        run_benchmark(data, "walk-to-walk", tmp_path / "shuffled", cache=out / "cache", **SMALL)
+    assert "out of order" in problem
 
 
 def test_an_episode_stripped_of_its_data_is_refused_not_reused(reproduced, tmp_path):

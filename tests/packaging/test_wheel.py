@@ -15,7 +15,7 @@ width_px = 80
 height_px = 60
 [[walk]]
 terrain = "flat"
-distance_m = 0.05
+distance_m = 0.2
 gait = "tripod"
 """
 
