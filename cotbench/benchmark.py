@@ -25,6 +25,7 @@ import numpy as np
 from tqdm import tqdm
 
 from cotbench import __version__, features
+from cotbench.dataset import require_episode
 from cotbench.executors import run_jobs
 from cotbench.scenarios import Part, Plan, plan, run_protocol
 from cotbench.streams import Pairs, walk_pairs
@@ -134,7 +135,10 @@ def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners:
     workers = workers or os.cpu_count() or 1
     where = {"workers": workers, "scheduler": scheduler}
     parts = p.learn + p.infer
-    content = {e: episode_sha1(e) for part in parts for e in (part.walk, part.aerial) if e}
+    episodes = sorted({e for part in parts for e in (part.walk, part.aerial) if e})
+    for episode in episodes:  # damaged data fails here, in one line, before any work
+        require_episode(episode)
+    content = {e: episode_sha1(e) for e in episodes}
     jobs = []
     for part in parts:
         part_names, part_seed = _part_features(part, names), _part_seed(part, seed)

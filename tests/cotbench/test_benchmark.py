@@ -215,9 +215,9 @@ def test_a_rerun_with_another_seed_gives_what_a_fresh_folder_gives(reproduced, t
 
     out, _ = reproduced
     reused = tmp_path / "reused"
-    shutil.copytree(out / "walk-to-walk", reused)  # the seed-0 run's cells, full grid
-    run_benchmark(out / "dataset", "walk-to-walk", reused, seed=5, cache=out / "cache", **SMALL)
-    run_benchmark(out / "dataset", "walk-to-walk", tmp_path / "fresh", seed=5, cache=out / "cache", **SMALL)
+    shutil.copytree(out / "exploration-walk", reused)  # the seed-0 run's cells, full grid
+    run_benchmark(out / "dataset", "exploration-walk", reused, seed=5, cache=out / "cache", **SMALL)
+    run_benchmark(out / "dataset", "exploration-walk", tmp_path / "fresh", seed=5, cache=out / "cache", **SMALL)
     assert _results(reused) == _results(tmp_path / "fresh")
     assert (reused / "predictions.csv").read_bytes() == (tmp_path / "fresh" / "predictions.csv").read_bytes()
     assert len(list((reused / "cells").glob("*.json"))) == 4 and not list(reused.glob("best_svr.png"))
@@ -313,9 +313,11 @@ def test_a_killed_benchmark_takes_its_workers_and_the_rerun_matches_a_clean_run(
     time.sleep(10)
     assert workers and not [w for w in workers if _alive(w)], "a worker outlived the run"
     assert subprocess.run(cmd, capture_output=True).returncode == 0
-    clean = [*cmd[:-1], str(tmp_path / "clean")]
-    assert subprocess.run(clean, capture_output=True).returncode == 0
-    assert _results(tmp_path / "killed") == _results(tmp_path / "clean")
+    def cells(folder):  # (learner, feature) -> its row, wall time aside
+        return {tuple(row.split(",")[:2]): row for row in _results(folder)[1:]}
+
+    killed, clean = cells(tmp_path / "killed"), cells(out / "exploration-walk")  # the reproduce run: clean, seed 0
+    assert len(killed) == 2 and killed == {cell: clean[cell] for cell in killed}
 
 
 @pytest.mark.stress
