@@ -448,9 +448,12 @@ def read_label_map(episode_dir: str | Path) -> tuple[np.ndarray, dict[str, Any]]
         georef = None
     if isinstance(georef, dict):
         origin, resolution = georef.get("origin_m"), georef.get("resolution_m")
+        shape = georef.get("shape")
         if not (isinstance(origin, list) and len(origin) == 2 and all(_is_number(v) for v in origin)
-                and _is_number(resolution, 0) and resolution > 0 and isinstance(georef.get("classes"), dict)):
+                and _is_number(resolution, 0) and resolution > 0 and isinstance(georef.get("classes"), dict)
+                and isinstance(shape, list) and len(shape) == 2 and all(_is_number(v, 1, True) for v in shape)
+                and _is_number(georef.get("no_terrain"), 0, True)):
             georef = None
-    if labels is None or not isinstance(georef, dict) or list(labels.shape) != list(georef.get("shape", [])):
+    if labels is None or not isinstance(georef, dict) or list(labels.shape) != georef["shape"]:
         raise DatasetError(f"{ep / 'terrain_labels.png'}: label map missing, unreadable or not matching its .json")
     return labels[::-1], georef

@@ -1,7 +1,7 @@
 """Property-based fuzzing (Hypothesis) of what users type and feed: CLI arguments, recipes,
 datasets. Whatever the input: a non-zero exit with one line, or a valid bounded result;
 never a traceback, never a run past its time, never a half-written output. Bounded
-examples here; ``pytest -m stress`` runs many more."""
+examples here (30 per test); ``pytest -m stress`` runs 3,000 of each together."""
 
 import json
 import shutil
@@ -19,7 +19,7 @@ from cotbench.recipe import RecipeError, load_recipe
 
 NASTY_NUMBERS = ["-1", "0", "nan", "inf", "-inf", "1e9", "1e-12", "", "x", "3.5", "99999999999999999999"]
 CI = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-LONG = settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+LONG = settings(max_examples=3000, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 TIME_LIMIT_S = 30.0
 
 
