@@ -39,6 +39,17 @@ def integer(low: int, high: int) -> Callable[[str], int]:
     return parse
 
 
+def point(text: str) -> tuple[float, float]:
+    """``X,Y``: two finite numbers, metres."""
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y in metres, got {text!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise argparse.ArgumentTypeError(f"expected finite X,Y in metres, got {text!r}")
+    return x, y
+
+
 def _writable_parent(path: Path) -> None:
     parent = path.parent
     while not parent.exists() and parent != parent.parent:

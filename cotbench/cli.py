@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from typing import Any, NoReturn
 
 from cotbench import __version__, recipes
-from cotbench.arguments import integer, out_file, out_folder, out_prefix, real
+from cotbench.arguments import integer, out_file, out_folder, out_prefix, point, real
 from sim import limits
 
 SEED = integer(*limits.SEED)
@@ -147,9 +147,9 @@ def _cmd_features(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
             writer.writerow(["t", "frame", "x_m", "y_m", "z_m",
                              *(f"{n}[{i}]" for n, d in dims.items() for i in range(d))])
             for step in episode_descriptors(args.episode, args.features, seed=args.seed, samples=args.samples):
-                for k, point in enumerate(step.points_m):
+                for k, seen in enumerate(step.points_m):
                     values = [v for n in dims for v in step.values[n][k]]
-                    writer.writerow([f"{step.time_s:.6f}", step.frame, *(f"{c:.5f}" for c in point),
+                    writer.writerow([f"{step.time_s:.6f}", step.frame, *(f"{c:.5f}" for c in seen),
                                      *(f"{v:.6g}" for v in values)])
                     rows += 1
     except (ValueError, OSError) as exc:  # DatasetError, aerial image features, unwritable
@@ -158,17 +158,6 @@ def _cmd_features(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     tmp.rename(out)
     print(f"{out}: {rows} descriptors")
     return 0
-
-
-def _point(text: str) -> tuple[float, float]:
-    """``X,Y`` in metres (an argparse type)."""
-    try:
-        x, y = (float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected X,Y in metres, got {text!r}") from None
-    if not (abs(x) < float("inf") and abs(y) < float("inf")):
-        raise argparse.ArgumentTypeError(f"expected finite X,Y in metres, got {text!r}")
-    return x, y
 
 
 def _cmd_costmap(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
@@ -345,8 +334,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("plan", help="minimum-energy path over a costmap")
     p.add_argument("costmap", help="costmap folder (from cotbench costmap)")
-    p.add_argument("--start", type=_point, required=True, help="X,Y in metres")
-    p.add_argument("--goal", type=_point, required=True, help="X,Y in metres")
+    p.add_argument("--start", type=point, required=True, help="X,Y in metres")
+    p.add_argument("--goal", type=point, required=True, help="X,Y in metres")
     p.add_argument("--std-weight", type=real(0.0, 1000.0), default=0.0,
                    help="add this times the predictive std to the CoT")
     p.add_argument("--unknown-cot", type=real(0.0, 1e6, low_open=True),

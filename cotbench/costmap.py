@@ -27,7 +27,7 @@ import numpy as np
 from tqdm import tqdm
 
 from cotbench import features
-from cotbench.dataset import DatasetError, read_label_map, read_meta
+from cotbench.dataset import DatasetError, episode_names, read_label_map, read_meta
 from cotbench.descriptors import TRACK_GROUND, scan_cloud
 from cotbench.features import FeatureContext
 from cotbench.scenarios import new_learner
@@ -155,13 +155,7 @@ def learning_pairs(dataset: Path, walks: list[str], aerial: str, feature: str, s
 
 
 def _episode_names(dataset: Path, kind: str) -> list[str]:
-    try:
-        names = json.loads((dataset / "dataset.json").read_text())["episodes"]
-    except FileNotFoundError:
-        raise DatasetError(f"{dataset / 'dataset.json'}: missing (not a cotbench dataset)") from None
-    except (json.JSONDecodeError, KeyError, TypeError):
-        raise DatasetError(f"{dataset / 'dataset.json'}: damaged") from None
-    return [n for n in names if isinstance(n, str) and n.startswith(f"{kind}-")]
+    return [n for n in episode_names(dataset) if n.startswith(f"{kind}-")]
 
 
 def build_costmap(dataset: str | Path, walks: list[str] | None = None, aerial: str | None = None,

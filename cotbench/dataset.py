@@ -356,6 +356,20 @@ class DatasetError(ValueError):
     """A dataset or episode cannot be read; the message names the file."""
 
 
+def episode_names(root: str | Path) -> list[str]:
+    """The episodes ``dataset.json`` lists; ``DatasetError`` naming it when it cannot say."""
+    index = Path(root) / "dataset.json"
+    try:
+        names = json.loads(index.read_text())["episodes"]
+    except FileNotFoundError:
+        raise DatasetError(f"{index}: missing (not a cotbench dataset)") from None
+    except (ValueError, KeyError, TypeError):  # not JSON, not text, no list of episodes
+        raise DatasetError(f"{index}: damaged") from None
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise DatasetError(f"{index}: damaged (key 'episodes' is not a list of names)")
+    return names
+
+
 def read_meta(episode_dir: str | Path) -> dict[str, Any]:
     path = Path(episode_dir) / "meta.json"
     try:

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from cotbench.dataset import DatasetError
+from cotbench.dataset import DatasetError, episode_names
 from models import registry
 
 TRACK_ORDER = ("flat", "grass", "black", "blocks", "grass_rough", "black_rough")
@@ -63,16 +63,8 @@ SCENARIOS = ("walk-to-flight", "walk-to-walk", "flight-to-flight", "exploration-
 
 
 def _episodes(root: Path) -> dict[str, list[str]]:
-    import json
-
-    try:
-        names = json.loads((root / "dataset.json").read_text())["episodes"]
-    except FileNotFoundError:
-        raise DatasetError(f"{root / 'dataset.json'}: missing (not a cotbench dataset)") from None
-    except (json.JSONDecodeError, KeyError):
-        raise DatasetError(f"{root / 'dataset.json'}: damaged") from None
     out: dict[str, list[str]] = {}
-    for name in names:
+    for name in episode_names(root):
         if not (root / name / "meta.json").is_file():
             raise DatasetError(f"{root / name}: incomplete episode (re-run cotbench generate)")
         kind, rest = name.split("-", 1)  # <kind>-<track>-<k>

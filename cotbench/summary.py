@@ -8,6 +8,7 @@ import numpy as np
 
 from cotbench.cot import cost_of_transport
 from sim.episode import WalkLog
+from sim.steering import Route
 
 
 def walk_summary(log: WalkLog) -> dict[str, Any]:
@@ -40,7 +41,7 @@ def walk_summary(log: WalkLog) -> dict[str, Any]:
         "cot_iqr": round(float(q3 - q1), 3),
         "mass_kg": round(log.mass_kg, 4),
         "power_rate_hz": round(rate, 3),
-        **({"path": {"waypoints": len(c.path), "length_m": round(_length_m(c.path), 4)}} if c.path else {}),
+        **({"path": {"waypoints": len(c.path), "length_m": round(Route(np.array(c.path)).length_m, 4)}} if c.path else {}),
         "mujoco_warnings": log.warnings,
         "energy_budget": _budget(log.energy_j),
         "footing": {k: (None if isinstance(v, float) and np.isnan(v) else round(v, 4)) for k, v in log.footing.items()},
@@ -54,7 +55,3 @@ def _budget(terms_j: dict[str, float]) -> dict[str, float]:
     for k, v in terms_j.items():
         out[f"{k}_j"], out[f"{k}_share"] = round(v, 2), (round(v / total, 4) if total > 0 else 0.0)
     return out
-
-
-def _length_m(path: tuple[tuple[float, float], ...]) -> float:
-    return float(np.linalg.norm(np.diff(np.asarray(path), axis=0), axis=1).sum())

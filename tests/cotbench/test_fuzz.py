@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 from cotbench.cli import main
 from cotbench.dataset import DatasetError, validate
 from cotbench.recipe import RecipeError, load_recipe
+from tests.recipes import flat_tripod_walk
 
 NASTY_NUMBERS = ["-1", "0", "nan", "inf", "-inf", "1e9", "1e-12", "", "x", "3.5", "99999999999999999999"]
 CI = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -165,18 +166,7 @@ def test_mutated_recipes_are_refused_in_one_line_or_bounded(doc, tmp_path):
 
 # --------------------------------------------------------------------------- datasets
 
-TINY = """[dataset]
-name = "fuzz"
-seed = 5
-[recording]
-rate_hz = 1.0
-width_px = 80
-height_px = 60
-[[walk]]
-terrain = "flat"
-distance_m = 0.1
-gait = "tripod"
-"""
+TINY = flat_tripod_walk("fuzz", 0.1, seed=5)
 
 
 @pytest.fixture(scope="module")

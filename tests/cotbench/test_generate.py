@@ -13,15 +13,9 @@ import pytest
 from cotbench.dataset import read_tum_list, validate
 from cotbench.generate import generate
 from cotbench.recipe import RecipeError, load_recipe
+from tests.recipes import RECORDING
 
-TINY = """[dataset]
-name = "tiny"
-seed = 3
-[recording]
-rate_hz = 1.0
-width_px = 80
-height_px = 60
-[[walk]]
+TINY = '[dataset]\nname = "tiny"\nseed = 3\n' + RECORDING + """[[walk]]
 terrain = "flat"
 distance_m = {distance}
 [[walk]]

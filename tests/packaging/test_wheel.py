@@ -6,18 +6,10 @@ from pathlib import Path
 
 import pytest
 
+from tests.recipes import flat_tripod_walk
+
 ROOT = Path(__file__).resolve().parents[2]
-TINY = """[dataset]
-name = "wheel"
-[recording]
-rate_hz = 1.0
-width_px = 80
-height_px = 60
-[[walk]]
-terrain = "flat"
-distance_m = 0.2
-gait = "tripod"
-"""
+TINY = flat_tripod_walk("wheel", 0.2)
 
 
 @pytest.mark.slow
