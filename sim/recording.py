@@ -92,8 +92,10 @@ class WalkScan:
                 if tick.time_s + 1e-9 < next_frame:
                     continue
                 next_frame += period
-                if self.walk.ground is not None:  # later frames see the footprints
-                    camera.upload_hfields(show_soil(r.model, [g for g in self.walk.ground.grids if g.trodden]))
+                if self.walk.ground is not None:  # later frames see the footprints (re-uploading a
+                    # height field costs ~0.1 s: only those whose changes the camera may see)
+                    camera.upload_hfields(show_soil(r.model, [g for g in self.walk.ground.grids if g.trodden
+                                                             and camera.may_see(r.data, g.unshown_points())]))
                 rgb, depth = camera.capture(r.data, self._noise_rng)
                 cam_p, cam_q = camera_pose(r.model, r.data, "rgbd")
                 base_q = _xyzw(tick.quat_wxyz)

@@ -22,6 +22,7 @@ from sim.render import offscreen_renderer
 # MuJoCo cameras look along -z with +y up; optical frames (OpenCV, ROS, TUM) look along
 # +z with +y down: rotate 180 deg about x.
 _MUJOCO_TO_OPTICAL = np.diag([1.0, -1.0, -1.0])
+VIEW_MARGIN_PX = 64.0  # larger than any soil triangle's image (4 mm cells seen from >= 0.15 m: < 10 px)
 
 
 @dataclass(frozen=True)
@@ -78,8 +79,22 @@ class RGBDCamera:
 
     def upload_hfields(self, hfield_ids: list[int]) -> None:
         """Re-upload height fields whose data changed (the deformable ground's prints)."""
+        if hfield_ids and self._renderer._gl_context is not None:
+            self._renderer._gl_context.make_current()  # this camera's, whichever was current
         for h in hfield_ids:
             mujoco.mjr_uploadHField(self._renderer.model, self._renderer._mjr_context, h)
+
+    def may_see(self, data: mujoco.MjData, points_m: np.ndarray, margin_px: float = VIEW_MARGIN_PX) -> bool:
+        """Whether any world point (n, 3) lies in front of the camera and projects within
+        the image grown by ``margin_px`` (so a triangle through it may cover a pixel)."""
+        position, quat = camera_pose(self._renderer.model, data, self.camera)
+        local = (points_m - position) @ Rotation.from_quat(quat).as_matrix()
+        local = local[local[:, 2] > 0]
+        k = self.spec.intrinsics()
+        u = k["fx"] * local[:, 0] / local[:, 2] + k["cx"]
+        v = k["fy"] * local[:, 1] / local[:, 2] + k["cy"]
+        return bool(np.any((u >= -margin_px) & (u <= k["width"] - 1 + margin_px)
+                           & (v >= -margin_px) & (v <= k["height"] - 1 + margin_px)))
 
     def capture(self, data: mujoco.MjData, rng: np.random.Generator | None) -> tuple[np.ndarray, np.ndarray]:
         """(rgb uint8 HxWx3, depth float32 HxW in m, 0 = no data) of the current state."""

@@ -23,7 +23,7 @@ import mujoco
 import numpy as np
 
 from sim.terrain.geometry import block_field, cover_surface_m, fabric_folds, layer_surface_m
-from sim.terrain.ground import Soil, SoilGrid
+from sim.terrain.ground import SHOWN_BASE_M, Soil, SoilGrid
 from sim.terrain.layout import Course, Layout, Patch
 from sim.terrain.lighting import Lighting
 from sim.terrain.spec import Look, spec_for
@@ -90,7 +90,7 @@ class _Builder:
         name = self.name("soil")
         (x0, x1), (y0, y1) = grid.x_m, grid.y_m
         hfield = self.spec.add_hfield(name=name, nrow=grid.ny, ncol=grid.nx,
-                                      size=[(x1 - x0) / 2, (y1 - y0) / 2, max(grid.top_m, 1e-3), 1e-3])
+                                      size=[(x1 - x0) / 2, (y1 - y0) / 2, max(grid.top_m, 1e-3), SHOWN_BASE_M])
         hfield.userdata = (np.maximum(grid.z0_m, 0.0) / max(grid.top_m, 1e-3)).ravel().tolist()
         geom = self.spec.worldbody.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_HFIELD,
                                             pos=[(x0 + x1) / 2, (y0 + y1) / 2, 0.0], material=material,

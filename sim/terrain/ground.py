@@ -41,6 +41,7 @@ import numba
 import numpy as np
 from numba.typed import List as TypedList
 
+SHOWN_BASE_M = 1e-3  # the height field showing a grid reaches this far below z = 0, m
 _SLIP_JANOSI = 4.0  # elastic shear range, in Janosi moduli: 1 - exp(-4) = 98 % of the strength
 
 
@@ -121,6 +122,7 @@ class SoilGrid:
         self.z0_m, self.base_m, self.yield_m, self.plastic_m = (cells[p:-p, p:-p, k] for k in range(4))
         self.top_m = float(z0.max())
         self.hfield: str | None = None  # the scene's height field that shows this grid
+        self.shown_m = z0.copy()  # the surface that height field was last given (show_soil)
         self._trodden = np.zeros(1, dtype=np.bool_)  # the kernel marks it where it leaves prints
         self._low, self._high = np.array([x_m[0], y_m[0]]), np.array([x_m[1], y_m[1]])
 
@@ -143,6 +145,22 @@ class SoilGrid:
     @trodden.setter
     def trodden(self, value: bool) -> None:
         self._trodden[0] = value
+
+    def unshown_points(self, margin_cells: int = 2) -> np.ndarray:
+        """World points (n, 3) of the height field's triangles that writing the present
+        surface would move: over the cells changed since :func:`show_soil` and
+        ``margin_cells`` around them (a vertex moves the triangles and normals of its
+        neighbours), at the old and new surface and at the field's bottom (its side walls)."""
+        j, i = np.nonzero(self.surface_m != self.shown_m)
+        if len(j) == 0:
+            return np.empty((0, 3))
+        steps = np.arange(-margin_cells, margin_cells + 1)
+        j = np.clip((j[:, None, None] + steps[:, None]).ravel(), 0, self.ny - 1)
+        i = np.clip((i[:, None, None] + steps).ravel(), 0, self.nx - 1)
+        j, i = np.unique(np.column_stack([j, i]), axis=0).T
+        x, y = self.x_m[0] + self.dx * i, self.y_m[0] + self.dy * j
+        zs = [self.shown_m[j, i], self.surface_m[j, i], np.full(len(j), -SHOWN_BASE_M)]
+        return np.vstack([np.column_stack([x, y, z]) for z in zs])
 
     @property
     def geometry(self) -> np.ndarray:
@@ -368,6 +386,7 @@ def show_soil(model: mujoco.MjModel, grids: Sequence[SoilGrid]) -> list[int]:
         h = model.hfield(grid.hfield).id
         adr, top = model.hfield_adr[h], model.hfield_size[h, 2]
         model.hfield_data[adr : adr + grid.nx * grid.ny] = (np.maximum(grid.surface_m, 0.0) / top).ravel()
+        grid.shown_m = grid.surface_m.copy()
         grid.trodden = False
         changed.append(int(h))
     return changed

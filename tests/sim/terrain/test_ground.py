@@ -157,6 +157,7 @@ def test_a_depth_frame_over_trodden_fabric_shows_the_print():
 
     spec, _, grids = build_arena(Course.single("black", 3.0), 0)
     spec.worldbody.add_camera(name="down", pos=[1.0, 0.0, 1.0], xyaxes=[1, 0, 0, 0, 1, 0])
+    spec.worldbody.add_camera(name="away", pos=[1.5, 0.0, 0.2], xyaxes=[0, -1, 0, 0, 0, 1])  # looks along +x
     stamp = spec.worldbody.add_body(name="stamp", mocap=True, pos=[1.0, 0.0, 0.5])
     stamp.add_geom(name="stamp", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.012, 0, 0], contype=0, conaffinity=0,
                    group=3)
@@ -175,7 +176,12 @@ def test_a_depth_frame_over_trodden_fabric_shows_the_print():
             ground.apply(data, 0.002)
         data.mocap_pos[0] = [1.0, 0.0, 0.5]
         mujoco.mj_forward(model, data)
+        moved = grid.unshown_points()
+        assert len(moved) and camera.may_see(data, moved)
+        with RGBDCamera(model, "away", XtionSpec(width_px=160, height_px=120)) as away:
+            assert not away.may_see(data, moved)  # the print lies behind it: no re-upload needed
         camera.upload_hfields(show_soil(model, [g for g in grids if g.trodden]))
+        assert len(grid.unshown_points()) == 0
         _, after = camera.capture(data, None)
     deeper = after - before
     assert deeper[60, 80] > 0.001  # the print's centre, in the image centre
