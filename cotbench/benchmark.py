@@ -18,7 +18,7 @@ import json
 import os
 import tempfile
 import time
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -109,6 +109,57 @@ def _cell_job(args: tuple[str, str, np.ndarray, np.ndarray, np.ndarray, int, str
             "key": key, "prediction": pred.tolist()}
 
 
+@dataclass(frozen=True)
+class Grid:
+    """A benchmark's plan: its parts' pair jobs (with cache keys) and its learner x feature grid."""
+
+    plan: Plan
+    learners: tuple[str, ...]
+    features: tuple[str, ...]
+    jobs: tuple[tuple[Part, tuple[str, ...], int, str, str], ...]  # (part, features, seed, cache, key)
+
+
+def plan_grid(dataset: str | Path, scenario: str, cache: str | Path, learners: tuple[str, ...] | None = None,
+              feature_names: tuple[str, ...] | None = None, seed: int = 0, in_sample: bool = False,
+              content: dict[str, str] | None = None) -> Grid:
+    """Check the scenario's names and data (one clear error, before any work) and key its
+    parts; ``content`` (episode -> :func:`episode_sha1`) saves hashing what is known."""
+    p = plan(dataset, scenario, in_sample)
+    learners = tuple(learners or DEFAULT_LEARNERS)
+    for name in learners:
+        registry.make(name)  # unknown names fail here, listing the known ones
+    names = tuple(feature_names or default_features(p))
+    for name in names:
+        features.parse(name)
+        if features.needs_image(name) and not p.uses_images:
+            raise ValueError(f"feature {name!r} needs walk-scan images; scenario {scenario} uses aerial scans")
+    episodes = sorted({e for part in p.learn + p.infer for e in (part.walk, part.aerial) if e})
+    for episode in episodes:  # damaged data fails here, in one line, before any work
+        require_episode(episode)
+    content = {e: (content or {}).get(e) or episode_sha1(e) for e in episodes}
+    jobs = []
+    for part in p.learn + p.infer:
+        part_names, part_seed = _part_features(part, names), _part_seed(part, seed)
+        jobs.append((part, part_names, part_seed, str(cache), _part_key(part, part_names, part_seed, content)))
+    return Grid(p, learners, names, tuple(jobs))
+
+
+def compute_pairs(jobs: list[tuple], workers: int | None = None, scheduler: str | None = None,
+                  progress: bool = True, desc: str = "pairs") -> None:
+    """Compute (and cache) the parts not cached yet: each once, walk scans (the dearest,
+    images and a growing cloud) first, longest first, so the workers finish together."""
+    todo = {job[-1]: job for job in jobs if not (Path(job[3]) / f"{job[-1]}.npz").exists()}
+    if not todo:
+        return
+    for cache in {job[3] for job in todo.values()}:
+        Path(cache).mkdir(parents=True, exist_ok=True)
+    order = sorted(todo.values(), key=lambda job: (job[0].aerial is not None,
+                                                   -require_episode(job[0].walk)["frames"]))
+    for result in tqdm(run_jobs(_pairs_job, order, workers or os.cpu_count() or 1, scheduler), total=len(order),
+                       desc=desc, disable=not progress):
+        result()
+
+
 def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners: tuple[str, ...] | None = None,
                   feature_names: tuple[str, ...] | None = None, workers: int | None = None, seed: int = 0,
                   progress: bool = True, cache: str | Path | None = None, scheduler: str | None = None,
@@ -119,34 +170,17 @@ def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners:
     (``workers``), or as tasks on the Dask cluster at ``scheduler`` (same results)."""
     from cotbench.report import write_scenario_report
 
-    p = plan(dataset, scenario, in_sample)
-    learners = tuple(learners or DEFAULT_LEARNERS)
-    for name in learners:
-        registry.make(name)  # unknown names fail here, listing the known ones
-    names = tuple(feature_names or default_features(p))
-    for name in names:
-        features.parse(name)
-        if features.needs_image(name) and not p.uses_images:
-            raise ValueError(f"feature {name!r} needs walk-scan images; scenario {scenario} uses aerial scans")
     out = Path(out)
     cache = Path(cache) if cache is not None else out / "cache"
-    cache.mkdir(parents=True, exist_ok=True)
+    grid = plan_grid(dataset, scenario, cache, learners, feature_names, seed, in_sample)
+    p, learners, names = grid.plan, grid.learners, grid.features
     (out / "cells").mkdir(parents=True, exist_ok=True)
     workers = workers or os.cpu_count() or 1
     where = {"workers": workers, "scheduler": scheduler}
-    parts = p.learn + p.infer
-    episodes = sorted({e for part in parts for e in (part.walk, part.aerial) if e})
-    for episode in episodes:  # damaged data fails here, in one line, before any work
-        require_episode(episode)
-    content = {e: episode_sha1(e) for e in episodes}
-    jobs = []
-    for part in parts:
-        part_names, part_seed = _part_features(part, names), _part_seed(part, seed)
-        jobs.append((part, part_names, part_seed, str(cache), _part_key(part, part_names, part_seed, content)))
-    part_keys = [job[-1] for job in jobs]
+    part_keys = [job[-1] for job in grid.jobs]
     started = time.perf_counter()
-    paths = [result() for result in tqdm(run_jobs(_pairs_job, jobs, **where), total=len(jobs),
-                                         desc=f"{scenario}: pairs", disable=not progress)]
+    compute_pairs(list(grid.jobs), progress=progress, desc=f"{scenario}: pairs", **where)
+    paths = [str(cache / f"{key}.npz") for key in part_keys]
     loaded = [_load_pairs(path, names) for path in paths]
     stream = Pairs.concatenate(loaded)
     if len(stream) == 0:

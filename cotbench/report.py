@@ -138,11 +138,12 @@ def write_scenario_report(out: str | Path) -> Path:
 
 
 def _stage_table(stages: dict) -> list[str]:
-    """Where the wall time went: generation, then per scenario its pairs (features),
-    cells (learning) and report, and the cells' time by learner (summed over workers)."""
+    """Where the wall time went: generation, the pairs of all scenarios (features), then
+    per scenario what was left of its pairs (loading), its cells (learning) and report, and the cells' time by learner (summed over workers)."""
     if not stages:
         return []
-    lines = [f"Generation: {stages.get('generate_s', '?')} s.", "",
+    lines = [f"Generation: {stages.get('generate_s', '?')} s. Pairs of every scenario (one pool): "
+             f"{stages.get('pairs_s', '?')} s.", "",
              "| scenario | pairs (s) | cells (s) | report (s) | cell time by learner (s, all workers) |",
              "|---|---|---|---|---|"]
     for scenario, t in stages.items():

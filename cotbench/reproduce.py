@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 from cotbench import recipes
-from cotbench.benchmark import run_benchmark
+from cotbench.benchmark import compute_pairs, plan_grid, run_benchmark
 from cotbench.generate import software, generate
 from cotbench.recipe import load_recipe
 from cotbench.report import write_report
@@ -28,11 +28,14 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
     stages = {"generate_s": round(time.perf_counter() - start, 1)}
     on = f" --scheduler {scheduler}" if scheduler else ""
     commands = [f"cotbench generate {recipe} --out {out / 'dataset'}{on}"]
+    feature_grid = {s: _features(s, quick) for s in SCENARIOS}
+    paired = time.perf_counter()  # every scenario's parts in one pool: the workers stay busy
+    compute_pairs([job for s in SCENARIOS for job in plan_grid(out / "dataset", s, out / "cache",
+                                                               feature_names=feature_grid[s]).jobs],
+                  workers, scheduler, progress)
+    stages["pairs_s"] = round(time.perf_counter() - paired, 1)
     for scenario in SCENARIOS:
-        names = None
-        if quick:
-            images = not scenario.endswith("flight")
-            names = tuple(n for n in QUICK_FEATURES if images or n != "Lab-S")
+        names = feature_grid[scenario]
         run_benchmark(out / "dataset", scenario, out / scenario, feature_names=names, workers=workers,
                       progress=progress, cache=out / "cache", scheduler=scheduler)
         stages[scenario] = json.loads((out / scenario / "timing.json").read_text())
@@ -43,3 +46,11 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
         "software": software(), "wall_s": round(time.perf_counter() - start, 1), "stages": stages,
         "recipe": str(recipe)}, indent=1))
     return write_report(out)
+
+
+def _features(scenario: str, quick: bool) -> tuple[str, ...] | None:
+    """The scenario's feature grid: the quick run's few, or the thesis' (None: the default)."""
+    if not quick:
+        return None
+    images = not scenario.endswith("flight")
+    return tuple(n for n in QUICK_FEATURES if images or n != "Lab-S")
