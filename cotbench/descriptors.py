@@ -18,7 +18,7 @@ from scipy.spatial.transform import Rotation
 from cotbench import features
 from cotbench.dataset import iter_frames, read_meta, read_poses, require_episode
 from cotbench.features import FeatureContext, GroundFrame
-from cotbench.pointcloud import MergedCloud, frame_cloud, in_view, sample_points
+from cotbench.pointcloud import MergedCloud, frame_cloud, sample_points, visible
 
 WALK_RANGE_M = 2.0
 AERIAL_RANGE_M = 1.5
@@ -69,6 +69,7 @@ def episode_descriptors(episode: str | Path, names: Sequence[str], seed: int = 0
     rng, feature_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
     intrinsics = meta["camera"]
     view_intrinsics = require_episode(views)["camera"] if views is not None else intrinsics
+    subset = None  # the features see these points of the cloud (None: all)
     if walk:  # the cloud grows step by step
         cloud = MergedCloud(rng=rng)
     else:  # one cloud from the whole scan
@@ -80,13 +81,16 @@ def episode_descriptors(episode: str | Path, names: Sequence[str], seed: int = 0
     for k, (t, rgb, depth, p, q) in enumerate(steps):
         if walk:
             cloud.add(*frame_cloud(rgb, depth, intrinsics, p, q, WALK_RANGE_M))
-            points, colours = cloud.for_features()
-        visible = np.flatnonzero(in_view(points, p, q, view_intrinsics, VIEW_MIN_RANGE_M, WALK_RANGE_M))
-        if len(visible) == 0:
+            points, colours, subset = cloud.points, cloud.colours, cloud.feature_subset()
+        seen = visible(points, p, q, view_intrinsics, VIEW_MIN_RANGE_M, WALK_RANGE_M)
+        if subset is not None:  # only those in the subset (both sorted)
+            at = np.minimum(np.searchsorted(subset, seen), len(subset) - 1)
+            seen = seen[subset[at] == seen]
+        if len(seen) == 0:
             continue
-        index = visible[sample_points(points[visible], samples, rng)]
+        index = seen[sample_points(points[seen], samples, rng)]
         chosen = points[index]
         ctx = FeatureContext(points, colours, feature_rng, ground=TRACK_GROUND, image=rgb if walk else None,
                              pixels=_pixels(chosen, p, q, view_intrinsics) if walk else None,
-                             centre_colours=colours[index])
+                             centre_colours=colours[index], subset=subset)
         yield StepDescriptors(t, k, p, chosen, {n: features.extract(n, ctx, chosen) for n in names})

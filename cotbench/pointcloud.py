@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numba
 import numpy as np
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
@@ -23,6 +24,7 @@ TILE_BITS = 4  # a tile is 2^4 = 16 cells a side (92 mm at 10 mm): neighbours li
 _COORD_BITS = 21  # cell coordinates within +-2^20 cells of the origin (+-6 km at 10 mm)
 _LOW_BITS = 2 * TILE_BITS + _COORD_BITS  # below: the cell within its tile, and z
 _TILE_Y_BITS = _COORD_BITS - TILE_BITS
+_VIEW_SLACK_M, _VIEW_SLACK_PX = 1e-6, 1e-3  # the compiled view test's margins (rounding is ~1e-13 of them)
 
 
 def _tree(points: np.ndarray) -> cKDTree:
@@ -225,12 +227,15 @@ class MergedCloud:
         self._n, self._keys, self._order = 0, self._keys[:0], self._order[:0]
         self._append(*self._by_cell(points, colours))
 
+    def feature_subset(self) -> np.ndarray | None:
+        """Indices (sorted) of at most ``feature_cap`` points (a random subset, same rule)
+        for the features; None: all of them."""
+        return random_thirds(self._n, self.feature_cap, self.rng) if self._n > self.feature_cap else None
+
     def for_features(self) -> tuple[np.ndarray, np.ndarray]:
-        """At most ``feature_cap`` points (a random subset, same rule) for the features."""
-        if self._n <= self.feature_cap:
-            return self.points, self.colours
-        keep = random_thirds(self._n, self.feature_cap, self.rng)
-        return self.points[keep], self.colours[keep]
+        """The points and colours of :meth:`feature_subset`."""
+        keep = self.feature_subset()
+        return (self.points, self.colours) if keep is None else (self.points[keep], self.colours[keep])
 
 
 def write_ply(path: str | Path, points: np.ndarray, colours: np.ndarray) -> Path:
@@ -242,9 +247,22 @@ def write_ply(path: str | Path, points: np.ndarray, colours: np.ndarray) -> Path
     return Path(path)
 
 
-def _squared_distances(points: np.ndarray, point: np.ndarray) -> np.ndarray:
-    diff = points - point
-    return np.einsum("ij,ij->i", diff, diff)
+@numba.njit(cache=True)
+def _discount(candidates: np.ndarray, k: int, d2: np.ndarray, cumulative: np.ndarray, first: bool) -> None:
+    """d2 = (first ? : min(d2, )) |candidate - candidate k|^2 and its running sum, in
+    place (the arithmetic in numpy's order: differences, then x^2 + y^2 + z^2)."""
+    px, py, pz = candidates[k, 0], candidates[k, 1], candidates[k, 2]
+    total = 0.0
+    for i in range(len(candidates)):
+        dx, dy, dz = candidates[i, 0] - px, candidates[i, 1] - py, candidates[i, 2] - pz
+        d = 0.0
+        d += dx * dx
+        d += dy * dy
+        d += dz * dz
+        if first or d < d2[i]:
+            d2[i] = d
+        total += d2[i]
+        cumulative[i] = total
 
 
 def sample_points(candidates: np.ndarray, n: int, rng: np.random.Generator,
@@ -258,16 +276,53 @@ def sample_points(candidates: np.ndarray, n: int, rng: np.random.Generator,
     if len(candidates) > max_candidates:
         subset = np.sort(rng.choice(len(candidates), max_candidates, replace=False))
         return subset[sample_points(candidates[subset], n, rng, max_candidates)]
+    candidates = np.ascontiguousarray(candidates, dtype=float)
     chosen = [int(rng.integers(len(candidates)))]
-    d2 = _squared_distances(candidates, candidates[chosen[0]])
+    d2, cumulative = np.empty(len(candidates)), np.empty(len(candidates))
+    _discount(candidates, chosen[0], d2, cumulative, True)
     while len(chosen) < min(n, len(candidates)):
-        cumulative = np.cumsum(d2)
         if cumulative[-1] <= 0:
             break
         k = min(int(np.searchsorted(cumulative, rng.random() * cumulative[-1], "right")), len(d2) - 1)
         chosen.append(k)
-        d2 = np.minimum(d2, _squared_distances(candidates, candidates[k]))
+        _discount(candidates, k, d2, cumulative, False)
     return np.array(chosen)
+
+
+@numba.njit(cache=True)
+def _view_verdicts(points: np.ndarray, position: np.ndarray, rotation: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """Per point, in_view's test (k: fx, fy, cx, cy, width, height, min and max range)
+    computed in another order: 0 out and 1 in by more than a margin far above rounding
+    (so in_view agrees), 2 within the margin of an edge (in_view decides)."""
+    fx, fy, cx, cy, width, height, near, far = k
+    out = np.zeros(len(points), np.int8)
+    for i in range(len(points)):
+        x, y, z = points[i, 0] - position[0], points[i, 1] - position[1], points[i, 2] - position[2]
+        lz = x * rotation[0, 2] + y * rotation[1, 2] + z * rotation[2, 2]
+        if lz < near - _VIEW_SLACK_M or lz > far + _VIEW_SLACK_M:
+            continue
+        u = fx * (x * rotation[0, 0] + y * rotation[1, 0] + z * rotation[2, 0]) / lz + cx
+        v = fy * (x * rotation[0, 1] + y * rotation[1, 1] + z * rotation[2, 1]) / lz + cy
+        edge = min(lz - near, far - lz, u, width - 1 - u, v, height - 1 - v)  # > 0 inside
+        if edge > _VIEW_SLACK_PX and lz - near > _VIEW_SLACK_M and far - lz > _VIEW_SLACK_M:
+            out[i] = 1
+        elif edge >= -_VIEW_SLACK_PX:
+            out[i] = 2
+    return out
+
+
+def visible(points: np.ndarray, position_m: np.ndarray, quat_xyzw: np.ndarray, intrinsics: dict,
+            min_range_m: float, max_range_m: float) -> np.ndarray:
+    """Indices of the points :func:`in_view` accepts (the same answer, several times
+    faster): a compiled pass settles all but the points at the view's edges, which
+    in_view decides."""
+    k = np.array([intrinsics[n] for n in ("fx", "fy", "cx", "cy", "width", "height")] + [min_range_m, max_range_m],
+                 dtype=float)
+    verdict = _view_verdicts(np.ascontiguousarray(points, dtype=float), np.asarray(position_m, float),
+                             Rotation.from_quat(quat_xyzw).as_matrix(), k)
+    edge = np.flatnonzero(verdict == 2)
+    verdict[edge[~in_view(points[edge], position_m, quat_xyzw, intrinsics, min_range_m, max_range_m)]] = 0
+    return np.flatnonzero(verdict)
 
 
 def in_view(points: np.ndarray, position_m: np.ndarray, quat_xyzw: np.ndarray, intrinsics: dict,

@@ -55,14 +55,18 @@ class FeatureContext:
     image: np.ndarray | None = None  # (H, W, 3) uint8 RGB of the step (walk scans)
     pixels: np.ndarray | None = None  # (k, 2) (u, v) of the sampled points in ``image``
     centre_colours: np.ndarray | None = None  # (k, 3) colours of the sampled points, if known
+    subset: np.ndarray | None = None  # indices of the cloud's points the features see (None: all)
     cache: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        seen = np.arange(len(self.points)) if self.subset is None else self.subset
         if self.ground is None:
-            self.ground = GroundFrame.fit(self.points, self.rng)
-        if len(self.points) > STATISTICS_POINTS:
-            keep = np.sort(self.rng.choice(len(self.points), STATISTICS_POINTS, replace=False, shuffle=False))
-            self.points, self.colours = np.take(self.points, keep, axis=0), np.take(self.colours, keep, axis=0)
+            self.ground = GroundFrame.fit(self.points[seen], self.rng)
+        if len(seen) > STATISTICS_POINTS:
+            seen = seen[np.sort(self.rng.choice(len(seen), STATISTICS_POINTS, replace=False, shuffle=False))]
+        if len(seen) < len(self.points):
+            self.points, self.colours = np.take(self.points, seen, axis=0), np.take(self.colours, seen, axis=0)
+        self.subset = None  # points and colours are now what the features see
 
     @cached_property
     def tree(self) -> cKDTree:
