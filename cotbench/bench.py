@@ -201,11 +201,11 @@ def bench_render() -> dict[str, Any]:
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    from cotbench.generate import _worker_init
+    from cotbench.generate import worker_init
 
     n, workers = 40, os.cpu_count() or 1
     single = n / _render_pairs(n)
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"), initializer=_worker_init) as pool:
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"), initializer=worker_init) as pool:
         list(pool.map(_render_pairs, [1] * workers))  # start the workers
         start = time.perf_counter()
         list(pool.map(_render_pairs, [n] * workers))

@@ -12,6 +12,7 @@ computed afresh, and cells of another configuration are removed from ``<out>/cel
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import hashlib
 import json
@@ -26,7 +27,7 @@ from tqdm import tqdm
 
 from cotbench import __version__, features
 from cotbench.dataset import require_episode
-from cotbench.executors import run_jobs
+from cotbench.executors import local_pool, run_jobs
 from cotbench.scenarios import Part, Plan, plan, run_protocol
 from cotbench.streams import Pairs, walk_pairs
 from models import registry
@@ -178,37 +179,38 @@ def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners:
     workers = workers or os.cpu_count() or 1
     where = {"workers": workers, "scheduler": scheduler}
     part_keys = [job[-1] for job in grid.jobs]
-    started = time.perf_counter()
-    compute_pairs(list(grid.jobs), progress=progress, desc=f"{scenario}: pairs", **where)
-    paths = [str(cache / f"{key}.npz") for key in part_keys]
-    loaded = [_load_pairs(path, names) for path in paths]
-    stream = Pairs.concatenate(loaded)
-    if len(stream) == 0:
-        raise ValueError(f"{dataset}: scenario {scenario} gave no (descriptor, CoT) pairs; walks too short?")
-    learn = np.concatenate([np.full(len(lp), i < len(p.learn)) for i, lp in enumerate(loaded)])
-    part_index = np.concatenate([np.full(len(lp), i) for i, lp in enumerate(loaded)])
-    paired = time.perf_counter()
-    cells, todo, wanted = [], [], set()
-    for learner in learners:
-        for feature in names:
-            cell, key = _cell_path(out, learner, feature), _cell_key(part_keys, learner, feature, seed)
-            wanted.add(cell)
-            saved = _read_cell(cell)
-            if saved is not None and saved.get("key") == key:
-                cells.append(saved)
-            else:
-                todo.append((learner, feature, stream.X[feature], stream.y, learn, seed, key))
-    for stale in set((out / "cells").glob("*.json")) - wanted:  # another configuration's
-        stale.unlink()
-    for result in tqdm(run_jobs(_cell_job, todo, **where), total=len(todo), desc=f"{scenario}: cells",
-                       disable=not progress):
-        result = result()
-        path = _cell_path(out, result["learner"], result["feature"])
-        handle, tmp = tempfile.mkstemp(prefix=f".{path.stem}-", suffix=".partial", dir=path.parent)
-        with os.fdopen(handle, "w") as f:
-            f.write(json.dumps(result))
-        os.replace(tmp, path)
-        cells.append(result)
+    with local_pool(workers) if scheduler is None else contextlib.nullcontext():  # pairs and cells: one start-up
+        started = time.perf_counter()
+        compute_pairs(list(grid.jobs), progress=progress, desc=f"{scenario}: pairs", **where)
+        paths = [str(cache / f"{key}.npz") for key in part_keys]
+        loaded = [_load_pairs(path, names) for path in paths]
+        stream = Pairs.concatenate(loaded)
+        if len(stream) == 0:
+            raise ValueError(f"{dataset}: scenario {scenario} gave no (descriptor, CoT) pairs; walks too short?")
+        learn = np.concatenate([np.full(len(lp), i < len(p.learn)) for i, lp in enumerate(loaded)])
+        part_index = np.concatenate([np.full(len(lp), i) for i, lp in enumerate(loaded)])
+        paired = time.perf_counter()
+        cells, todo, wanted = [], [], set()
+        for learner in learners:
+            for feature in names:
+                cell, key = _cell_path(out, learner, feature), _cell_key(part_keys, learner, feature, seed)
+                wanted.add(cell)
+                saved = _read_cell(cell)
+                if saved is not None and saved.get("key") == key:
+                    cells.append(saved)
+                else:
+                    todo.append((learner, feature, stream.X[feature], stream.y, learn, seed, key))
+        for stale in set((out / "cells").glob("*.json")) - wanted:  # another configuration's
+            stale.unlink()
+        for result in tqdm(run_jobs(_cell_job, todo, **where), total=len(todo), desc=f"{scenario}: cells",
+                           disable=not progress):
+            result = result()
+            path = _cell_path(out, result["learner"], result["feature"])
+            handle, tmp = tempfile.mkstemp(prefix=f".{path.stem}-", suffix=".partial", dir=path.parent)
+            with os.fdopen(handle, "w") as f:
+                f.write(json.dumps(result))
+            os.replace(tmp, path)
+            cells.append(result)
     learned = time.perf_counter()
     _write_results(out, scenario, p, cells, stream, learn, part_index)
     write_scenario_report(out)

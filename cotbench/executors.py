@@ -14,6 +14,7 @@ process group; the parent alone decides what stops).
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import multiprocessing
 import os
@@ -38,8 +39,10 @@ def run_jobs(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int | None 
     if scheduler is not None:
         yield from _dask(fn, jobs, scheduler, initializer, ordered)
         return
-    pool = ProcessPoolExecutor(workers or os.cpu_count() or 1, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=functools.partial(_worker_start, os.getpid(), initializer))
+    workers = workers or os.cpu_count() or 1
+    key = _shared.get("key")  # a local_pool() of as many workers, started the way this asks, serves
+    shared = _shared["pool"] if key and key[0] == workers and initializer in (None, key[1]) else None
+    pool = shared or _new_pool(workers, initializer)
     try:
         futures = [pool.submit(fn, job) for job in jobs]
         for future in futures if ordered else as_completed(futures):
@@ -47,7 +50,36 @@ def run_jobs(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int | None 
     except BaseException:  # an interrupt, an error, or the consumer gone: no worker may go on
         _terminate(pool)
         raise
+    if shared is None:
+        pool.shutdown(wait=True)
+
+
+_shared: dict[str, Any] = {}  # the pool of the active local_pool(): "pool", "key" (workers, initializer)
+
+
+@contextlib.contextmanager
+def local_pool(workers: int | None = None, initializer: Callable[[], None] | None = None) -> Iterator[None]:
+    """One set of local workers for every :func:`run_jobs` inside that asks for as many
+    workers (and no other initializer): their start-up (~2 s: spawn, imports) is paid once."""
+    if _shared:  # already inside one
+        yield
+        return
+    workers = workers or os.cpu_count() or 1
+    pool = _new_pool(workers, initializer)
+    _shared.update(pool=pool, key=(workers, initializer))
+    try:
+        yield
+    except BaseException:
+        _terminate(pool)
+        raise
+    finally:
+        _shared.clear()
     pool.shutdown(wait=True)
+
+
+def _new_pool(workers: int, initializer: Callable[[], None] | None) -> ProcessPoolExecutor:
+    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=functools.partial(_worker_start, os.getpid(), initializer))
 
 
 def _worker_start(parent_pid: int, initializer: Callable[[], None] | None) -> None:

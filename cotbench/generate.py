@@ -113,7 +113,8 @@ def run_episode(job: EpisodeJob, out: str) -> dict[str, Any]:
     return {"name": job.name, "status": status, "frames": writer.frames}
 
 
-def _worker_init() -> None:
+def worker_init() -> None:
+    """A worker process's set-up for rendering (every cotbench job runs after it)."""
     os.environ["LP_NUM_THREADS"] = "1"  # one llvmpipe thread per worker process
     os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -173,7 +174,7 @@ def generate(recipe: Recipe, out: str | Path, workers: int | None = None, schedu
         return []
     done = []
     try:
-        results = run_jobs(functools.partial(run_episode, out=str(out)), todo, workers, scheduler, _worker_init,
+        results = run_jobs(functools.partial(run_episode, out=str(out)), todo, workers, scheduler, worker_init,
                            ordered=False)
         with tqdm(total=len(todo), desc=f"generate {recipe.name}", unit="episode", disable=not progress) as bar:
             for result in results:

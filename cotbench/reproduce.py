@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import time
 from pathlib import Path
 
 from cotbench import recipes
 from cotbench.benchmark import compute_pairs, plan_grid, run_benchmark
-from cotbench.generate import software, generate
+from cotbench.executors import local_pool
+from cotbench.generate import generate, software, worker_init
 from cotbench.recipe import load_recipe
 from cotbench.report import write_report
 from cotbench.scenarios import SCENARIOS
@@ -23,6 +25,12 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
     ``scheduler``. Re-running resumes."""
     out = Path(out)
     recipe = Path(recipe) if recipe else recipes.folder() / ("reproduce-quick.toml" if quick else "thesis-lab.toml")
+    with local_pool(workers, worker_init) if scheduler is None else contextlib.nullcontext():  # workers start once
+        return _reproduce(out, quick, workers, progress, recipe, scheduler)
+
+
+def _reproduce(out: Path, quick: bool, workers: int | None, progress: bool, recipe: Path, scheduler: str | None
+               ) -> Path:
     start = time.perf_counter()
     generate(load_recipe(recipe), out / "dataset", workers=workers, scheduler=scheduler, progress=progress)
     stages = {"generate_s": round(time.perf_counter() - start, 1)}

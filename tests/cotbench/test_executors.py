@@ -1,0 +1,19 @@
+"""Local worker pools: one start-up for every run inside ``local_pool``."""
+
+import os
+
+from cotbench.executors import local_pool, run_jobs
+
+
+def test_runs_inside_a_local_pool_share_its_workers_and_others_start_their_own():
+    def pids() -> set[int]:
+        return {result() for result in run_jobs(_pid, range(8), workers=2)}
+
+    with local_pool(2):
+        first, second = pids(), pids()
+    assert first == second and len(first) <= 2  # the same processes served both runs
+    assert pids().isdisjoint(first)  # outside: a fresh pool (the shared one has shut down)
+
+
+def _pid(_: int) -> int:
+    return os.getpid()
