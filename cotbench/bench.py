@@ -293,10 +293,10 @@ def bench_features(cloud_points: int = 500_000, warm_frames: int = 30, frames: i
     ``warm_frames`` frames (the walk's steady state) and ``frames`` timed ones (the
     median reported)."""
     from cotbench import features
-    from cotbench.descriptors import TRACK_GROUND, VIEW_MIN_RANGE_M, WALK_RANGE_M
+    from cotbench.descriptors import TRACK_GROUND, sample_in_view
     from cotbench.features import FeatureContext
     from cotbench.features.colour import to_lab
-    from cotbench.pointcloud import MergedCloud, in_view, sample_points
+    from cotbench.pointcloud import MergedCloud
     from sim.sensors import XtionSpec
 
     to_lab(np.zeros((1, 3)))  # OpenCV's first conversion initialises tables: not a step's cost
@@ -319,22 +319,22 @@ def bench_features(cloud_points: int = 500_000, warm_frames: int = 30, frames: i
     out: dict[str, Any] = {"cloud_points": len(cloud), "frame_points": frame_points // frames,
                            "kept_points": kept // frames, "merge_frame_ms": round(1000 * float(np.median(merge_s)), 1)}
     pose = (np.array([x, 0.0, CAMERA_HEIGHT_M]), _camera_quat())
+    sample_in_view(cloud.points, None, *pose, XtionSpec().intrinsics(), 30, rng)  # compiled code loaded: not a step's
     start = time.perf_counter()
-    points, colours = cloud.for_features()
-    visible = np.flatnonzero(in_view(points, *pose, XtionSpec().intrinsics(), VIEW_MIN_RANGE_M, WALK_RANGE_M))
-    index = visible[sample_points(points[visible], 30, rng)]
+    points, colours, subset = cloud.points, cloud.colours, cloud.feature_subset()
+    index = sample_in_view(points, subset, *pose, XtionSpec().intrinsics(), 30, rng)
     out["sample_30_in_view_ms"] = round(1000 * (time.perf_counter() - start), 1)
     start = time.perf_counter()
-    ctx = FeatureContext(points, colours, rng, ground=TRACK_GROUND, centre_colours=colours[index])
+    ctx = FeatureContext(points, colours, rng, ground=TRACK_GROUND, centre_colours=colours[index], subset=subset)
     ctx.tree  # noqa: B018  built once per step
     out["context_ms"] = round(1000 * (time.perf_counter() - start), 1)
-    total = out["merge_frame_ms"] + out["context_ms"]
+    total = out["merge_frame_ms"] + out["sample_30_in_view_ms"] + out["context_ms"]
     for name in ("RGB-P", "Lab-P", "RGB-M", "Lab-M", "Height", "Shape", "Ori"):
         start = time.perf_counter()
         features.extract(name, ctx, points[index])
         out[f"{name}_ms"] = round(1000 * (time.perf_counter() - start), 1)
         total += out[f"{name}_ms"]
-    out["step_ms_merge_plus_all_cloud_features"] = round(total, 1)
+    out["step_ms_merge_sampling_all_cloud_features"] = round(total, 1)
     return out
 
 

@@ -40,6 +40,17 @@ def _pixels(points: np.ndarray, position: np.ndarray, quat: np.ndarray, k: dict)
     return np.column_stack([k["fx"] * local[:, 0] / local[:, 2] + k["cx"], k["fy"] * local[:, 1] / local[:, 2] + k["cy"]])
 
 
+def sample_in_view(points: np.ndarray, subset: np.ndarray | None, position_m: np.ndarray, quat_xyzw: np.ndarray,
+                   intrinsics: dict, samples: int, rng: np.random.Generator) -> np.ndarray:
+    """Indices of up to ``samples`` points of interest (:func:`sample_points`) among the
+    cloud points (of the sorted ``subset``, when given) a camera at this pose sees."""
+    seen = visible(points, position_m, quat_xyzw, intrinsics, VIEW_MIN_RANGE_M, WALK_RANGE_M)
+    if subset is not None:  # only those in the subset (both sorted)
+        at = np.minimum(np.searchsorted(subset, seen), len(subset) - 1)
+        seen = seen[subset[at] == seen]
+    return seen[sample_points(points[seen], samples, rng)] if len(seen) else seen
+
+
 def scan_cloud(episode: str | Path, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """The merged cloud of a whole scan (points, colours), as the features see it."""
     episode = Path(episode)
@@ -82,13 +93,9 @@ def episode_descriptors(episode: str | Path, names: Sequence[str], seed: int = 0
         if walk:
             cloud.add(*frame_cloud(rgb, depth, intrinsics, p, q, WALK_RANGE_M))
             points, colours, subset = cloud.points, cloud.colours, cloud.feature_subset()
-        seen = visible(points, p, q, view_intrinsics, VIEW_MIN_RANGE_M, WALK_RANGE_M)
-        if subset is not None:  # only those in the subset (both sorted)
-            at = np.minimum(np.searchsorted(subset, seen), len(subset) - 1)
-            seen = seen[subset[at] == seen]
-        if len(seen) == 0:
+        index = sample_in_view(points, subset, p, q, view_intrinsics, samples, rng)
+        if len(index) == 0:
             continue
-        index = seen[sample_points(points[seen], samples, rng)]
         chosen = points[index]
         ctx = FeatureContext(points, colours, feature_rng, ground=TRACK_GROUND, image=rgb if walk else None,
                              pixels=_pixels(chosen, p, q, view_intrinsics) if walk else None,
