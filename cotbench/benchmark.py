@@ -26,7 +26,7 @@ import numpy as np
 from tqdm import tqdm
 
 from cotbench import __version__, features
-from cotbench.dataset import require_episode
+from cotbench.dataset import read_meta, require_episode
 from cotbench.executors import local_pool, run_jobs
 from cotbench.scenarios import Part, Plan, plan, run_protocol
 from cotbench.streams import Pairs, walk_pairs
@@ -155,7 +155,7 @@ def compute_pairs(jobs: list[tuple], workers: int | None = None, scheduler: str 
     for cache in {job[3] for job in todo.values()}:
         Path(cache).mkdir(parents=True, exist_ok=True)
     order = sorted(todo.values(), key=lambda job: (job[0].aerial is not None,
-                                                   -require_episode(job[0].walk)["frames"]))
+                                                   -read_meta(job[0].walk)["frames"]))
     for result in tqdm(run_jobs(_pairs_job, order, workers or os.cpu_count() or 1, scheduler), total=len(order),
                        desc=desc, disable=not progress):
         result()
