@@ -105,3 +105,14 @@ def test_registry_names_dimensions_and_errors():
         extract("Lab-S", _ctx(_plane(1000)), CENTRE)
     assert set(FEATURES) >= {"RGB-S", "Lab-S", "ab-S", "Wave", "RGB-P", "Lab-P", "RGB-M", "Lab-M", "Height",
                              "Shape", "Ori", "Set"}
+
+
+def test_a_context_over_a_subset_sees_what_a_context_over_the_gathered_subset_sees():
+    rng = np.random.default_rng(2)
+    points, colours = rng.uniform(-1, 1, (120_000, 3)) * [1, 1, 0.05], rng.uniform(0, 1, (120_000, 3))
+    subset = np.sort(rng.choice(len(points), 70_000, replace=False))
+    centres = points[subset[:30]]
+    by_index = FeatureContext(points, colours, np.random.default_rng(5), ground=FLAT, subset=subset)
+    gathered = FeatureContext(points[subset], colours[subset], np.random.default_rng(5), ground=FLAT)
+    for name in ("Lab-M", "Set", "RGB-P"):
+        assert np.array_equal(extract(name, by_index, centres), extract(name, gathered, centres))

@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from cotbench.pointcloud import CELL_PER_RADIUS, MergedCloud, back_project, frame_cloud, in_view, sample_points, to_world, write_ply
+from cotbench.pointcloud import (CELL_PER_RADIUS, MergedCloud, back_project, frame_cloud, in_view, sample_points, to_world,
+                                 visible, write_ply)
 
 K = {"width": 64, "height": 48, "fx": 60.0, "fy": 60.0, "cx": 31.5, "cy": 23.5}
 
@@ -70,6 +71,42 @@ def test_sampling_spreads_points_and_respects_the_count():
     assert len(idx) == 30 and len(set(idx.tolist())) == 30
     assert (idx >= 1000).sum() >= 3  # the small far cluster is not drowned by the big one
     assert len(sample_points(candidates[:5], 30, rng)) == 5
+
+
+def _reference_sampling(candidates, n, rng):
+    """sample_points' rule in plain numpy (the compiled update must give the same draws)."""
+    chosen = [int(rng.integers(len(candidates)))]
+    d2 = ((candidates - candidates[chosen[0]]) ** 2).sum(axis=1)
+    while len(chosen) < min(n, len(candidates)) and np.cumsum(d2)[-1] > 0:
+        cumulative = np.cumsum(d2)
+        chosen.append(min(int(np.searchsorted(cumulative, rng.random() * cumulative[-1], "right")), len(d2) - 1))
+        d2 = np.minimum(d2, ((candidates - candidates[chosen[-1]]) ** 2).sum(axis=1))
+    return np.array(chosen)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_sampling_draws_what_the_plain_rule_draws(seed):
+    rng = np.random.default_rng(seed)
+    candidates = rng.uniform(0, 1, (int(rng.integers(1, 5000)), 3))
+    candidates[: len(candidates) // 3] = candidates[0]  # repeated points: zero distances
+    assert np.array_equal(sample_points(candidates, 30, np.random.default_rng(seed)),
+                          _reference_sampling(candidates, 30, np.random.default_rng(seed)))
+
+
+def test_visible_is_in_view_even_on_the_edges_of_the_view():
+    rng = np.random.default_rng(4)
+    quat = Rotation.from_euler("xyz", [100, 5, -30], degrees=True).as_quat()
+    local = rng.uniform([-1, -1, 0.2], [1, 1, 2.2], (100_000, 3))
+    # points on the image border and the range limits (in the camera frame, then moved)
+    u = rng.choice([0.0, K["width"] - 1.0], 2000)
+    v = rng.uniform(0, K["height"] - 1, 2000)
+    z = rng.uniform(0.3, 2.0, 2000)
+    z[:500] = rng.choice([0.3, 2.0], 500)
+    edge = np.column_stack([(u - K["cx"]) * z / K["fx"], (v - K["cy"]) * z / K["fy"], z])
+    points = to_world(np.vstack([local, edge]), np.array([0.5, -0.2, 1.0]), quat)
+    pose = (np.array([0.5, -0.2, 1.0]), quat)
+    expected = np.flatnonzero(in_view(points, *pose, K, 0.3, 2.0))
+    assert 0 < len(expected) < len(points) and np.array_equal(visible(points, *pose, K, 0.3, 2.0), expected)
 
 
 def test_in_view_selects_points_in_front_within_range():
