@@ -21,6 +21,7 @@ import tempfile
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from tqdm import tqdm
@@ -78,9 +79,23 @@ def _part_seed(part: Part, seed: int) -> int:
     return int(hashlib.sha1(f"{names[0]}|{names[1]}|{seed}".encode()).hexdigest()[:8], 16)
 
 
-def _pairs_job(args: tuple[Part, tuple[str, ...], int, str, str]) -> str:
-    part, names, seed, cache, key = args
-    path = Path(cache) / f"{key}.npz"
+class PartJob(NamedTuple):
+    """The pairs of one part to compute: its features, sampling seed, cache folder and key."""
+
+    part: Part
+    features: tuple[str, ...]
+    seed: int
+    cache: str
+    key: str
+
+    @property
+    def path(self) -> Path:
+        return Path(self.cache) / f"{self.key}.npz"
+
+
+def _pairs_job(job: PartJob) -> None:
+    part, names, seed, cache, key = job
+    path = job.path
     if not path.exists():
         os.environ["LP_NUM_THREADS"] = "1"
         p = walk_pairs(part.walk, list(names), views_from=part.aerial, seed=seed)
@@ -89,10 +104,9 @@ def _pairs_job(args: tuple[Part, tuple[str, ...], int, str, str]) -> str:
             np.savez(f, y=p.y, time_s=p.time_s, robot_xy_m=p.robot_xy_m, position_m=p.position_m,
                      terrain=p.terrain.astype(str), **{f"X:{n}": p.X[n] for n in names})
         os.replace(tmp, path)  # atomic; identical parts computed twice write the same content
-    return str(path)
 
 
-def _load_pairs(path: str, names: tuple[str, ...]) -> Pairs:
+def _load_pairs(path: Path, names: tuple[str, ...]) -> Pairs:
     d = np.load(path)
     return Pairs({n: d[f"X:{n}"] for n in names}, d["y"], d["time_s"], d["robot_xy_m"], d["position_m"], d["terrain"])
 
@@ -112,19 +126,17 @@ def _cell_job(args: tuple[str, str, np.ndarray, np.ndarray, np.ndarray, int, str
 
 @dataclass(frozen=True)
 class Grid:
-    """A benchmark's plan: its parts' pair jobs (with cache keys) and its learner x feature grid."""
+    """A benchmark's plan: its parts' jobs and its learner x feature grid."""
 
     plan: Plan
     learners: tuple[str, ...]
     features: tuple[str, ...]
-    jobs: tuple[tuple[Part, tuple[str, ...], int, str, str], ...]  # (part, features, seed, cache, key)
+    jobs: tuple[PartJob, ...]
 
 
 def plan_grid(dataset: str | Path, scenario: str, cache: str | Path, learners: tuple[str, ...] | None = None,
-              feature_names: tuple[str, ...] | None = None, seed: int = 0, in_sample: bool = False,
-              content: dict[str, str] | None = None) -> Grid:
-    """Check the scenario's names and data (one clear error, before any work) and key its
-    parts; ``content`` (episode -> :func:`episode_sha1`) saves hashing what is known."""
+              feature_names: tuple[str, ...] | None = None, seed: int = 0, in_sample: bool = False) -> Grid:
+    """Check the scenario's names and data (one clear error, before any work) and key its parts."""
     p = plan(dataset, scenario, in_sample)
     learners = tuple(learners or DEFAULT_LEARNERS)
     for name in learners:
@@ -137,25 +149,24 @@ def plan_grid(dataset: str | Path, scenario: str, cache: str | Path, learners: t
     episodes = sorted({e for part in p.learn + p.infer for e in (part.walk, part.aerial) if e})
     for episode in episodes:  # damaged data fails here, in one line, before any work
         require_episode(episode)
-    content = {e: (content or {}).get(e) or episode_sha1(e) for e in episodes}
+    content = {e: episode_sha1(e) for e in episodes}
     jobs = []
     for part in p.learn + p.infer:
         part_names, part_seed = _part_features(part, names), _part_seed(part, seed)
-        jobs.append((part, part_names, part_seed, str(cache), _part_key(part, part_names, part_seed, content)))
+        jobs.append(PartJob(part, part_names, part_seed, str(cache), _part_key(part, part_names, part_seed, content)))
     return Grid(p, learners, names, tuple(jobs))
 
 
-def compute_pairs(jobs: list[tuple], workers: int | None = None, scheduler: str | None = None,
+def compute_pairs(jobs: list[PartJob], workers: int | None = None, scheduler: str | None = None,
                   progress: bool = True, desc: str = "pairs") -> None:
     """Compute (and cache) the parts not cached yet: each once, walk scans (the dearest,
     images and a growing cloud) first, longest first, so the workers finish together."""
-    todo = {job[-1]: job for job in jobs if not (Path(job[3]) / f"{job[-1]}.npz").exists()}
+    todo = {job.key: job for job in jobs if not job.path.exists()}
     if not todo:
         return
-    for cache in {job[3] for job in todo.values()}:
+    for cache in {job.cache for job in todo.values()}:
         Path(cache).mkdir(parents=True, exist_ok=True)
-    order = sorted(todo.values(), key=lambda job: (job[0].aerial is not None,
-                                                   -read_meta(job[0].walk)["frames"]))
+    order = sorted(todo.values(), key=lambda job: (job.part.aerial is not None, -read_meta(job.part.walk)["frames"]))
     for result in tqdm(run_jobs(_pairs_job, order, workers or os.cpu_count() or 1, scheduler), total=len(order),
                        desc=desc, disable=not progress):
         result()
@@ -178,12 +189,11 @@ def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners:
     (out / "cells").mkdir(parents=True, exist_ok=True)
     workers = workers or os.cpu_count() or 1
     where = {"workers": workers, "scheduler": scheduler}
-    part_keys = [job[-1] for job in grid.jobs]
+    part_keys = [job.key for job in grid.jobs]
     with local_pool(workers) if scheduler is None else contextlib.nullcontext():  # pairs and cells: one start-up
         started = time.perf_counter()
         compute_pairs(list(grid.jobs), progress=progress, desc=f"{scenario}: pairs", **where)
-        paths = [str(cache / f"{key}.npz") for key in part_keys]
-        loaded = [_load_pairs(path, names) for path in paths]
+        loaded = [_load_pairs(job.path, names) for job in grid.jobs]
         stream = Pairs.concatenate(loaded)
         if len(stream) == 0:
             raise ValueError(f"{dataset}: scenario {scenario} gave no (descriptor, CoT) pairs; walks too short?")

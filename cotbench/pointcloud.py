@@ -249,8 +249,9 @@ def write_ply(path: str | Path, points: np.ndarray, colours: np.ndarray) -> Path
 
 @numba.njit(cache=True)
 def _discount(candidates: np.ndarray, k: int, d2: np.ndarray, cumulative: np.ndarray, first: bool) -> None:
-    """d2 = (first ? : min(d2, )) |candidate - candidate k|^2 and its running sum, in
-    place (the arithmetic in numpy's order: differences, then x^2 + y^2 + z^2)."""
+    """In place: d2 = the squared distances to candidate k (``first``), or the smaller of
+    those and d2, and ``cumulative`` their running sum; the arithmetic in numpy's order
+    (differences, then x^2 + y^2 + z^2, then a sequential sum), so the draws are numpy's."""
     px, py, pz = candidates[k, 0], candidates[k, 1], candidates[k, 2]
     total = 0.0
     for i in range(len(candidates)):

@@ -22,7 +22,7 @@ from sim.render import offscreen_renderer
 # MuJoCo cameras look along -z with +y up; optical frames (OpenCV, ROS, TUM) look along
 # +z with +y down: rotate 180 deg about x.
 _MUJOCO_TO_OPTICAL = np.diag([1.0, -1.0, -1.0])
-VIEW_MARGIN_PX = 64.0  # larger than any soil triangle's image (4 mm cells seen from >= 0.15 m: < 10 px)
+VIEW_MARGIN_PX = 64.0  # above any soil triangle's image: a 4 mm cell (5.7 mm across) spans 64 VGA px only < 5 cm away
 
 
 @dataclass(frozen=True)
