@@ -59,12 +59,14 @@ class FeatureContext:
     cache: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        seen = np.arange(len(self.points)) if self.subset is None else self.subset
+        seen = self.subset  # indices of the points kept (None: all)
         if self.ground is None:
-            self.ground = GroundFrame.fit(self.points[seen], self.rng)
-        if len(seen) > STATISTICS_POINTS:
-            seen = seen[np.sort(self.rng.choice(len(seen), STATISTICS_POINTS, replace=False, shuffle=False))]
-        if len(seen) < len(self.points):
+            self.ground = GroundFrame.fit(self.points if seen is None else self.points[seen], self.rng)
+        n = len(self.points) if seen is None else len(seen)
+        if n > STATISTICS_POINTS:
+            pick = np.sort(self.rng.choice(n, STATISTICS_POINTS, replace=False, shuffle=False))
+            seen = pick if seen is None else seen[pick]
+        if seen is not None:
             self.points, self.colours = np.take(self.points, seen, axis=0), np.take(self.colours, seen, axis=0)
         self.subset = None  # points and colours are now what the features see
 

@@ -151,7 +151,8 @@ class SoilGrid:
         surface would move: over the cells changed since :func:`show_soil` and
         ``margin_cells`` around them (a vertex moves the triangles and normals of its
         neighbours), at the old and new surface and at the field's bottom (its side walls)."""
-        j, i = np.nonzero(self.surface_m != self.shown_m)
+        surface = self.surface_m
+        j, i = np.nonzero(surface != self.shown_m)
         if len(j) == 0:
             return np.empty((0, 3))
         steps = np.arange(-margin_cells, margin_cells + 1)
@@ -159,7 +160,7 @@ class SoilGrid:
         i = np.clip((i[:, None, None] + steps).ravel(), 0, self.nx - 1)
         j, i = np.unique(np.column_stack([j, i]), axis=0).T
         x, y = self.x_m[0] + self.dx * i, self.y_m[0] + self.dy * j
-        zs = [self.shown_m[j, i], self.surface_m[j, i], np.full(len(j), -SHOWN_BASE_M)]
+        zs = [self.shown_m[j, i], surface[j, i], np.full(len(j), -SHOWN_BASE_M)]
         return np.vstack([np.column_stack([x, y, z]) for z in zs])
 
     @property
@@ -385,8 +386,8 @@ def show_soil(model: mujoco.MjModel, grids: Sequence[SoilGrid]) -> list[int]:
             continue
         h = model.hfield(grid.hfield).id
         adr, top = model.hfield_adr[h], model.hfield_size[h, 2]
-        model.hfield_data[adr : adr + grid.nx * grid.ny] = (np.maximum(grid.surface_m, 0.0) / top).ravel()
-        grid.shown_m = grid.surface_m.copy()
+        grid.shown_m = grid.surface_m
+        model.hfield_data[adr : adr + grid.nx * grid.ny] = (np.maximum(grid.shown_m, 0.0) / top).ravel()
         grid.trodden = False
         changed.append(int(h))
     return changed
