@@ -105,6 +105,11 @@ class _Builder:
         _contact(g, contact)
 
 
+def _sheet_m(drawn_layer: dict[str, Any]) -> float | None:
+    """A drawn layer's or cover's sheet thickness if it is a loose sheet (``SoilGrid``)."""
+    return drawn_layer["thickness_m"] if drawn_layer["loose"] else None
+
+
 def _add_patch(b: _Builder, patch: Patch, rng: np.random.Generator, floor_contact: dict, tiled: bool
                ) -> tuple[dict[str, Any], SoilGrid | None]:
     ts = spec_for(patch.terrain, patch.difficulty)
@@ -123,7 +128,7 @@ def _add_patch(b: _Builder, patch: Patch, rng: np.random.Generator, floor_contac
         lay["folds"] = len(folds)
         grid = SoilGrid(patch.x_m, patch.y_m, SOIL_CELL_M,
                         lambda x, y: layer_surface_m(lay["thickness_m"], folds, x, y),
-                        lambda x, y: np.zeros_like(x), Soil(**lay["soil"]))
+                        lambda x, y: np.zeros_like(x), Soil(**lay["soil"]), sheet_m=_sheet_m(lay))
         b.soil_surface(grid, b.material(ts.layer.look, cube=False))
     if ts.blocks is not None:
         field = block_field(patch.x_m, patch.y_m, drawn["blocks"], rng)
@@ -134,8 +139,8 @@ def _add_patch(b: _Builder, patch: Patch, rng: np.random.Generator, floor_contac
         if ts.cover is not None:
             cov = drawn["cover"]
             grid = SoilGrid(patch.x_m, patch.y_m, SOIL_CELL_M,
-                            lambda x, y: cover_surface_m(field, cov["drape"], cov["thickness_m"], x, y),
-                            field.top_m, Soil(**cov["soil"]))
+                            lambda x, y: cover_surface_m(field, cov["thickness_m"], x, y),
+                            field.top_m, Soil(**cov["soil"]), sheet_m=_sheet_m(cov))
             b.soil_surface(grid, b.material(ts.cover.look, cube=False))
     return drawn, grid
 

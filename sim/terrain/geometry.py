@@ -3,7 +3,7 @@
 Blocks are convex prisms: a 10 x 10 cm footprint from the floor up to a planar,
 possibly sloped top (MuJoCo takes the convex hull of each vertex set). Soft layers are
 height functions z(x, y) for the deformable ground's grids: a layer with its folds, a
-cover whose lower face follows a drape over the block tops.
+cover whose lower face rests on the highest block tops.
 """
 
 from __future__ import annotations
@@ -104,18 +104,13 @@ def upper_quad(corners: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.maximum(by_02, by_13)
 
 
-def drape_tops(field: BlockField, drape: str) -> np.ndarray:
-    """(nx, ny, 4) heights of a cover's lower face at the corners of each pitch cell.
-
-    ``bridge``: each grid corner lies on the highest block top that meets there, so the
-    cover spans gaps and steps (stiff turf). ``follow``: each cell follows its own
-    block's top (loose fabric: it covers the gaps but bridges nothing).
+def resting_tops(field: BlockField) -> np.ndarray:
+    """(nx, ny, 4) heights of a cover's lower face at the corners of each pitch cell: each
+    grid corner lies on the highest block top that meets there, so the cover spans the
+    gaps and the lower blocks between its supports (a stiff carpet carries the span, a
+    loose sheet hangs over it: ``SoilGrid(sheet_m=...)``).
     """
     nx, ny, _ = field.corner_tops_m.shape
-    if drape == "follow":
-        return field.corner_tops_m
-    if drape != "bridge":
-        raise ValueError(f"unknown drape {drape!r}; expected 'bridge' or 'follow'")
     # every block top meeting at each shared grid corner (nx+1, ny+1, up to 4)
     stacks = np.full((nx + 1, ny + 1, 4), -np.inf)
     for k, (di, dj) in enumerate([(0, 0), (1, 0), (1, 1), (0, 1)]):  # block corner k's grid offset
@@ -124,13 +119,12 @@ def drape_tops(field: BlockField, drape: str) -> np.ndarray:
     return np.stack([grid[:-1, :-1], grid[1:, :-1], grid[1:, 1:], grid[:-1, 1:]], axis=-1)
 
 
-def cover_surface_m(field: BlockField, drape: str, thickness_m: float, x_m: np.ndarray, y_m: np.ndarray
-                    ) -> np.ndarray:
-    """z of a cover's undeformed top over ``field`` at (x, y): the drape plus ``thickness_m``,
-    each pitch cell spanning its full width (the cover closes the gaps)."""
+def cover_surface_m(field: BlockField, thickness_m: float, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
+    """z of a cover's undeformed top over ``field`` at (x, y): its resting lower face plus
+    ``thickness_m``, each pitch cell spanning its full width (the cover closes the gaps)."""
     i, j, dx, dy = field.locate(x_m, y_m)
     half = field.pitch_m / 2
-    return upper_quad(drape_tops(field, drape)[i, j], (dx / half + 1) / 2, (dy / half + 1) / 2) + thickness_m
+    return upper_quad(resting_tops(field)[i, j], (dx / half + 1) / 2, (dy / half + 1) / 2) + thickness_m
 
 
 @dataclass(frozen=True)

@@ -4,13 +4,16 @@ Project Chrono's ``SCMTerrain``), coupled to MuJoCo through ``xfrc_applied``.
 Every soft patch (turf, fabric, and their covers over blocks) is a :class:`SoilGrid`: a
 height grid of a few mm per cell holding, per cell, the undeformed surface ``z0``, the
 rigid base beneath it (floor or block top), the largest sinkage reached so far
-(``yield_m``) and the plastic sinkage that stays when the load is gone (``plastic_m``).
+(``yield_m``), the plastic sinkage that stays when the load is gone (``plastic_m``) and,
+under a loose sheet (fabric), the air between the sheet and the base (``void_m``: over
+its folds, the gaps and the lower blocks it spans).
 Per physics step, each *probe* (a foot sphere, or an upright cylinder for tests) that
 reaches into a grid loads the cells under it:
 
 - **normal pressure** (Bekker-Wong): on virgin loading ``p = (k_c / b + k_phi) s^n``
-  with sinkage ``s`` below ``z0`` and ``b`` the contact patch's radius (SCM's 2A/P of a
-  round patch); on unloading and reloading below the yield sinkage, along the stiffer
+  with sinkage ``s`` below ``z0`` (less the void: a loose sheet gives way freely until it
+  lies on the base) and ``b`` the contact patch's radius (SCM's 2A/P of a round patch);
+  on unloading and reloading below the yield sinkage, along the stiffer
   elastic line ``p = K_e (s - s_plastic)``, so the footprint ``s_plastic`` stays and a
   load-unload cycle dissipates its hysteresis area; ``s`` is capped at the layer's
   thickness: a fully compressed layer carries no more, and the foot meets the floor or
@@ -92,10 +95,14 @@ class SoilGrid:
     base : z of the rigid surface beneath, m.
     soil : the layer's material.
     reach_m : the largest probe radius the grid serves, m (its border of empty cells).
+    sheet_m : the layer is a loose sheet this thick, m (fabric): only the sheet carries;
+        where its surface stands higher than that over the base, the air beneath gives way
+        freely (no pressure) until the sheet lies on the base. None: the layer fills down
+        to its base (turf: its backing carries the spans).
     """
 
     def __init__(self, x_m: tuple[float, float], y_m: tuple[float, float], cell_m: float, surface: HeightFn,
-                 base: HeightFn, soil: Soil, reach_m: float = 0.05) -> None:
+                 base: HeightFn, soil: Soil, reach_m: float = 0.05, sheet_m: float | None = None) -> None:
         self.x_m, self.y_m, self.soil, self.reach_m = tuple(x_m), tuple(y_m), soil, reach_m
         self.nx = int(np.ceil((x_m[1] - x_m[0]) / cell_m)) + 1
         self.ny = int(np.ceil((y_m[1] - y_m[0]) / cell_m)) + 1
@@ -106,20 +113,22 @@ class SoilGrid:
         ys = y_m[0] + self.dy * np.arange(self.ny)
         gx, gy = np.meshgrid(xs, ys)
         z0 = np.asarray(surface(gx, gy), dtype=float)
-        # per cell: undeformed surface, rigid base, yield sinkage, plastic sinkage (m), packed
-        # so that one gather serves a probe's window; a border of cells with no soil (far
-        # below anything) lets windows run off the grid without clipping
+        # per cell: undeformed surface, rigid base, yield sinkage, plastic sinkage, void (m),
+        # packed so that one gather serves a probe's window; a border of cells with no soil
+        # (far below anything) lets windows run off the grid without clipping
         self._pad = int(np.ceil(reach_m / min(self.dx, self.dy))) + 2
         p, wide = self._pad, self.nx + 2 * self._pad
-        cells = np.full((self.ny + 2 * p, wide, 4), -1.0)
+        cells = np.full((self.ny + 2 * p, wide, 5), -1.0)
         cells[..., 2:] = 0.0
-        cells[p:-p, p:-p, 0] = z0
-        cells[p:-p, p:-p, 1] = np.minimum(np.asarray(base(gx, gy), dtype=float), z0)
-        self._cells = cells.reshape(-1, 4)
+        z_base = np.minimum(np.asarray(base(gx, gy), dtype=float), z0)
+        cells[p:-p, p:-p, 0], cells[p:-p, p:-p, 1] = z0, z_base
+        if sheet_m is not None:
+            cells[p:-p, p:-p, 4] = np.maximum(z0 - sheet_m - z_base, 0.0)
+        self._cells = cells.reshape(-1, 5)
         self._wide = wide
         self._origin = np.array([x_m[0] - p * self.dx, y_m[0] - p * self.dy])  # padded cell (0, 0)
         self._spacing = np.array([self.dx, self.dy])
-        self.z0_m, self.base_m, self.yield_m, self.plastic_m = (cells[p:-p, p:-p, k] for k in range(4))
+        self.z0_m, self.base_m, self.yield_m, self.plastic_m, self.void_m = (cells[p:-p, p:-p, k] for k in range(5))
         self.top_m = float(z0.max())
         self.hfield: str | None = None  # the scene's height field that shows this grid
         self.shown_m = z0.copy()  # the surface that height field was last given (show_soil)
@@ -287,7 +296,7 @@ def _press(cells: np.ndarray, geometry: np.ndarray, soil: np.ndarray, cx: float,
             if s <= plastic:
                 continue
             if s > cells[c, 2]:  # virgin loading: the yield point moves out along the Bekker curve
-                pressure = _bekker_pa(kphi, kc, n, s, b)
+                pressure = _bekker_pa(kphi, kc, n, s - cells[c, 4], b)
                 cells[c, 2], cells[c, 3] = s, max(s - pressure / ke, 0.0)
                 trodden = True
             else:  # unloading / reloading along the elastic line

@@ -13,13 +13,14 @@ Physics per type (see ``sim/terrain/README.md`` for sources and the reasoning):
 - ``grass``  turf carpet on the floor: a firm deformable layer, high shear strength,
   shear-compliant blades.
 - ``black``  soft fabric on the floor: a thin deformable layer that sinks to the floor,
-  low shear strength (it slides), lying in random folds.
+  low shear strength (it slides), lying in random folds of loose sheet.
 - ``blocks`` 10 x 10 cm wooden blocks, random heights and top slopes, plateaus and
   rugged areas.
-- ``grass_rough`` blocks under turf that bridges the gaps (drape over the highest block
-  at each corner) and carries the robot.
-- ``black_rough`` blocks under fabric that follows every block (covers the gaps but
-  bridges no step), yields until the feet reach the blocks, and slides over the wood.
+- ``grass_rough`` blocks under turf resting on the highest block at each corner: it
+  bridges the gaps and steps and carries the robot over them.
+- ``black_rough`` blocks under fabric resting the same way, a loose sheet: it hides the
+  gaps and steps but hangs over them, gives way until the feet reach the blocks, and
+  slides over the wood.
 """
 
 from __future__ import annotations
@@ -113,6 +114,7 @@ class Layer:
     fold_count_per_m2: Range = Range(0.0, 0.0)  # random folds (fabric)
     fold_height_m: Range = Range(0.0, 0.0)  # fold ridge height above the layer
     fold_length_m: Range = Range(0.2, 0.6)
+    loose: bool = False  # a loose sheet (fabric): see SoilGrid's sheet_m
 
 
 @dataclass(frozen=True)
@@ -134,14 +136,15 @@ class Blocks:
 
 @dataclass(frozen=True)
 class Cover:
-    """A cover draped over blocks: 'bridge' lies on the highest neighbour at each block
-    corner (stiff turf spans gaps and steps); 'follow' lies on each block (loose fabric)."""
+    """A cover over blocks, resting on the highest block top at each block corner: a stiff
+    carpet (turf) carries the gaps and steps it spans, a loose sheet (fabric) hangs over
+    them and gives way until it lies on the blocks."""
 
-    drape: str
     thickness_m: float
     soil: SoilSpec
     underside: Contact  # the cover's underside on the blocks: friction once it is compressed
     look: Look
+    loose: bool = False  # a loose sheet: see SoilGrid's sheet_m
 
 
 @dataclass(frozen=True)
@@ -165,6 +168,7 @@ class TerrainSpec:
                 "fold_count_per_m2": lay.fold_count_per_m2.draw(rng),
                 "fold_height_m": [lay.fold_height_m.low, lay.fold_height_m.high],
                 "fold_length_m": [lay.fold_length_m.low, lay.fold_length_m.high],
+                "loose": lay.loose,
             }
         if self.blocks is not None:
             b = self.blocks
@@ -182,7 +186,7 @@ class TerrainSpec:
             }
         if self.cover is not None:
             c = self.cover
-            out["cover"] = {"drape": c.drape, "thickness_m": c.thickness_m, "soil": c.soil.draw(rng)}
+            out["cover"] = {"thickness_m": c.thickness_m, "soil": c.soil.draw(rng), "loose": c.loose}
         return out
 
     def as_dict(self) -> dict[str, Any]:
@@ -242,14 +246,15 @@ SPECS: dict[str, TerrainSpec] = {
             _FABRIC_LOOK,
             fold_count_per_m2=Range(3.0, 6.0),
             fold_height_m=Range(0.008, 0.02),
+            loose=True,
         ),
     ),
     "blocks": TerrainSpec("blocks", blocks=Blocks()),
-    "grass_rough": TerrainSpec("grass_rough", blocks=Blocks(), cover=Cover("bridge", 0.008, _TURF, _TURF_ON_WOOD, _TURF_LOOK)),
+    "grass_rough": TerrainSpec("grass_rough", blocks=Blocks(), cover=Cover(0.008, _TURF, _TURF_ON_WOOD, _TURF_LOOK)),
     "black_rough": TerrainSpec(
         "black_rough",
         blocks=Blocks(),
-        cover=Cover("follow", 0.006, _FABRIC, _FABRIC_ON_WOOD, _FABRIC_LOOK),
+        cover=Cover(0.006, _FABRIC, _FABRIC_ON_WOOD, _FABRIC_LOOK, loose=True),
     ),
 }
 

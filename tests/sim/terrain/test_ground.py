@@ -23,9 +23,9 @@ def _plate_model(free: bool, mass_kg: float = 20.0) -> mujoco.MjModel:
   </body></worldbody></mujoco>""")
 
 
-def _grid(soil: Soil = SOIL) -> SoilGrid:
+def _grid(soil: Soil = SOIL, sheet_m: float | None = None) -> SoilGrid:
     return SoilGrid((-0.1, 0.1), (-0.1, 0.1), 0.002, lambda x, y: np.full_like(x, DEPTH_M),
-                    lambda x, y: np.zeros_like(x), soil)
+                    lambda x, y: np.zeros_like(x), soil, sheet_m=sheet_m)
 
 
 def _settle(model, data, ground, seconds):
@@ -58,6 +58,23 @@ def test_plate_under_static_load_sinks_to_the_bekker_depth_and_keeps_its_plastic
     print_m = grid.plastic_m[50, 50]
     assert print_m == pytest.approx(expected - pressure / SOIL.elastic_k_pa_m, rel=0.05)
     assert 0 < print_m < expected and grid.plastic_m[0, 0] == 0.0
+
+
+def test_a_loose_sheet_gives_way_over_its_void_then_carries_as_bekker_and_keeps_the_print():
+    """A sheet 10 mm thick lying 40 mm above its base (spanning a hollow): the plate goes
+    through the air freely, then sinks into the sheet on the base to the Bekker depth."""
+    sheet_m = 0.01
+    void_m = DEPTH_M - sheet_m
+    model = _plate_model(free=True)
+    data = mujoco.MjData(model)
+    grid = _grid(sheet_m=sheet_m)
+    assert grid.void_m[50, 50] == pytest.approx(void_m)
+    ground = DeformableGround([grid], model, ["plate"])
+    _settle(model, data, ground, 3.0)
+    expected = _bekker_depth(20.0 * 9.81)
+    assert -data.qpos[0] == pytest.approx(void_m + expected, abs=0.05 * expected)
+    pressure = SOIL.pressure_pa(expected, RADIUS_M)
+    assert grid.plastic_m[50, 50] == pytest.approx(void_m + expected - pressure / SOIL.elastic_k_pa_m, abs=0.05 * expected)
 
 
 def _mocap():

@@ -38,7 +38,7 @@ def test_blocks_have_heights_and_slopes_in_their_ranges():
     assert heights.min() >= low and heights.max() <= high and heights.std() > 0.005
 
 
-def test_covers_lie_over_their_blocks_turf_bridging_fabric_following():
+def test_covers_rest_on_the_highest_tops_turf_carrying_the_spans_fabric_hanging_loose():
     from sim.terrain.geometry import block_field, cover_surface_m
 
     params = {"pitch_m": 0.1, "gap_m": 0.005, "base_height_m": 0.03, "plateau_amplitude_m": 0.01,
@@ -47,16 +47,23 @@ def test_covers_lie_over_their_blocks_turf_bridging_fabric_following():
     field = block_field((0.0, 1.0), (0.0, 0.5), params, np.random.default_rng(0))
     x, y = np.meshgrid(np.linspace(0.001, 0.999, 300), np.linspace(0.001, 0.499, 150))
     block = field.top_m(x, y)
-    turf = cover_surface_m(field, "bridge", 0.008, x, y)
-    fabric = cover_surface_m(field, "follow", 0.006, x, y)
+    cover = cover_surface_m(field, 0.008, x, y)
     on_block = block > 0
     # a cover's corners sit a gap's half beyond the block's, so over a sloped top it may
     # come a little under its thickness (slope x gap / 2 at most)
-    assert np.all(turf[on_block] >= block[on_block] + 0.008 - 0.003)
-    # fabric follows its block's top plane (extended over the gap around it) at its thickness
-    assert np.abs(fabric[on_block] - block[on_block] - 0.006).max() < 0.004
-    assert turf.mean() > fabric.mean() + 0.005  # turf spans steps and gaps, fabric follows the blocks
+    assert np.all(cover[on_block] >= block[on_block] + 0.008 - 0.003)
+    assert (cover[on_block] - block[on_block]).max() > 0.02  # it spans steps down to lower blocks
     assert np.all(block[~on_block] == 0.0)  # the gaps go down to the floor
+    for terrain, loose in (("grass_rough", False), ("black_rough", True)):
+        _, record, (grid,) = build_arena(Course.single(terrain), 0)
+        assert record["patches"][1]["values"]["cover"]["loose"] is loose
+        depth = grid.z0_m - grid.base_m
+        thickness = record["patches"][1]["values"]["cover"]["thickness_m"]
+        if loose:  # only the sheet carries: the rest of the depth over the gaps and steps is air
+            assert np.allclose(grid.void_m, np.maximum(depth - thickness, 0.0))
+            assert (grid.void_m > 0.01).mean() > 0.1
+        else:
+            assert np.all(grid.void_m == 0.0)
 
 
 def test_label_map_is_georeferenced(tmp_path):
