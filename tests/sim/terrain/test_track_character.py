@@ -1,9 +1,9 @@
 """The thesis track's character comes out of the physics (nothing sets a CoT per terrain).
 
-The default tests assert what the deformable ground gives robustly; the thesis' full
-ordering (issue 12's targets: black >= 1.15 x flat, black_rough >= 1.30 x flat and the
-costliest) is checked by ``-m thesis_targets``, which the simulation does not reach yet
-(see the README's terrain table).
+The default tests assert what the deformable ground gives (black_rough the costliest of
+the six, as in the thesis); the thesis' margins (issue 12's targets: black >= 1.15 x
+flat, black_rough >= 1.30 x flat) are checked by ``-m thesis_targets``, which the
+simulation does not reach yet (see the README's terrain table).
 """
 
 import multiprocessing
@@ -47,7 +47,7 @@ def test_turf_costs_what_pvc_costs_and_rough_ground_costs_more(track):
     cot = {t: _median(track, t) for t in track}
     assert abs(cot["grass"] / cot["flat"] - 1) <= 0.10  # compliant blades: the stance legs do not lock
     assert abs(cot["grass_rough"] / cot["flat"] - 1) <= 0.15  # the turf carries the robot over the blocks
-    assert cot["blocks"] > cot["flat"] and cot["black_rough"] > cot["flat"]
+    assert cot["blocks"] > cot["flat"] and cot["black_rough"] == max(cot.values())  # the loose fabric over blocks
     iqr = {t: _median(track, t, "cot_iqr") for t in track}
     assert iqr["blocks"] > iqr["flat"] and iqr["blocks"] > iqr["grass"]
 
