@@ -64,6 +64,10 @@ def test_covers_rest_on_the_highest_tops_turf_carrying_the_spans_fabric_hanging_
             assert (grid.void_m > 0.01).mean() > 0.1
         else:
             assert np.all(grid.void_m == 0.0)
+    _, record, (grid,) = build_arena(Course.single("black"), 0)  # the fabric's folds are hollow
+    layer = record["patches"][1]["values"]["layer"]
+    assert layer["loose"] and layer["folds"] > 0
+    assert np.allclose(grid.void_m, grid.z0_m - layer["thickness_m"]) and grid.void_m.max() > 0.004
 
 
 def test_label_map_is_georeferenced(tmp_path):
