@@ -10,9 +10,9 @@ def test_runs_inside_a_local_pool_share_its_workers_and_others_start_their_own()
         return {result() for result in run_jobs(_pid, range(8), workers=2)}
 
     with local_pool(2):
-        first, second = pids(), pids()
-    assert first == second and len(first) <= 2  # the same processes served both runs
-    assert pids().isdisjoint(first)  # outside: a fresh pool (the shared one has shut down)
+        inside = pids() | pids()
+    assert len(inside) <= 2  # both runs were served by the pool's two processes (either may take every job)
+    assert pids().isdisjoint(inside)  # outside: a fresh pool (the shared one has shut down)
 
 
 def _pid(_: int) -> int:
