@@ -392,7 +392,7 @@ SECTIONS: dict[str, Callable[[], dict[str, Any]]] = {
 
 
 def machine() -> dict[str, Any]:
-    from cotbench.generate import software
+    from cotbench.versions import software
 
     return {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(), **software()}
 

@@ -31,6 +31,7 @@ from cotbench.dataset import read_meta, require_episode
 from cotbench.executors import local_pool, run_jobs
 from cotbench.scenarios import Part, Plan, plan, run_protocol
 from cotbench.streams import Pairs, walk_pairs
+from cotbench.versions import software
 from models import registry
 
 DEFAULT_LEARNERS = ("igmn", "hoeffding", "svr", "tree", "mean")
@@ -264,4 +265,5 @@ def _write_results(out: Path, scenario: str, p: Plan, cells: list[dict], stream:
                                  f"{stream.y[i]:.4f}", "" if not np.isfinite(pred) else f"{pred:.4f}"])
     (out / "scenario.json").write_text(json.dumps({
         "scenario": scenario, "learn": [asdict(x) for x in p.learn], "infer": [asdict(x) for x in p.infer],
-        "in_sample": p.in_sample, "pairs": len(stream), "learn_pairs": int(learn.sum())}, indent=1))
+        "in_sample": p.in_sample, "pairs": len(stream), "learn_pairs": int(learn.sum()),
+        "software": software()}, indent=1))

@@ -17,7 +17,6 @@ import functools
 import hashlib
 import json
 import os
-import platform
 import shutil
 from dataclasses import asdict
 from pathlib import Path
@@ -29,19 +28,11 @@ from cotbench import __version__
 from cotbench.dataset import DEPTH_SCALE, FORMAT, EpisodeWriter, is_complete, provenance_of, remove_partials
 from cotbench.executors import ClusterError, run_jobs
 from cotbench.recipe import EpisodeJob, Recipe
+from cotbench.versions import software
 
 
 class GenerateError(RuntimeError):
     """A user-facing failure of generation (unwritable output, missing extra, ...)."""
-
-
-def software() -> dict[str, str]:
-    """Versions recorded with every dataset, report and benchmark."""
-    import mujoco
-    import numpy
-
-    return {"cotbench": __version__, "mujoco": mujoco.__version__, "numpy": numpy.__version__,
-            "python": platform.python_version()}
 
 
 def job_sha1(job: EpisodeJob) -> str:

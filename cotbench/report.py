@@ -16,6 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from cotbench.versions import LOCK, drift_line  # noqa: E402
 from models import registry  # noqa: E402
 
 TERRAIN_COLOURS = {"flat": "#d9d4c7", "grass": "#8fc97a", "black": "#555555", "blocks": "#d8a46a",
@@ -153,6 +154,19 @@ def _stage_table(stages: dict) -> list[str]:
     return lines + [""]
 
 
+def run_lines(run: dict) -> list[str]:
+    """The report's lines on the run (``run.json``): its commands, versions, wall time, stages,
+    and whether its versions are the lock's."""
+    if not run:
+        return []
+    lines = ["Made by:", "", "```", *run.get("commands", []), "```", "",
+             f"Versions: `{json.dumps(run.get('software', {}))}`; wall time {run.get('wall_s', '?')} s.", ""]
+    moved = drift_line(run["software"]) if "software" in run else None
+    lines += [f"**Not the README's versions:** {moved}.", ""] if moved else [
+        f"Versions: those of the lock (`{LOCK.name}`), as the README's tables.", ""]
+    return lines + _stage_table(run.get("stages", {}))
+
+
 def write_report(root: str | Path) -> Path:
     """``REPORT.md`` over every scenario folder under ``root``, with the run's commands."""
     root = Path(root)
@@ -161,11 +175,7 @@ def write_report(root: str | Path) -> Path:
         raise ValueError(f"{root}: no scenario results here (a folder made by cotbench reproduce, with "
                          "<scenario>/scenario.json in it)")
     run = json.loads((root / "run.json").read_text()) if (root / "run.json").exists() else {}
-    lines = ["# cotbench report", ""]
-    if run:
-        lines += ["Made by:", "", "```", *run.get("commands", []), "```", "",
-                  f"Versions: `{json.dumps(run.get('software', {}))}`; wall time {run.get('wall_s', '?')} s.", ""]
-        lines += _stage_table(run.get("stages", {}))
+    lines = ["# cotbench report", "", *run_lines(run)]
     for folder in folders:
         write_scenario_report(folder)
         body = (folder / "tables.md").read_text().splitlines()

@@ -4,16 +4,18 @@ from __future__ import annotations
 
 import contextlib
 import json
+import sys
 import time
 from pathlib import Path
 
 from cotbench import recipes
 from cotbench.benchmark import compute_pairs, plan_grid, run_benchmark
 from cotbench.executors import local_pool
-from cotbench.generate import generate, software, worker_init
+from cotbench.generate import generate, worker_init
 from cotbench.recipe import load_recipe
 from cotbench.report import write_report
 from cotbench.scenarios import SCENARIOS
+from cotbench.versions import drift_line, software
 
 QUICK_FEATURES = ("Lab-M", "RGB-M", "Lab-M Ori", "RGB-M Shape", "Shape", "Lab-S")
 
@@ -22,8 +24,11 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
               recipe: str | Path | None = None, scheduler: str | None = None) -> Path:
     """Generate the dataset into ``out/dataset``, run every scenario into ``out/<scenario>``
     and write ``out/REPORT.md``; on the local cores, or on the Dask cluster at
-    ``scheduler``. Re-running resumes."""
+    ``scheduler``. Re-running resumes. Says first, on stderr, where the installed versions
+    differ from the lock's (the report says it too)."""
     out = Path(out)
+    if (moved := drift_line()) is not None:
+        print(f"cotbench reproduce: {moved}", file=sys.stderr)
     recipe = Path(recipe) if recipe else recipes.folder() / ("reproduce-quick.toml" if quick else "thesis-lab.toml")
     with local_pool(workers, worker_init) if scheduler is None else contextlib.nullcontext():  # workers start once
         return _reproduce(out, quick, workers, progress, recipe, scheduler)

@@ -13,6 +13,7 @@ import pytest
 from cotbench.dataset import read_tum_list, validate
 from cotbench.generate import generate
 from cotbench.recipe import RecipeError, load_recipe
+from cotbench.versions import software
 from tests.recipes import RECORDING
 
 TINY = '[dataset]\nname = "tiny"\nseed = 3\n' + RECORDING + """[[walk]]
@@ -53,6 +54,7 @@ def test_generated_dataset_validates(dataset):
     assert index["episodes"] == ["walk-flat-0", "walk-blocks-0", "aerial-blocks-0"]
     meta = json.loads((dataset / "walk-blocks-0" / "meta.json").read_text())
     assert meta["depth_scale"] == 5000.0 and meta["camera"]["width"] == 80 and meta["status"] == "ok"
+    assert meta["software"] == index["software"] == software()  # every version that can move a number
     power = np.loadtxt(dataset / "walk-flat-0" / "power.csv", delimiter=",", skiprows=1)
     assert np.mean(np.diff(power[:, 0])) == pytest.approx(1 / 62, rel=0.01)
 

@@ -2,6 +2,7 @@
 
 import subprocess
 import sys
+import sysconfig
 from pathlib import Path
 
 import pytest
@@ -12,6 +13,18 @@ ROOT = Path(__file__).resolve().parents[2]
 TINY = flat_tripod_walk("wheel", 0.2)
 
 
+def _see_the_dependencies_of_this_interpreter(python: Path) -> None:
+    """Let the new venv import the packages this test runs with (from a venv or the system
+    Python alike: ``--system-site-packages`` would see the base Python's, not a venv's), by a
+    ``.pth`` file that lists their folders. Folders listed so come after the venv's own
+    site-packages, and their own ``.pth`` files (the source tree's editable install) are
+    not read, so ``import cotbench`` finds the wheel."""
+    theirs = {sysconfig.get_paths()[k] for k in ("purelib", "platlib")}
+    ours = subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                          capture_output=True, text=True, check=True).stdout.strip()
+    (Path(ours) / "_test_dependencies.pth").write_text("\n".join(sorted(theirs)) + "\n")
+
+
 @pytest.mark.slow
 def test_the_wheel_installs_cleanly_and_runs_outside_the_source_tree(tmp_path):
     build = subprocess.run([sys.executable, "-m", "pip", "wheel", "-v", "--no-deps", "-w", str(tmp_path / "dist"),
@@ -20,8 +33,9 @@ def test_the_wheel_installs_cleanly_and_runs_outside_the_source_tree(tmp_path):
     assert "SetuptoolsDeprecationWarning" not in build.stdout + build.stderr
     wheel = next((tmp_path / "dist").glob("cotbench-*.whl"))
     venv = tmp_path / "venv"
-    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True)
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     python, cotbench = venv / "bin" / "python", venv / "bin" / "cotbench"
+    _see_the_dependencies_of_this_interpreter(python)
     subprocess.run([str(python), "-m", "pip", "install", "--no-deps", "-q", str(wheel)], check=True)
     work = tmp_path / "elsewhere"
     work.mkdir()
@@ -36,6 +50,7 @@ def test_the_wheel_installs_cleanly_and_runs_outside_the_source_tree(tmp_path):
                                    "print(r.resolve('reproduce-quick'))").split()
     assert all(str(venv) in w for w in where), where  # the wheel's files, not the source tree's
     assert run(str(cotbench), "--version").startswith("cotbench ")
+    assert run(str(python), "-c", "from cotbench.versions import locked; print(locked()['mujoco'])").strip()  # the lock
     run(str(cotbench), "generate", "tiny.toml", "--out", "data", "--workers", "1")
     assert run(str(cotbench), "validate", "data").strip().endswith("valid")
     license_files = [p.name for p in (venv / "lib").rglob("cotbench-*.dist-info/licenses/*")]

@@ -1,0 +1,33 @@
+"""The versions on record and the lock: what a run outside the lock says."""
+
+from cotbench.report import run_lines
+from cotbench.versions import LOCK, NUMERIC_PACKAGES, drift, drift_line, locked, software
+
+
+def test_every_version_that_can_move_a_number_is_recorded():
+    record = software()
+    assert set(NUMERIC_PACKAGES) <= set(record) and {"python", "platform", "cotbench"} <= set(record)
+    assert record["mujoco"] and record["numpy"]
+
+
+def test_the_lock_pins_every_numeric_package_and_a_python():
+    pins = locked()
+    assert set(pins) == {*NUMERIC_PACKAGES, "python"} and all(pins.values())
+    assert "uv pip compile" in LOCK.read_text().splitlines()[1]  # made by a tool, the command on record
+
+
+def test_a_record_outside_the_lock_is_named_in_one_line():
+    under = {**{k: v for k, v in locked().items()}, "python": locked()["python"] + ".7"}
+    assert drift(under) == {} and drift_line(under) is None
+    outside = {**under, "mujoco": "4.0.1-not-the-lock", "river": None}
+    assert set(drift(outside)) == {"mujoco", "river"}
+    line = drift_line(outside)
+    assert "\n" not in line and "mujoco 4.0.1-not-the-lock (lock " in line and "river absent" in line
+
+
+def test_the_report_says_when_its_run_was_outside_the_lock():
+    under = {**locked(), "python": locked()["python"] + ".7"}
+    said = "\n".join(run_lines({"commands": ["cotbench reproduce"], "software": under}))
+    assert "those of the lock" in said and "Not the README's versions" not in said
+    said = "\n".join(run_lines({"commands": ["cotbench reproduce"], "software": {**under, "numpy": "1.0"}}))
+    assert "**Not the README's versions:** outside the lock (requirements-lock.txt): numpy 1.0 (lock " in said
