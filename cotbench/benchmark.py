@@ -5,9 +5,17 @@ cell (learner, feature) runs the protocol (in parallel over cells) and is saved 
 own, so an interrupted benchmark re-run reuses the finished cells and parts.
 
 What is reused is what matches: a part's cache key hashes the content of its episodes
-(every file), its features, its sampling seed and the cotbench version; a cell's key
-hashes its parts' keys, the learner, the feature and the seed. Anything else is
-computed afresh, and cells of another configuration are removed from ``<out>/cells``.
+(every file), its terrain, its sampling seed and the code identity of the built-in stack
+(the source of the modules that make pairs and the thesis' features, which share one
+random stream); each plug-in feature's values are cached apart, under the part's key and
+the plug-in's own code identity (:mod:`cotbench.plugins`). A cell's key hashes its parts'
+keys, the learner's spec and code identity, the feature, the seed and the protocol's code.
+Anything else is computed afresh, and cells of another configuration are removed from
+``<out>/cells``.
+
+From Python, :func:`run` takes learner and feature objects as well as specs; they are
+pickled to the local workers (or the Dask cluster), which must be able to import their
+modules.
 """
 
 from __future__ import annotations
@@ -21,23 +29,27 @@ import tempfile
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from tqdm import tqdm
 
-from cotbench import __version__, features
-from cotbench.dataset import read_meta, require_episode
+from cotbench import cot, descriptors, features, learners, plugins, pointcloud, scenarios, storage, streams
+from cotbench.episode import Episode
 from cotbench.executors import local_pool, run_jobs
+from cotbench.features import colour, context, geometric, image
+from cotbench.learners import Learner
 from cotbench.scenarios import Part, Plan, plan, run_protocol
 from cotbench.streams import Pairs, walk_pairs
 from cotbench.versions import software
 from models import registry
+from sim.terrain import layout
 
 DEFAULT_LEARNERS = ("igmn", "hoeffding", "svr", "tree", "mean")
 CLOUD_FEATURES = ("RGB-M", "Lab-M", "Lab-P", "RGB-M Shape", "Lab-M Shape", "Lab-M Ori", "Lab-M Height",
                   "Shape", "Ori", "Height", "Set")
 IMAGE_FEATURES = ("Lab-S", "ab-S", "Lab-S Shape", "Wave")
+RESULT_COLUMNS = ("learner", "feature", "mean_abs_error", "var_abs_error", "n_learn", "n_infer", "leaves", "wall_s")
 
 
 def default_features(p: Plan) -> tuple[str, ...]:
@@ -45,81 +57,111 @@ def default_features(p: Plan) -> tuple[str, ...]:
     return CLOUD_FEATURES + (IMAGE_FEATURES if p.uses_images else ())
 
 
-def episode_sha1(episode: str | Path) -> str:
-    """Hash of an episode's content: every file's name and bytes (wherever it lies)."""
-    root = Path(episode)
-    digest = hashlib.sha1()
-    for path in sorted(p for p in root.rglob("*") if p.is_file()):
-        digest.update(str(path.relative_to(root)).encode() + b"\0")
-        digest.update(path.read_bytes())
-    return digest.hexdigest()
+def builtin_identity() -> str:
+    """The code identity of the built-in stack: the modules that make pairs and the
+    thesis' features (one unit: they share the context's random stream)."""
+    return plugins.file_identity(features, colour, context, geometric, image, descriptors, pointcloud, streams,
+                                 storage, cot, layout)
 
 
 def _part_key(part: Part, names: tuple[str, ...], seed: int, content: dict[str, str]) -> str:
-    """Cache key of a part's pairs: its episodes' content, terrain, features, seed, version."""
+    """Cache key of a part's pairs and built-in features: its episodes' content, terrain,
+    features, seed and the built-in stack's code."""
     episodes = [content[e] if e else None for e in (part.walk, part.aerial)]
-    text = json.dumps([episodes, part.terrain, sorted(names), seed, __version__])
+    text = json.dumps([episodes, part.terrain, sorted(names), seed, builtin_identity()])
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 
 
-def _cell_key(part_keys: list[str], learner: str, feature: str, seed: int) -> str:
-    return hashlib.sha1(json.dumps([part_keys, learner, feature, seed, __version__]).encode()).hexdigest()[:16]
+def _plugin_key(part_key: str, name: str, given: dict[str, Any] | None) -> str:
+    """Cache key of a plug-in feature's values on a part: the part's key and the code
+    identity of each plug-in in the (combined) name."""
+    ids = [features.identity(p, given) for p in features.plugin_parts(name)]
+    return hashlib.sha1(json.dumps([part_key, name, ids]).encode()).hexdigest()[:16]
+
+
+def _cell_key(part_keys: list[str], learner: Learner, feature: str, seed: int) -> str:
+    text = json.dumps([part_keys, learner.spec, learner.identity, feature, seed,
+                       plugins.file_identity(scenarios, learners)])
+    return hashlib.sha1(text.encode()).hexdigest()[:16]
 
 
 def _part_features(part: Part, requested: tuple[str, ...]) -> tuple[str, ...]:
-    """Features computed for a part: the requested ones plus the default grid of its
-    view, so parts shared by several scenarios are computed (and cached) once."""
+    """Built-in features computed for a part: the requested ones plus the default grid of
+    its view, so parts shared by several scenarios are computed (and cached) once."""
     base = CLOUD_FEATURES + (IMAGE_FEATURES if part.aerial is None else ())
-    return tuple(sorted(set(base) | set(requested)))
+    return tuple(sorted(set(base) | {n for n in requested if features.is_builtin(n)}))
 
 
 def _part_seed(part: Part, seed: int) -> int:
     """Sampling seed of a part: the same part gets the same seed in every scenario, and
-    wherever the dataset lies (episode names, not paths)."""
-    names = [Path(e).name if e else None for e in (part.walk, part.aerial)]
+    wherever the dataset lies and whatever its folders are called (the names the episodes
+    were recorded under)."""
+    names = [Episode.open(e).name if e else None for e in (part.walk, part.aerial)]
     return int(hashlib.sha1(f"{names[0]}|{names[1]}|{seed}".encode()).hexdigest()[:8], 16)
 
 
 class PartJob(NamedTuple):
-    """The pairs of one part to compute: its features, sampling seed, cache folder and key."""
+    """The pairs of one part to compute: its built-in features, plug-in features (name,
+    cache key), sampling seed, cache folder, key, and feature objects given from Python."""
 
     part: Part
     features: tuple[str, ...]
+    plugins: tuple[tuple[str, str], ...]
     seed: int
     cache: str
     key: str
+    given: dict[str, Any] | None = None
 
     @property
     def path(self) -> Path:
         return Path(self.cache) / f"{self.key}.npz"
 
+    def plugin_path(self, key: str) -> Path:
+        return Path(self.cache) / f"{self.key}-{key}.npz"
+
+    def missing(self) -> bool:
+        return not self.path.exists() or any(not self.plugin_path(k).exists() for _, k in self.plugins)
+
+
+def _save_npz(path: Path, **arrays: np.ndarray) -> None:
+    handle, tmp = tempfile.mkstemp(prefix=f".{path.stem}-", suffix=".npz", dir=path.parent)  # one per writer
+    with os.fdopen(handle, "wb") as f:
+        np.savez(f, **arrays)
+    os.replace(tmp, path)  # atomic; identical parts computed twice write the same content
+
 
 def _pairs_job(job: PartJob) -> None:
-    part, names, seed, cache, key = job
-    path = job.path
-    if not path.exists():
-        os.environ["LP_NUM_THREADS"] = "1"
-        p = walk_pairs(part.walk, list(names), views_from=part.aerial, seed=seed)
-        handle, tmp = tempfile.mkstemp(prefix=f".{key}-", suffix=".npz", dir=cache)  # one per writer
-        with os.fdopen(handle, "wb") as f:
-            np.savez(f, y=p.y, time_s=p.time_s, robot_xy_m=p.robot_xy_m, position_m=p.position_m,
-                     terrain=p.terrain.astype(str), **{f"X:{n}": p.X[n] for n in names})
-        os.replace(tmp, path)  # atomic; identical parts computed twice write the same content
+    if not job.missing():
+        return
+    os.environ["LP_NUM_THREADS"] = "1"
+    part, names = job.part, job.features
+    extra = [n for n, k in job.plugins if not job.plugin_path(k).exists()]  # after the built-ins: theirs unchanged
+    p = walk_pairs(part.walk, [*names, *extra], views_from=part.aerial, seed=job.seed, given=job.given)
+    if not job.path.exists():
+        _save_npz(job.path, y=p.y, time_s=p.time_s, robot_xy_m=p.robot_xy_m, position_m=p.position_m,
+                  terrain=p.terrain.astype(str), **{f"X:{n}": p.X[n] for n in names})
+    for name, key in job.plugins:
+        if name in extra:
+            _save_npz(job.plugin_path(key), X=p.X[name])
 
 
-def _load_pairs(path: Path, names: tuple[str, ...]) -> Pairs:
-    d = np.load(path)
-    return Pairs({n: d[f"X:{n}"] for n in names}, d["y"], d["time_s"], d["robot_xy_m"], d["position_m"], d["terrain"])
+def _load_pairs(job: PartJob, names: tuple[str, ...]) -> Pairs:
+    d = np.load(job.path)
+    plugin = dict(job.plugins)
+    X = {n: np.load(job.plugin_path(plugin[n]))["X"] if n in plugin else d[f"X:{n}"] for n in names}
+    return Pairs(X, d["y"], d["time_s"], d["robot_xy_m"], d["position_m"], d["terrain"])
 
 
-def _cell_job(args: tuple[str, str, np.ndarray, np.ndarray, np.ndarray, int, str]) -> dict:
-    learner, feature, X, y, learn, seed, key = args
+def _cell_job(args: tuple[str | Any, str, np.ndarray, np.ndarray, np.ndarray, int, str]) -> dict:
+    item, feature, X, y, learn, seed, key = args
+    learner = learners.resolve(item)  # in the worker: a spec resolves here, an object arrives pickled
     start = time.perf_counter()
     pred, model = run_protocol(learner, X, y, learn, seed)
     wall = time.perf_counter() - start
     infer = ~learn & np.isfinite(pred)
     err = np.abs(pred[infer] - y[infer])
-    return {"learner": learner, "feature": feature, "mean_abs_error": float(err.mean()) if err.size else np.nan,
+    return {"learner": learner.spec, "feature": feature,
+            "mean_abs_error": float(err.mean()) if err.size else np.nan,
             "var_abs_error": float(err.var()) if err.size else np.nan, "n_learn": int(learn.sum()),
             "n_infer": int(infer.sum()), "leaves": registry.n_leaves(model), "wall_s": round(wall, 3),
             "key": key, "prediction": pred.tolist()}
@@ -127,74 +169,85 @@ def _cell_job(args: tuple[str, str, np.ndarray, np.ndarray, np.ndarray, int, str
 
 @dataclass(frozen=True)
 class Grid:
-    """A benchmark's plan: its parts' jobs and its learner x feature grid."""
+    """A benchmark's plan: its parts' jobs and its learner x feature grid (the learners as
+    given, spec or object, and resolved)."""
 
     plan: Plan
-    learners: tuple[str, ...]
+    learners: tuple[tuple[str | Any, Learner], ...]
     features: tuple[str, ...]
     jobs: tuple[PartJob, ...]
 
 
-def plan_grid(dataset: str | Path, scenario: str, cache: str | Path, learners: tuple[str, ...] | None = None,
-              feature_names: tuple[str, ...] | None = None, seed: int = 0, in_sample: bool = False) -> Grid:
-    """Check the scenario's names and data (one clear error, before any work) and key its parts."""
+def plan_grid(dataset: str | Path, scenario: str, cache: str | Path, learners: tuple[str | Any, ...] | None = None,
+              feature_names: tuple[str, ...] | None = None, seed: int = 0, in_sample: bool = False,
+              given: dict[str, Any] | None = None) -> Grid:
+    """Check the scenario's names, plug-ins and data (one clear error, before any work) and
+    key its parts. ``given``: feature objects by name (from Python)."""
     p = plan(dataset, scenario, in_sample)
-    learners = tuple(learners or DEFAULT_LEARNERS)
-    for name in learners:
-        registry.make(name)  # unknown names fail here, listing the known ones
+    resolved = tuple((item, _resolve_learner(item)) for item in (learners or DEFAULT_LEARNERS))
     names = tuple(feature_names or default_features(p))
     for name in names:
-        features.parse(name)
-        if features.needs_image(name) and not p.uses_images:
+        features.probe(name, given)  # unknown names, bad plug-ins fail here
+        if features.needs_image(name, given) and not p.uses_images:
             raise ValueError(f"feature {name!r} needs walk-scan images; scenario {scenario} uses aerial scans")
     episodes = sorted({e for part in p.learn + p.infer for e in (part.walk, part.aerial) if e})
-    for episode in episodes:  # damaged data fails here, in one line, before any work
-        require_episode(episode)
-    content = {e: episode_sha1(e) for e in episodes}
+    opened = {e: Episode.open(e) for e in episodes}  # damaged data fails here, in one line, before any work
+    content = {e: ep.sha1 for e, ep in opened.items()}
+    plugin_names = sorted(n for n in set(names) if not features.is_builtin(n))
     jobs = []
     for part in p.learn + p.infer:
         part_names, part_seed = _part_features(part, names), _part_seed(part, seed)
-        jobs.append(PartJob(part, part_names, part_seed, str(cache), _part_key(part, part_names, part_seed, content)))
-    return Grid(p, learners, names, tuple(jobs))
+        key = _part_key(part, part_names, part_seed, content)
+        keyed = tuple((n, _plugin_key(key, n, given)) for n in plugin_names)
+        jobs.append(PartJob(part, part_names, keyed, part_seed, str(cache), key, given or None))
+    return Grid(p, resolved, names, tuple(jobs))
+
+
+def _resolve_learner(item: str | Any) -> Learner:
+    if isinstance(item, str) and not item.strip():
+        raise plugins.PluginError("an empty learner name")
+    return learners.resolve(item)
 
 
 def compute_pairs(jobs: list[PartJob], workers: int | None = None, scheduler: str | None = None,
                   progress: bool = True, desc: str = "pairs") -> None:
     """Compute (and cache) the parts not cached yet: each once, walk scans (the dearest,
     images and a growing cloud) first, longest first, so the workers finish together."""
-    todo = {job.key: job for job in jobs if not job.path.exists()}
+    todo = {(job.key, job.plugins): job for job in jobs if job.missing()}
     if not todo:
         return
     for cache in {job.cache for job in todo.values()}:
         Path(cache).mkdir(parents=True, exist_ok=True)
-    order = sorted(todo.values(), key=lambda job: (job.part.aerial is not None, -read_meta(job.part.walk)["frames"]))
+    order = sorted(todo.values(), key=lambda job: (job.part.aerial is not None, -Episode.open(job.part.walk).meta["frames"]))
     for result in tqdm(run_jobs(_pairs_job, order, workers or os.cpu_count() or 1, scheduler), total=len(order),
                        desc=desc, disable=not progress):
         result()
 
 
-def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners: tuple[str, ...] | None = None,
+def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners: tuple[str | Any, ...] | None = None,
                   feature_names: tuple[str, ...] | None = None, workers: int | None = None, seed: int = 0,
                   progress: bool = True, cache: str | Path | None = None, scheduler: str | None = None,
-                  in_sample: bool = False) -> list[dict]:
+                  in_sample: bool = False, given: dict[str, Any] | None = None) -> list[dict]:
     """Run the grid; write results.csv, predictions.csv, tables.md and figures to ``out``,
     and where its wall time went to ``timing.json`` (pairs, cells, report; cell time by
     learner, summed over the workers). Parts and cells run on the local cores
-    (``workers``), or as tasks on the Dask cluster at ``scheduler`` (same results)."""
+    (``workers``), or as tasks on the Dask cluster at ``scheduler`` (same results).
+    ``learners``: specs or estimator objects; ``given``: feature objects by name."""
     from cotbench.report import write_scenario_report
 
     out = Path(out)
     cache = Path(cache) if cache is not None else out / "cache"
-    grid = plan_grid(dataset, scenario, cache, learners, feature_names, seed, in_sample)
-    p, learners, names = grid.plan, grid.learners, grid.features
+    grid = plan_grid(dataset, scenario, cache, learners, feature_names, seed, in_sample, given)
+    p, names = grid.plan, grid.features
     (out / "cells").mkdir(parents=True, exist_ok=True)
     workers = workers or os.cpu_count() or 1
     where = {"workers": workers, "scheduler": scheduler}
-    part_keys = [job.key for job in grid.jobs]
+    part_keys = {n: [job.key for job in grid.jobs] + [dict(job.plugins)[n] for job in grid.jobs if n in dict(job.plugins)]
+                 for n in names}  # a feature's values: its parts' pairs, and its own where it is a plug-in
     with local_pool(workers) if scheduler is None else contextlib.nullcontext():  # pairs and cells: one start-up
         started = time.perf_counter()
         compute_pairs(list(grid.jobs), progress=progress, desc=f"{scenario}: pairs", **where)
-        loaded = [_load_pairs(job.path, names) for job in grid.jobs]
+        loaded = [_load_pairs(job, names) for job in grid.jobs]
         stream = Pairs.concatenate(loaded)
         if len(stream) == 0:
             raise ValueError(f"{dataset}: scenario {scenario} gave no (descriptor, CoT) pairs; walks too short?")
@@ -202,15 +255,15 @@ def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners:
         part_index = np.concatenate([np.full(len(lp), i) for i, lp in enumerate(loaded)])
         paired = time.perf_counter()
         cells, todo, wanted = [], [], set()
-        for learner in learners:
+        for item, learner in grid.learners:
             for feature in names:
-                cell, key = _cell_path(out, learner, feature), _cell_key(part_keys, learner, feature, seed)
+                cell, key = _cell_path(out, learner.spec, feature), _cell_key(part_keys[feature], learner, feature, seed)
                 wanted.add(cell)
                 saved = _read_cell(cell)
                 if saved is not None and saved.get("key") == key:
                     cells.append(saved)
                 else:
-                    todo.append((learner, feature, stream.X[feature], stream.y, learn, seed, key))
+                    todo.append((item, feature, stream.X[feature], stream.y, learn, seed, key))
         for stale in set((out / "cells").glob("*.json")) - wanted:  # another configuration's
             stale.unlink()
         for result in tqdm(run_jobs(_cell_job, todo, **where), total=len(todo), desc=f"{scenario}: cells",
@@ -225,7 +278,8 @@ def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners:
     learned = time.perf_counter()
     _write_results(out, scenario, p, cells, stream, learn, part_index)
     write_scenario_report(out)
-    by_learner = {name: round(sum(c["wall_s"] for c in cells if c["learner"] == name), 1) for name in learners}
+    by_learner = {spec: round(sum(c["wall_s"] for c in cells if c["learner"] == spec), 1)
+                  for spec in (learner.spec for _, learner in grid.learners)}
     (out / "timing.json").write_text(json.dumps({
         "pairs_s": round(paired - started, 1), "cells_s": round(learned - paired, 1),
         "report_s": round(time.perf_counter() - learned, 1), "cell_cpu_s_by_learner": by_learner,
@@ -233,8 +287,24 @@ def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners:
     return cells
 
 
+def run(dataset: str | Path, scenario: str, out: str | Path, learners: list[str | Any] | None = None,
+        features: list[str | Any] | None = None, **options: Any) -> list[dict]:
+    """The benchmark from Python: the results table (one row per learner x feature, as in
+    ``results.csv``). ``learners``: built-in names, import paths or entry points (with
+    parameters), or unfitted estimators; ``features``: names (combinations with spaces) or
+    feature objects (``name``, ``dim``, ``needs_image``, ``extract``). ``options``: those
+    of :func:`run_benchmark` (``workers``, ``seed``, ``scheduler``, ``cache``, ...). Objects
+    run in the workers too, pickled: their classes must be importable there."""
+    given = {f.name: f for f in features or () if not isinstance(f, str)}
+    names = tuple(f if isinstance(f, str) else f.name for f in features) if features else None
+    cells = run_benchmark(dataset, scenario, out, tuple(learners) if learners else None, names,
+                          given=given or None, **options)
+    return [{k: c[k] for k in RESULT_COLUMNS} for c in sorted(cells, key=lambda c: (c["learner"], c["feature"]))]
+
+
 def _cell_path(out: Path, learner: str, feature: str) -> Path:
-    return out / "cells" / f"{learner}__{feature.replace(' ', '_')}.json"
+    """A cell's file: its names, made safe for a file name."""
+    return out / "cells" / f"{plugins.file_name(learner + '__' + feature.replace(' ', '_'))}.json"
 
 
 def _read_cell(path: Path) -> dict | None:
@@ -246,9 +316,8 @@ def _read_cell(path: Path) -> dict | None:
 
 def _write_results(out: Path, scenario: str, p: Plan, cells: list[dict], stream: Pairs, learn: np.ndarray,
                    part_index: np.ndarray) -> None:
-    keys = ("learner", "feature", "mean_abs_error", "var_abs_error", "n_learn", "n_infer", "leaves", "wall_s")
     with open(out / "results.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, keys, extrasaction="ignore")
+        writer = csv.DictWriter(f, RESULT_COLUMNS, extrasaction="ignore")
         writer.writeheader()
         for cell in sorted(cells, key=lambda c: (c["learner"], c["feature"])):
             writer.writerow(cell)

@@ -349,8 +349,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("dataset", help="dataset folder")
     p.add_argument("--scenario", required=True, help="walk-to-flight, walk-to-walk, flight-to-flight, "
                    "exploration-walk or exploration-flight")
-    p.add_argument("--learners", nargs="+", help="learner names (default: igmn hoeffding svr tree mean)")
-    p.add_argument("--features", nargs="+", help='feature names (default: the thesis grid), e.g. "Lab-M Ori"')
+    p.add_argument("--learners", nargs="+", help="learners (default: igmn hoeffding svr tree mean): built-in names, "
+                   "import paths package.module:attr or entry points (cotbench.learners), each with optional "
+                   "parameters, e.g. 'igmn(delta=0.7)' 'mypkg.knn:KNN(n_neighbors=7)'")
+    p.add_argument("--features", nargs="+", help='features (default: the thesis grid): names, import paths or entry '
+                   'points (cotbench.features), combined with spaces, e.g. "Lab-M Ori" "Lab-M mypkg.rough:Roughness"')
     p.add_argument("--workers", type=WORKERS, help="processes (default: all cores)")
     p.add_argument("--scheduler", help="Dask scheduler address (needs the [dask] extra)")
     p.add_argument("--seed", type=SEED, default=0)

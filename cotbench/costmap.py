@@ -26,13 +26,13 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from cotbench import features
-from cotbench.dataset import DatasetError, episode_names, read_label_map, read_meta
+from cotbench import features, learners
+from cotbench.dataset import DatasetError, episode_names, read_label_map
+from cotbench.episode import Episode
 from cotbench.descriptors import TRACK_GROUND, scan_cloud
 from cotbench.features import FeatureContext
 from cotbench.scenarios import new_learner
 from cotbench.streams import Pairs, walk_pairs
-from models import registry
 
 DEFAULT_LEARNER = "igmn"
 DEFAULT_FEATURE = "Lab-M Height"  # the best IGMN feature of flight-to-flight in the README's full run
@@ -155,7 +155,8 @@ def learning_pairs(dataset: Path, walks: list[str], aerial: str, feature: str, s
 
 
 def _episode_names(dataset: Path, kind: str) -> list[str]:
-    return [n for n in episode_names(dataset) if n.startswith(f"{kind}-")]
+    """The dataset's episodes of ``kind`` (from their meta), as ``dataset.json`` lists them."""
+    return [n for n in episode_names(dataset) if Episode.open(dataset / n).kind == kind]
 
 
 def build_costmap(dataset: str | Path, walks: list[str] | None = None, aerial: str | None = None,
@@ -164,7 +165,7 @@ def build_costmap(dataset: str | Path, walks: list[str] | None = None, aerial: s
     """Learn CoT from ``walks`` (default: every walk of the dataset), predict it over the
     cloud of the aerial scan ``aerial`` (default: the dataset's only aerial scan)."""
     dataset = Path(dataset)
-    registry.is_incremental(learner)  # an unknown name fails before any work
+    learner = learners.resolve(learner)  # an unknown name or a bad plug-in fails before any work
     features.parse(feature)
     if features.needs_image(feature):
         raise ValueError(f"feature {feature!r} needs walk-scan images; a costmap is predicted from an aerial cloud")
@@ -178,7 +179,7 @@ def build_costmap(dataset: str | Path, walks: list[str] | None = None, aerial: s
             raise DatasetError(f"{dataset}: {len(aerials)} aerial scans ({', '.join(aerials) or 'none'}); "
                                "name the one to map with --aerial")
         aerial = aerials[0]
-    scan = read_meta(dataset / aerial)
+    scan = _meta(dataset / aerial)
     if scan.get("kind") != "aerial":
         raise DatasetError(f"{dataset / aerial}: not an aerial episode")
     if walks is None:  # the walks over the surveyed terrain
@@ -186,7 +187,7 @@ def build_costmap(dataset: str | Path, walks: list[str] | None = None, aerial: s
         if not walks:
             raise DatasetError(f"{dataset}: no walk over the terrain of {aerial} (track {scan.get('terrain')})")
     for w in walks:
-        meta = read_meta(dataset / w)
+        meta = _meta(dataset / w)
         if meta.get("kind") != "walk":
             raise DatasetError(f"{dataset / w}: not a walk episode")
         if _track(dataset / w) != _track(dataset / aerial):
@@ -217,14 +218,18 @@ def build_costmap(dataset: str | Path, walks: list[str] | None = None, aerial: s
             cot[rc[:, 0], rc[:, 1]], std[rc[:, 0], rc[:, 1]] = mean, sd
     elevation = np.where(count > 0, height, np.nan).astype(np.float32)
     rgb = np.where(count[..., None] > 0, np.nan_to_num(colour), 1.0).astype(np.float32)
-    meta = {"dataset": str(dataset), "learn_walks": walks, "aerial": aerial, "learner": learner, "feature": feature,
+    meta = {"dataset": str(dataset), "learn_walks": walks, "aerial": aerial, "learner": learner.spec, "feature": feature,
             "min_points": min_points, "seed": seed, "learning_pairs": len(pairs)}
     return Costmap(grid, cot, std, count, elevation, rgb, meta)
 
 
+def _meta(episode: Path) -> dict[str, Any]:
+    return Episode.open(episode).meta
+
+
 def _track(episode: Path) -> tuple[Any, Any]:
     """Which terrain an episode saw: its track and the seed that built it."""
-    meta = read_meta(episode)
+    meta = _meta(episode)
     return meta.get("terrain"), meta.get("terrain_seed")
 
 

@@ -144,7 +144,7 @@ def _is_number(value: Any, low: float = -np.inf, integer: bool = False) -> bool:
     return ok and bool(np.isfinite(value)) and value >= low
 
 
-def _meta_problems(path: Path, meta: Any, name: str) -> list[str]:
+def _meta_problems(path: Path, meta: Any) -> list[str]:
     """What ``meta.json`` must hold, with the types the pipeline reads."""
     if not isinstance(meta, dict):
         return [f"{path}: expected a JSON object, got {type(meta).__name__}"]
@@ -153,8 +153,8 @@ def _meta_problems(path: Path, meta: Any, name: str) -> list[str]:
         return problems
     if meta["kind"] not in ("walk", "aerial"):
         problems.append(f"{path}: key 'kind': expected 'walk' or 'aerial', got {meta['kind']!r}")
-    if meta["name"] != name:
-        problems.append(f"{path}: key 'name': expected {name!r} (the folder's name), got {meta['name']!r}")
+    if not isinstance(meta["name"], str) or not meta["name"]:  # the recorded name; the folder may be renamed
+        problems.append(f"{path}: key 'name': expected the episode's name, got {meta['name']!r}")
     if not _is_number(meta["seed"], 0, integer=True):
         problems.append(f"{path}: key 'seed': expected an integer >= 0, got {meta['seed']!r}")
     camera = meta["camera"]
@@ -270,7 +270,7 @@ def check_episode(ep: Path, images: bool = True) -> list[str]:
         return [f"{ep / 'meta.json'}: missing (incomplete episode)"]
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         return [f"{ep / 'meta.json'}: not valid JSON ({getattr(exc, 'msg', exc)})"]
-    problems += _meta_problems(ep / "meta.json", meta, ep.name)
+    problems += _meta_problems(ep / "meta.json", meta)
     if problems:
         return problems
     lists = {}
@@ -311,16 +311,6 @@ def check_episode(ep: Path, images: bool = True) -> list[str]:
     except DatasetError as exc:
         problems.append(str(exc))
     return problems
-
-
-def require_episode(ep: str | Path) -> dict[str, Any]:
-    """The episode's meta, after the checks ``validate`` makes (images as they are read);
-    ``DatasetError`` with the first problem otherwise."""
-    problems = check_episode(Path(ep), images=False)
-    if problems:
-        raise DatasetError(problems[0] + (f" (and {len(problems) - 1} more: cotbench validate)"
-                                          if len(problems) > 1 else ""))
-    return read_meta(ep)
 
 
 def validate(root: str | Path) -> list[str]:
@@ -424,32 +414,6 @@ def read_power(episode_dir: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     except (FileNotFoundError, ValueError):
         raise DatasetError(f"{path}: missing or damaged") from None
     return data[:, 0], data[:, 1], data[:, 2]
-
-
-def iter_frames(episode_dir: str | Path):
-    """(t, rgb uint8 HxWx3, depth m float32, camera position, camera quaternion xyzw) per
-    frame, read as needed."""
-    ep = Path(episode_dir)
-    camera = require_episode(ep)["camera"]
-    pose_t, positions, quats = read_poses(ep / "groundtruth.txt")
-    try:
-        rgbs = sorted(read_tum_list(ep / "rgb.txt"))
-        depths = read_tum_list(ep / "depth.txt")
-    except (FileNotFoundError, ValueError):
-        raise DatasetError(f"{ep}: rgb.txt or depth.txt missing or not 'timestamp filename'") from None
-    rgb_t = np.array([t for t, _ in rgbs])
-    to_depth = associate(rgb_t, np.array([t for t, _ in depths]), f"{ep / 'depth.txt'}")
-    to_pose = associate(rgb_t, pose_t, f"{ep / 'groundtruth.txt'}")
-    for (t, (rgb_file, *_)), d, k in zip(rgbs, to_depth, to_pose):
-        depth_file = depths[d][1][0]
-        p, q = positions[k], quats[k]
-        rgb = cv2.imread(str(ep / rgb_file), cv2.IMREAD_UNCHANGED)
-        depth = cv2.imread(str(ep / depth_file), cv2.IMREAD_UNCHANGED)
-        problem = image_problem(ep / rgb_file, rgb, "rgb", camera) or image_problem(ep / depth_file, depth, "depth",
-                                                                                     camera)
-        if problem:
-            raise DatasetError(problem)
-        yield t, rgb[..., ::-1], depth.astype(np.float32) / DEPTH_SCALE, p, q
 
 
 def read_label_map(episode_dir: str | Path) -> tuple[np.ndarray, dict[str, Any]]:

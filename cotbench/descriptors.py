@@ -11,12 +11,13 @@ from __future__ import annotations
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from cotbench import features
-from cotbench.dataset import iter_frames, read_meta, read_poses, require_episode
+from cotbench import features, plugins
+from cotbench.episode import Episode
 from cotbench.features import FeatureContext, GroundFrame
 from cotbench.pointcloud import MergedCloud, frame_cloud, sample_points, visible
 
@@ -53,42 +54,45 @@ def sample_in_view(points: np.ndarray, subset: np.ndarray | None, position_m: np
 
 def scan_cloud(episode: str | Path, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """The merged cloud of a whole scan (points, colours), as the features see it."""
-    episode = Path(episode)
-    meta = read_meta(episode)
+    episode = Episode.open(episode)
     cloud = MergedCloud(rng=rng)
-    max_range = WALK_RANGE_M if meta["kind"] == "walk" else AERIAL_RANGE_M
-    for _, rgb, depth, p, q in iter_frames(episode):
-        cloud.add(*frame_cloud(rgb, depth, meta["camera"], p, q, max_range))
+    max_range = WALK_RANGE_M if episode.kind == "walk" else AERIAL_RANGE_M
+    for _, rgb, depth, p, q in episode.frames():
+        cloud.add(*frame_cloud(rgb, depth, episode.meta["camera"], p, q, max_range))
     return cloud.for_features()
 
 
 def episode_descriptors(episode: str | Path, names: Sequence[str], seed: int = 0, samples: int = 30,
-                        views: str | Path | None = None) -> Iterator[StepDescriptors]:
+                        views: str | Path | None = None, given: dict[str, Any] | None = None
+                        ) -> Iterator[StepDescriptors]:
     """Descriptors ``names`` (feature names, combinations allowed) at each step.
 
     Without ``views`` the steps are the episode's own frames. With ``views`` (a walk
     episode), the steps are that walk's frames and its camera's view selects the points:
     an aerial scan's cloud seen along the robot's walk (walk-to-flight, flight-to-flight).
+    ``given``: feature objects by name (from Python), beside the built-in and plug-in specs.
     """
-    episode = Path(episode)
-    meta = require_episode(episode)
-    walk = meta["kind"] == "walk" and views is None
+    episode = Episode.open(episode)
+    view_episode = Episode.open(views) if views is not None else None
+    meta = episode.meta
+    walk = episode.kind == "walk" and views is None
     for name in names:
-        if features.needs_image(name) and not walk:
+        if features.needs_image(name, given) and not walk:
             raise ValueError(f"feature {name!r} needs walk-scan images; {episode} gives none here")
     # separate streams: which points are sampled does not depend on which features are asked
     rng, feature_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+    plugin_rngs = {p: plugins.stream(seed, p) for n in names for p in features.plugin_parts(n)}
     intrinsics = meta["camera"]
-    view_intrinsics = require_episode(views)["camera"] if views is not None else intrinsics
+    view_intrinsics = view_episode.meta["camera"] if view_episode is not None else intrinsics
     subset = None  # the features see these points of the cloud (None: all)
     if walk:  # the cloud grows step by step
         cloud = MergedCloud(rng=rng)
     else:  # one cloud from the whole scan
-        points, colours = scan_cloud(episode, rng)
-    if views is None:
-        steps = iter_frames(episode)
+        points, colours = scan_cloud(episode.path, rng)
+    if view_episode is None:
+        steps = episode.frames()
     else:  # only the walk's camera poses are needed
-        steps = ((t, None, None, p, q) for t, p, q in zip(*read_poses(Path(views) / "groundtruth.txt")))
+        steps = ((t, None, None, p, q) for t, p, q in zip(*view_episode.poses()))
     for k, (t, rgb, depth, p, q) in enumerate(steps):
         if walk:
             cloud.add(*frame_cloud(rgb, depth, intrinsics, p, q, WALK_RANGE_M))
@@ -100,4 +104,5 @@ def episode_descriptors(episode: str | Path, names: Sequence[str], seed: int = 0
         ctx = FeatureContext(points, colours, feature_rng, ground=TRACK_GROUND, image=rgb if walk else None,
                              pixels=_pixels(chosen, p, q, view_intrinsics) if walk else None,
                              centre_colours=colours[index], subset=subset)
-        yield StepDescriptors(t, k, p, chosen, {n: features.extract(n, ctx, chosen) for n in names})
+        yield StepDescriptors(t, k, p, chosen, {n: features.extract(n, ctx, chosen, given, plugin_rngs)
+                                                   for n in names})

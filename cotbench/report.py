@@ -17,7 +17,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from cotbench.versions import LOCK, drift_line  # noqa: E402
-from models import registry  # noqa: E402
+from cotbench.learners import label as learner_label  # noqa: E402
+from cotbench.plugins import file_name  # noqa: E402
 
 TERRAIN_COLOURS = {"flat": "#d9d4c7", "grass": "#8fc97a", "black": "#555555", "blocks": "#d8a46a",
                    "grass_rough": "#4f9a3a", "black_rough": "#222222", "none": "#ffffff"}
@@ -39,7 +40,7 @@ def table(rows: list[dict]) -> str:
     best = min(finite, key=lambda r: r["mean_abs_error"]) if finite else None
     lines = ["| Learning | Feature | Mean | Var | pairs (learn / infer) |", "|---|---|---|---|---|"]
     for r in sorted(rows, key=lambda r: (r["learner"], r["feature"])):
-        cells = [registry.label(r["learner"]), r["feature"], f"{r['mean_abs_error']:.3f}", f"{r['var_abs_error']:.3f}"]
+        cells = [learner_label(r["learner"]), r["feature"], f"{r['mean_abs_error']:.3f}", f"{r['var_abs_error']:.3f}"]
         if r is best:
             cells = [f"**{c}**" for c in cells]
         lines.append("| " + " | ".join(cells) + f" | {r['n_learn']} / {r['n_infer']} |")
@@ -97,7 +98,7 @@ def _heatmap(path: Path, rows: list[dict], title: str) -> None:
     fig, ax = plt.subplots(figsize=(1.0 + 0.75 * len(feats), 1.2 + 0.45 * len(learners)))
     im = ax.imshow(grid, cmap="viridis_r", aspect="auto")
     ax.set_xticks(range(len(feats)), feats, rotation=45, ha="right", fontsize=7)
-    ax.set_yticks(range(len(learners)), [registry.label(n) for n in learners], fontsize=8)
+    ax.set_yticks(range(len(learners)), [learner_label(n) for n in learners], fontsize=8)
     for i in range(len(learners)):
         for j in range(len(feats)):
             if np.isfinite(grid[i, j]):
@@ -124,9 +125,9 @@ def write_scenario_report(out: str | Path) -> Path:
             continue
         best = min(mine, key=lambda r: r["mean_abs_error"])
         s = series[(learner, best["feature"])]
-        path = out / f"best_{learner}.png"
-        _trajectory_figure(path, f"{name}: {registry.label(learner)} with {best['feature']} "
-                           f"(mean error {best['mean_abs_error']:.2f})", {registry.label(learner): s["pred"]},
+        path = out / f"best_{file_name(learner)}.png"
+        _trajectory_figure(path, f"{name}: {learner_label(learner)} with {best['feature']} "
+                           f"(mean error {best['mean_abs_error']:.2f})", {learner_label(learner): s["pred"]},
                            s["truth"], s["terrain"], s["phase"])
         figures.append(path.name)
     for stale in set(p.name for p in out.glob("best_*.png")) - set(figures):  # another run's learners

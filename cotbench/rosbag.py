@@ -17,7 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cotbench.dataset import DatasetError, iter_frames, read_tum_list, require_episode
+from cotbench.dataset import DatasetError, read_tum_list
+from cotbench.episode import Episode
 
 
 class ExportError(RuntimeError):
@@ -36,7 +37,8 @@ def export_episode(episode: str | Path, bag: str | Path) -> Path:
         raise ExportError("export-rosbag needs rosbags: pip install 'cotbench[ros]'") from None
     episode, bag = Path(episode), Path(bag)
     try:
-        meta = require_episode(episode)
+        opened = Episode.open(episode)
+        meta = opened.meta
     except DatasetError as exc:
         raise ExportError(str(exc)) from None
     if bag.exists():
@@ -73,7 +75,7 @@ def export_episode(episode: str | Path, bag: str | Path) -> Path:
             def put(topic: str, t: float, msg) -> None:
                 writer.write(topics[topic], _ns(t), ts.serialize_cdr(msg, msg.__msgtype__))
 
-            frames = iter_frames(episode)  # paired by timestamp, each image checked as it is read
+            frames = opened.frames()  # paired by timestamp, each image checked as it is read
             for t, rgb, depth_m, _, _ in frames:
                 depth_mm = np.round(depth_m.astype(np.float64) * 1000.0).astype(np.uint16)
                 h, w = rgb.shape[:2]

@@ -30,14 +30,13 @@ from typing import Any
 import numpy as np
 
 from cotbench.dataset import DatasetError, episode_names
-from models import registry
+from cotbench.episode import Episode
+from cotbench import learners
+from cotbench.learners import Learner
 
 TRACK_ORDER = ("flat", "grass", "black", "blocks", "grass_rough", "black_rough")
 EXPLORATION_LEARN = ("flat", "grass", "black", "blocks")
 EXPLORATION_INFER = ("grass_rough", "black_rough", "flat")
-# CoT classes of the binned Hoeffding tree (thesis 4.2.2): nine even intervals from the
-# lowest learning target to this percentile of the learning targets, one class above
-HOEFFDING_TOP_PERCENTILE = 95.0
 
 
 @dataclass(frozen=True)
@@ -63,13 +62,14 @@ SCENARIOS = ("walk-to-flight", "walk-to-walk", "flight-to-flight", "exploration-
 
 
 def _episodes(root: Path) -> dict[str, list[str]]:
+    """The dataset's episodes by ``kind:terrain`` (from each one's meta, not its folder's
+    name), in the order ``dataset.json`` lists them."""
     out: dict[str, list[str]] = {}
     for name in episode_names(root):
         if not (root / name / "meta.json").is_file():
             raise DatasetError(f"{root / name}: incomplete episode (re-run cotbench generate)")
-        kind, rest = name.split("-", 1)  # <kind>-<track>-<k>
-        track = rest.rsplit("-", 1)[0]
-        out.setdefault(f"{kind}:{track}", []).append(name)
+        episode = Episode.open(root / name)
+        out.setdefault(f"{episode.kind}:{episode.terrain}", []).append(name)
     return out
 
 
@@ -81,8 +81,8 @@ def plan(root: str | Path, scenario: str, in_sample: bool = False) -> Plan:
         raise ValueError(f"unknown scenario {scenario!r}; expected one of {', '.join(SCENARIOS)}")
     root = Path(root)
     eps = _episodes(root)
-    walks = {t: sorted(eps.get(f"walk:{t}", [])) for t in TRACK_ORDER}
-    aerials = {t: sorted(eps.get(f"aerial:{t}", [])) for t in TRACK_ORDER}
+    walks = {t: eps.get(f"walk:{t}", []) for t in TRACK_ORDER}
+    aerials = {t: eps.get(f"aerial:{t}", []) for t in TRACK_ORDER}
     flight_learn = scenario in ("flight-to-flight", "exploration-flight")
     flight_infer = scenario in ("walk-to-flight", "flight-to-flight", "exploration-flight")
 
@@ -112,35 +112,29 @@ def plan(root: str | Path, scenario: str, in_sample: bool = False) -> Plan:
     return Plan(scenario, learn, infer, in_sample=bool(shared))
 
 
-def hoeffding_bounds(y_learn: np.ndarray) -> tuple[float, float]:
-    """The even CoT intervals of the binned Hoeffding tree span the learning targets
-    (their minimum to their ``HOEFFDING_TOP_PERCENTILE``-th percentile)."""
-    return float(np.min(y_learn)), float(np.percentile(y_learn, HOEFFDING_TOP_PERCENTILE))
+def new_learner(learner: str | Learner, y_learn: np.ndarray, seed: int = 0) -> Any:
+    """An unfitted learner as the benchmark makes it (:meth:`cotbench.learners.Learner.new`):
+    seeded with ``seed``, given the range of ``y_learn`` (the learning targets) where it
+    takes them."""
+    return (learner if isinstance(learner, Learner) else learners.resolve(learner)).new(y_learn, seed)
 
 
-def new_learner(learner: str, y_learn: np.ndarray, seed: int = 0) -> Any:
-    """An unfitted ``learner`` as the benchmark makes it: the binned Hoeffding tree's CoT
-    classes span ``y_learn`` (the learning targets), seeded learners get ``seed``."""
-    params: dict[str, Any] = {"bounds": hoeffding_bounds(y_learn)} if learner == "hoeffding" else {}
-    if learner in ("tree", "forest", "hgb"):
-        params["random_state"] = seed
-    return registry.make(learner, **params)
-
-
-def run_protocol(learner: str, X: np.ndarray, y: np.ndarray, learn: np.ndarray, seed: int = 0
+def run_protocol(learner: str | Learner, X: np.ndarray, y: np.ndarray, learn: np.ndarray, seed: int = 0
                  ) -> tuple[np.ndarray, object]:
-    """Predictions for every pair, and the learned model. Incremental learners: predict
-    then learn, pair by pair (the first pair has no prediction: NaN). Batch learners:
-    fit on ``learn`` pairs, predict all (the learning part's predictions are in-sample)."""
-    model = new_learner(learner, y[learn], seed)
+    """Predictions for every pair, and the learned model. Incremental learners (with
+    ``partial_fit``): predict then learn, pair by pair (the first pair has no prediction:
+    NaN). Batch learners: fit on ``learn`` pairs, predict all (the learning part's
+    predictions are in-sample)."""
+    learner = learner if isinstance(learner, Learner) else learners.resolve(learner)
+    model = learner.new(y[learn], seed)
     pred = np.full(len(y), np.nan)
-    if registry.is_incremental(learner):
+    if learners.is_incremental(model):
         for i in range(len(y)):
             if i > 0:
-                pred[i] = model.predict(X[i : i + 1])[0]
+                pred[i] = learners.predictions(learner, model, X[i : i + 1])[0]
             model.partial_fit(X[i : i + 1], y[i : i + 1])
         return pred, model
     if learn.sum() < 2:
-        raise ValueError(f"{learner} needs at least 2 learning pairs, got {int(learn.sum())}")
+        raise ValueError(f"{learner.spec} needs at least 2 learning pairs, got {int(learn.sum())}")
     model.fit(X[learn], y[learn])
-    return model.predict(X), model
+    return learners.predictions(learner, model, X), model

@@ -10,11 +10,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from cotbench.cot import cost_of_transport
-from cotbench.dataset import read_label_map, read_poses, read_power, require_episode
+from cotbench.episode import Episode
 from cotbench.descriptors import episode_descriptors
 from cotbench.storage import FeatureStore
 from sim.terrain.layout import labels_at
@@ -49,26 +50,25 @@ class Pairs:
                      ("y", "time_s", "robot_xy_m", "position_m", "terrain")))
 
 
-def _terrain_under(episode: Path, xy_m: np.ndarray) -> np.ndarray:
+def _terrain_under(episode: Episode, xy_m: np.ndarray) -> np.ndarray:
     """Terrain names at the points, from the episode's saved label map."""
-    return np.array(labels_at(*read_label_map(episode), xy_m))
+    return np.array(labels_at(*episode.label_map(), xy_m))
 
 
 def walk_pairs(walk: str | Path, names: list[str], views_from: str | Path | None = None, seed: int = 0,
-               samples: int = 30, capacity: int = 5000) -> Pairs:
+               samples: int = 30, capacity: int = 5000, given: dict[str, Any] | None = None) -> Pairs:
     """Pairs of one walk; descriptors from the walk's scan, or from the aerial scan
-    ``views_from`` seen along this walk."""
-    walk = Path(walk)
-    meta = require_episode(walk)
-    t_traj, p_traj, _ = read_poses(walk / "trajectory.txt")
-    pt, volts, amps = read_power(walk)
-    cot = cost_of_transport(pt, volts * amps, t_traj, p_traj[:, :2], meta["robot"]["mass_kg"])
+    ``views_from`` seen along this walk (``given``: feature objects by name)."""
+    walk = Episode.open(walk)
+    t_traj, p_traj, _ = walk.poses("trajectory")
+    pt, volts, amps = walk.power()
+    cot = cost_of_transport(pt, volts * amps, t_traj, p_traj[:, :2], walk.meta["robot"]["mass_kg"])
     store: FeatureStore | None = None  # one store for all features: they are paired (and pruned) together
     dims: dict[str, int] = {}
     out: dict[str, list] = {k: [] for k in ("y", "t", "robot", "pos", "values")}
-    source = views_from if views_from is not None else walk
+    source = views_from if views_from is not None else walk.path
     for step in episode_descriptors(source, names, seed=seed, samples=samples,
-                                    views=walk if views_from is not None else None):
+                                    views=walk.path if views_from is not None else None, given=given):
         if store is None:
             dims = {n: step.values[n].shape[1] for n in names}
             store = FeatureStore(sum(dims.values()), capacity, rng=np.random.default_rng(seed))

@@ -1,7 +1,7 @@
 """Hoeffding trees (river) behind scikit-learn's interface.
 
 - :class:`BinnedHoeffdingTreeRegressor` — the thesis' learner: a Hoeffding tree (VFDT)
-  *classifier* over CoT classes, ``n_bins - 1`` even intervals between ``bounds`` plus
+  *classifier* over CoT classes, ``n_bins - 1`` even intervals between ``target_bounds`` plus
   one overflow class for anything above; it predicts the class's representative value.
 - :class:`HoeffdingTreeRegressor` — river's Hoeffding tree regressor, or with
   ``adaptive=True`` its drift-adaptive variant (HoeffdingAdaptiveTreeRegressor).
@@ -77,11 +77,12 @@ class BinnedHoeffdingTreeRegressor(_RiverRegressor):
 
     Parameters
     ----------
-    n_bins : number of classes: ``n_bins - 1`` even intervals from ``bounds[0]`` to
-        ``bounds[1]`` and one overflow class above ``bounds[1]`` (values below
-        ``bounds[0]`` fall in the first class).
-    bounds : (low, high) of the even intervals; None takes the range of the targets of
-        the first ``fit``/``partial_fit`` call (a unit-wide range around a single value).
+    n_bins : number of classes: ``n_bins - 1`` even intervals from ``target_bounds[0]``
+        to ``target_bounds[1]`` and one overflow class above (values below
+        ``target_bounds[0]`` fall in the first class).
+    target_bounds : (low, high) of the even intervals; None takes the range of the targets
+        of the first ``fit``/``partial_fit`` call (a unit-wide range around a single value).
+        The benchmark gives it the learning targets' range (``cotbench.plugins``' hook).
     grace_period, delta, tau, leaf_prediction : river's ``HoeffdingTreeClassifier``.
 
     A class predicts the centre of its interval; the overflow class predicts the mean of
@@ -91,14 +92,14 @@ class BinnedHoeffdingTreeRegressor(_RiverRegressor):
     def __init__(
         self,
         n_bins: int = 10,
-        bounds: tuple[float, float] | None = None,
+        target_bounds: tuple[float, float] | None = None,
         grace_period: int = 200,
         delta: float = 1e-7,
         tau: float = 0.05,
         leaf_prediction: str = "nba",
     ) -> None:
         self.n_bins = n_bins
-        self.bounds = bounds
+        self.target_bounds = target_bounds
         self.grace_period = grace_period
         self.delta = delta
         self.tau = tau
@@ -118,7 +119,7 @@ class BinnedHoeffdingTreeRegressor(_RiverRegressor):
     def _start(self, y: np.ndarray) -> None:
         if self.n_bins < 2:
             raise ValueError(f"n_bins must be >= 2, got {self.n_bins}")
-        low, high = self.bounds if self.bounds is not None else (float(y.min()), float(y.max()))
+        low, high = self.target_bounds if self.target_bounds is not None else (float(y.min()), float(y.max()))
         if not high > low:
             low, high = low - 0.5, low + 0.5
         self.edges_ = np.linspace(low, high, self.n_bins)

@@ -1,17 +1,27 @@
 """Terrain descriptors by name, as in the thesis' tables: ``extract("Lab-M Ori", ctx, points)``.
 
-A name is one feature or several separated by spaces (concatenated in order). Each
-feature declares its dimension and what it needs: the point cloud, or also the step's
-image (walk scans only). Within one step (one context and point set) each feature is
-computed once, however many names share it (``Set`` is ``Shape Height Ori``).
+A name is one feature or several separated by spaces (concatenated in order); a part is a
+built-in name or a plug-in spec (``package.module:attr``, an entry point of the group
+``cotbench.features``: :mod:`cotbench.plugins`). Each feature declares its dimension and
+what it needs: the point cloud, or also the step's image (walk scans only). Within one
+step (one context and point set) each feature is computed once, however many names
+share it (``Set`` is ``Shape Height Ori``).
+
+The built-in features share the context's random stream, so they are one unit: the
+thesis' stack. A plug-in feature gets a copy of the context with a random stream of its
+own (``plugin_rngs``), so that no plug-in changes another feature's values.
 """
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+
+from cotbench import plugins
 
 from cotbench.features import colour, geometric, image
 from cotbench.features.context import FeatureContext, GroundFrame
@@ -37,46 +47,131 @@ FEATURES: dict[str, Feature] = {f.name: f for f in [
     Feature("Height", 4, False, geometric.height),
     Feature("Shape", 4, False, geometric.shape),
     Feature("Ori", 3, False, geometric.orientation),
-    Feature("Set", 11, False, lambda ctx, centres: _values(parse("Shape Height Ori"), ctx, centres)),
+    Feature("Set", 11, False, lambda ctx, centres: _values("Shape Height Ori", ctx, centres, None, None)),
 ]}
 
 
-def parse(name: str) -> list[Feature]:
+def _check(feature: Any, spec: str) -> Any:
+    """A plug-in feature's declarations, checked (one error naming the spec)."""
+    ok = (isinstance(getattr(feature, "name", None), str) and isinstance(getattr(feature, "dim", None), int)
+          and getattr(feature, "dim") > 0 and isinstance(getattr(feature, "needs_image", None), bool)
+          and callable(getattr(feature, "extract", None)))
+    if not ok:
+        raise plugins.PluginError(f"feature {spec!r}: expected an object with name (str), dim (int > 0), "
+                                  "needs_image (bool) and extract(context, centres) -> (n, dim)")
+    return feature
+
+
+def resolve(part: str, given: dict[str, Any] | None = None) -> Feature | Any:
+    """The feature one part of a name stands for: built-in, given from Python, or a plug-in."""
+    if part in FEATURES:
+        return FEATURES[part]
+    if given and part in given:
+        return _check(given[part], part)
+    head, params = plugins.split_params(part)
+    obj = plugins.locate(head, plugins.FEATURE_GROUP, FEATURES)
+    if callable(obj) and not hasattr(obj, "extract"):  # a factory or class of features
+        try:
+            obj = obj(**params)
+        except Exception as exc:  # noqa: BLE001  a plug-in's constructor can fail in any way
+            raise plugins.PluginError(f"feature {part!r}: {head} fails with {params}: {type(exc).__name__}: "
+                                      f"{exc}") from None
+    elif params:
+        raise plugins.PluginError(f"feature {part!r}: {head} is no factory; it takes no parameters")
+    return _check(obj, part)
+
+
+def is_builtin(name: str) -> bool:
+    return all(p in FEATURES for p in name.split())
+
+
+def parse(name: str, given: dict[str, Any] | None = None) -> list[Feature]:
     """The features of a (combined) name; an unknown part raises listing the known ones."""
-    parts = name.split()
-    unknown = [p for p in parts if p not in FEATURES]
-    if unknown or not parts:
-        raise ValueError(f"unknown feature {(unknown or [name])[0]!r}; expected names among "
-                         f"{', '.join(FEATURES)} (combine with spaces, e.g. 'Lab-M Ori')")
-    return [FEATURES[p] for p in parts]
+    parts = plugins.split_combined(name)
+    if not parts:
+        raise ValueError(f"unknown feature {name!r}; expected names among {', '.join(FEATURES)} (combine with "
+                         "spaces, e.g. 'Lab-M Ori')")
+    return [resolve(p, given) for p in parts]
 
 
-def dimension(name: str) -> int:
-    return sum(f.dim for f in parse(name))
+def plugin_parts(name: str) -> list[str]:
+    """The parts of a name that are plug-ins (not built in)."""
+    return [p for p in plugins.split_combined(name) if p not in FEATURES]
 
 
-def needs_image(name: str) -> bool:
-    return any(f.needs_image for f in parse(name))
+def identity(part: str, given: dict[str, Any] | None = None) -> str:
+    """A plug-in feature's code identity (its module's source, version, parameters)."""
+    return plugins.code_identity(resolve(part, given), plugins.split_params(part)[1] if part not in (given or {}) else {})
 
 
-def _values(features: list[Feature], ctx: FeatureContext, centres: np.ndarray) -> np.ndarray:
+def dimension(name: str, given: dict[str, Any] | None = None) -> int:
+    return sum(f.dim for f in parse(name, given))
+
+
+def needs_image(name: str, given: dict[str, Any] | None = None) -> bool:
+    return any(f.needs_image for f in parse(name, given))
+
+
+def _values(name: str, ctx: FeatureContext, centres: np.ndarray, given: dict[str, Any] | None,
+            plugin_rngs: dict[str, np.random.Generator] | None) -> np.ndarray:
     """The features side by side, each computed once per context and point set."""
     out = []
-    for f in features:
-        key = ("feature", f.name, centres.tobytes())
+    for part, f in zip(plugins.split_combined(name), parse(name, given)):
+        key = ("feature", part, centres.tobytes())
         if key not in ctx.cache:
-            ctx.cache[key] = f.extract(ctx, centres)
+            ctx.cache[key] = f.extract(ctx, centres) if part in FEATURES else _plugin_values(
+                part, f, ctx, centres, plugin_rngs)
         out.append(ctx.cache[key])
     return np.hstack(out)
 
 
-def extract(name: str, ctx: FeatureContext, centres: np.ndarray) -> np.ndarray:
-    """(k, dimension(name)) descriptors of the points ``centres`` (k, 3); always finite."""
-    features = parse(name)
+def _plugin_values(part: str, f: Any, ctx: FeatureContext, centres: np.ndarray,
+                   plugin_rngs: dict[str, np.random.Generator] | None) -> np.ndarray:
+    """A plug-in's values on a copy of the context with its own random stream, checked."""
+    own = copy.copy(ctx)
+    own.cache = dict(ctx.cache)
+    own.rng = (plugin_rngs if plugin_rngs is not None else {}).setdefault(part, plugins.stream(0, part))
+    try:
+        values = np.asarray(f.extract(own, centres), dtype=float)
+    except Exception as exc:  # noqa: BLE001  a plug-in can fail in any way
+        raise plugins.PluginError(f"feature {part!r}: extract fails: {type(exc).__name__}: {exc}") from None
+    if values.shape != (len(centres), f.dim):
+        raise plugins.PluginError(f"feature {part!r}: extract gave shape {values.shape} for {len(centres)} points; "
+                                  f"expected ({len(centres)}, {f.dim}) (its dim)")
+    if not np.isfinite(values).all():
+        raise plugins.PluginError(f"feature {part!r}: extract gave non-finite values (NaN or inf) for "
+                                  f"{int((~np.isfinite(values)).any(axis=1).sum())} of {len(centres)} points")
+    return values
+
+
+PROBE_POINTS, PROBE_CENTRES = 2000, 5  # a synthetic patch every plug-in is tried on before any work
+
+
+def probe(name: str, given: dict[str, Any] | None = None) -> None:
+    """Resolve ``name`` and, for a plug-in, try it on a synthetic patch of ground (a seeded
+    random cloud, and an image where it needs one): its output is checked as in a run."""
+    parse(name, given)
+    if is_builtin(name):
+        return
+    rng = np.random.default_rng(0)
+    points = np.column_stack([rng.uniform(0, 0.5, (PROBE_POINTS, 2)), rng.normal(0, 0.005, PROBE_POINTS)])
+    centres = points[:PROBE_CENTRES]
+    ctx = FeatureContext(points, rng.uniform(0, 1, (PROBE_POINTS, 3)), rng, ground=None,
+                         image=rng.integers(0, 256, (48, 64, 3), dtype=np.uint8),
+                         pixels=rng.uniform(8, 40, (PROBE_CENTRES, 2)), centre_colours=rng.uniform(0, 1, (PROBE_CENTRES, 3)))
+    extract(name, ctx, centres, given, {})
+
+
+def extract(name: str, ctx: FeatureContext, centres: np.ndarray, given: dict[str, Any] | None = None,
+            plugin_rngs: dict[str, np.random.Generator] | None = None) -> np.ndarray:
+    """(k, dimension(name)) descriptors of the points ``centres`` (k, 3); always finite
+    (a built-in's NaN is 0; a plug-in's is an error)."""
+    features = parse(name, given)
     if any(f.needs_image for f in features) and (ctx.image is None or ctx.pixels is None):
         raise ValueError(f"feature {name!r} needs the walk scan's image, and this data has none")
-    out = _values(features, ctx, np.asarray(centres, float))
+    out = _values(name, ctx, np.asarray(centres, float), given, plugin_rngs)
     return np.nan_to_num(out, nan=0.0, posinf=0.0, neginf=0.0)
 
 
-__all__ = ["FEATURES", "Feature", "FeatureContext", "GroundFrame", "parse", "dimension", "needs_image", "extract"]
+__all__ = ["FEATURES", "Feature", "FeatureContext", "GroundFrame", "parse", "resolve", "is_builtin", "plugin_parts",
+           "identity", "dimension", "needs_image", "extract"]

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from cotbench import scenarios
+from cotbench.learners import Learner
 from cotbench.reproduce import reproduce
 from cotbench.scenarios import plan, run_protocol
 from cotbench.storage import FeatureStore
@@ -51,11 +52,10 @@ class Spy:
         return self
 
 
-def test_incremental_learners_predict_each_pair_before_learning_it(monkeypatch):
+def test_incremental_learners_predict_each_pair_before_learning_it():
     spy = Spy()
-    monkeypatch.setattr(scenarios.registry, "make", lambda name, **kw: spy)
     y = np.arange(50.0)
-    pred, _ = run_protocol("igmn", np.zeros((50, 2)), y, np.arange(50) < 25)
+    pred, _ = run_protocol(Learner("spy", lambda: spy), np.zeros((50, 2)), y, np.arange(50) < 25)
     assert spy.asked == 49 and spy.learned == y.tolist() and np.isnan(pred[0])
 
 
@@ -170,16 +170,6 @@ def test_scenario_without_aerial_scans_is_refused(tmp_path, reproduced):
     (walks_only / "dataset.json").write_text(json.dumps(index))
     with pytest.raises(Exception, match="aerial scan"):
         plan(walks_only, "walk-to-flight")
-
-
-def test_a_part_samples_alike_wherever_the_dataset_lies():
-    from cotbench.benchmark import _part_seed
-    from cotbench.scenarios import Part
-
-    here = Part("/data/a/walk-flat-0", "/data/a/aerial-flat-0", "flat")
-    moved = Part("elsewhere/walk-flat-0", "elsewhere/aerial-flat-0", "flat")
-    assert _part_seed(here, 0) == _part_seed(moved, 0) != _part_seed(here, 1)
-    assert _part_seed(here, 0) != _part_seed(Part("/data/a/walk-flat-1", "/data/a/aerial-flat-0", "flat"), 0)
 
 
 def test_a_dask_cluster_gives_the_local_results(reproduced, tmp_path):

@@ -5,7 +5,7 @@ from models.hoeffding import BinnedHoeffdingTreeRegressor
 
 
 def test_bins_follow_the_thesis_rule_nine_even_intervals_and_overflow():
-    model = BinnedHoeffdingTreeRegressor(bounds=(0.0, 90.0)).fit(np.zeros((3, 1)), [5.0, 50.0, 200.0])
+    model = BinnedHoeffdingTreeRegressor(target_bounds=(0.0, 90.0)).fit(np.zeros((3, 1)), [5.0, 50.0, 200.0])
     assert np.allclose(model.edges_, np.arange(0, 91, 10))
     assert list(model.bin_of(np.array([-3.0, 0.0, 9.99, 10.0, 89.9, 90.0, 1e6]))) == [0, 0, 0, 1, 8, 9, 9]
     assert np.allclose(model.centres_[:9], np.arange(5, 90, 10))
@@ -16,7 +16,7 @@ def test_learns_a_step_function():
     rng = np.random.default_rng(0)
     X = rng.uniform(0, 1, (5000, 2))
     y = np.where(X[:, 0] < 0.5, 12.0, 47.0) + rng.normal(0, 1.0, 5000)
-    model = BinnedHoeffdingTreeRegressor(bounds=(0.0, 90.0))
+    model = BinnedHoeffdingTreeRegressor(target_bounds=(0.0, 90.0))
     for start in range(0, 5000, 100):
         model.partial_fit(X[start : start + 100], y[start : start + 100])
     pred = model.predict(np.array([[0.2, 0.5], [0.8, 0.5]]))
@@ -40,7 +40,7 @@ def test_splits_where_one_feature_decides_the_cot_class():
     decides = rng.uniform(0.0, 1.0, n)
     X = np.column_stack([rng.normal(size=n), decides, rng.normal(size=n)])
     y = 45.0 + 30.0 * (decides > 0.5) + rng.normal(0.0, 2.0, n)  # two CoT levels, 30 apart
-    tree = BinnedHoeffdingTreeRegressor(bounds=(40.0, 80.0))
+    tree = BinnedHoeffdingTreeRegressor(target_bounds=(40.0, 80.0))
     mean = RunningMeanRegressor()
     errors = {"tree": [], "mean": []}
     for i in range(n):

@@ -1,0 +1,191 @@
+"""Learners and features by spec: the open benchmark's way in.
+
+A spec is one of
+
+- a built-in name: ``igmn``, ``Lab-M``;
+- an import path ``package.module:attr``: a learner class or factory (scikit-learn style:
+  ``fit`` and ``predict``, optionally ``partial_fit``), a feature object or a factory of one;
+- the name of an entry point in the group ``cotbench.learners`` / ``cotbench.features``
+  of an installed distribution;
+
+each optionally with keyword parameters in Python's syntax: ``pkg.knn:make(n_neighbors=7)``,
+``igmn(delta=0.7)``. Objects given from Python (an estimator, a feature) take the place
+of a spec in :func:`cotbench.benchmark.run`.
+
+What the benchmark does with a learner depends on what it *can do*, never on its name:
+it learns predict-then-learn if the model has ``partial_fit`` (else it fits the learning
+part once); it is seeded with the scenario seed if its constructor takes ``random_state``;
+and it gets the learning targets' range, ``(min, 95th percentile)`` of the learning part's
+CoT, if its constructor takes ``target_bounds`` (the binned Hoeffding tree's CoT classes).
+
+A feature declares ``name``, ``dim`` (columns), ``needs_image`` (walk scans only) and
+``extract(context, centres) -> (n, dim)`` (see :class:`cotbench.features.FeatureContext`).
+Its output is checked: the right shape and finite values, or one error naming the spec.
+
+Each plug-in has a *code identity*: the hash of the source of the module that defines it,
+its parameters and the ``version`` it declares (if any). Cache keys hold it, so editing a
+feature or learner recomputes what it made, and editing another one does not.
+"""
+
+from __future__ import annotations
+
+import ast
+import hashlib
+import importlib
+import importlib.metadata
+import inspect
+import json
+import re
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+LEARNER_GROUP = "cotbench.learners"
+FEATURE_GROUP = "cotbench.features"
+TARGET_BOUNDS = "target_bounds"  # the hook: a learner taking it gets the learning targets' range
+TARGET_TOP_PERCENTILE = 95.0  # of the learning targets: the top of ``target_bounds`` (thesis 4.2.2)
+_SPEC = re.compile(r"^\s*([^\s()]+)\s*(\((.*)\))?\s*$", re.S)
+
+
+class PluginError(ValueError):
+    """A spec that does not resolve to a usable learner or feature (one line, naming it)."""
+
+
+def split_params(spec: str) -> tuple[str, dict[str, Any]]:
+    """``"pkg.mod:attr(k=1, name='x')"`` -> ``("pkg.mod:attr", {"k": 1, "name": "x"})``."""
+    match = _SPEC.match(spec)
+    if not match:
+        raise PluginError(f"{spec!r}: not a spec (a name or package.module:attr, with optional (key=value, ...))")
+    head, params = match.group(1), {}
+    if match.group(2):
+        try:
+            call = ast.parse(f"f({match.group(3)})", mode="eval").body
+            if call.args:
+                raise ValueError("positional")
+            params = {kw.arg: ast.literal_eval(kw.value) for kw in call.keywords}
+        except (SyntaxError, ValueError) as exc:
+            raise PluginError(f"{spec!r}: parameters must be key=literal pairs ({exc})") from None
+    return head, params
+
+
+def spec_text(head: str, params: dict[str, Any]) -> str:
+    """The canonical spec: parameters sorted, as results and caches name it."""
+    if not params:
+        return head
+    return f"{head}({', '.join(f'{k}={params[k]!r}' for k in sorted(params))})"
+
+
+def file_name(text: str, limit: int = 80) -> str:
+    """``text`` made safe for a file name (plus a short hash of it where that changed it)."""
+    safe = re.sub(r"[^A-Za-z0-9._-]+", "_", text)[:limit]
+    return safe if safe == text else f"{safe}-{hashlib.sha1(text.encode()).hexdigest()[:8]}"
+
+
+def split_combined(name: str) -> list[str]:
+    """The parts of a combined feature name, split at spaces outside parentheses."""
+    parts, depth, word = [], 0, ""
+    for ch in name:
+        depth += (ch == "(") - (ch == ")")
+        if ch.isspace() and depth == 0:
+            if word:
+                parts.append(word)
+            word = ""
+        else:
+            word += ch
+    return parts + ([word] if word else [])
+
+
+def _entry_point(group: str, name: str) -> Any | None:
+    matches = [ep for ep in importlib.metadata.entry_points(group=group) if ep.name == name]
+    if not matches:
+        return None
+    try:
+        return matches[0].load()
+    except Exception as exc:  # noqa: BLE001  a plug-in's import can fail in any way
+        raise PluginError(f"{name!r}: entry point {matches[0].value} of group {group} fails to load: "
+                          f"{type(exc).__name__}: {exc}") from None
+
+
+def _import(path: str) -> Any:
+    module_name, _, attr = path.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except Exception as exc:  # noqa: BLE001
+        raise PluginError(f"{path!r}: cannot import {module_name}: {type(exc).__name__}: {exc}") from None
+    try:
+        obj = module
+        for part in attr.split("."):
+            obj = getattr(obj, part)
+    except AttributeError:
+        raise PluginError(f"{path!r}: module {module_name} has no attribute {attr!r}") from None
+    return obj
+
+
+def locate(head: str, group: str, builtins: dict[str, Any]) -> Any:
+    """The object a spec's head names: built-in, import path or entry point."""
+    if head in builtins:
+        return builtins[head]
+    if ":" in head:
+        return _import(head)
+    found = _entry_point(group, head)
+    if found is None:
+        known = ", ".join(builtins)
+        raise PluginError(f"unknown {group.split('.')[-1][:-1]} {head!r}; expected one of {known}, an import path "
+                          f"package.module:attr, or an entry point of the group {group}")
+    return found
+
+
+def code_identity(obj: Any, params: dict[str, Any] | None = None) -> str:
+    """Hash of the source of the module that defines ``obj`` (its class, for an instance),
+    the version it declares, and ``params``."""
+    target = obj if inspect.isclass(obj) or inspect.isfunction(obj) or inspect.ismethod(obj) else type(obj)
+    module = sys.modules.get(getattr(target, "__module__", ""), None)
+    digest = hashlib.sha1()
+    digest.update(_module_source_hash(module).encode())
+    version = getattr(obj, "version", None) or getattr(module, "__version__", None)
+    digest.update(json.dumps([str(version), params or {}], sort_keys=True, default=repr).encode())
+    return digest.hexdigest()[:16]
+
+
+def _module_source_hash(module: Any) -> str:
+    try:
+        path = inspect.getsourcefile(module)
+    except TypeError:  # a built-in or compiled module: its name and version stand for it
+        return f"{getattr(module, '__name__', '?')}"
+    return _file_hash(path, Path(path).stat().st_mtime_ns) if path else "?"
+
+
+@cache
+def _file_hash(path: str, mtime_ns: int) -> str:
+    return hashlib.sha1(Path(path).read_bytes()).hexdigest()
+
+
+def file_identity(*modules: Any) -> str:
+    """Hash of the sources of ``modules`` (the built-in stack's code)."""
+    return hashlib.sha1("".join(_module_source_hash(m) for m in modules).encode()).hexdigest()[:16]
+
+
+def accepted_params(factory: Callable[..., Any]) -> set[str]:
+    """The keyword parameters a class or factory names (an instance: its ``get_params``)."""
+    if not (inspect.isclass(factory) or inspect.isfunction(factory)):
+        return set(factory.get_params()) if hasattr(factory, "get_params") else set()
+    try:
+        return {p.name for p in inspect.signature(factory).parameters.values()
+                if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
+    except (TypeError, ValueError):
+        return set()
+
+
+def stream(seed: int, spec: str) -> np.random.Generator:
+    """A plug-in's own random stream: from the seed and its spec, whatever else runs."""
+    return np.random.default_rng([seed, int(hashlib.sha1(spec.encode()).hexdigest()[:8], 16)])
+
+
+def target_bounds(y_learn: np.ndarray) -> tuple[float, float]:
+    """The learning targets' range as the hook gives it: (min, ``TARGET_TOP_PERCENTILE``)."""
+    return float(np.min(y_learn)), float(np.percentile(y_learn, TARGET_TOP_PERCENTILE))
