@@ -10,7 +10,7 @@ A spec is one of
 
 each optionally with keyword parameters in Python's syntax: ``pkg.knn:make(n_neighbors=7)``,
 ``igmn(delta=0.7)``. Objects given from Python (an estimator, a feature) take the place
-of a spec in :func:`cotbench.benchmark.run`.
+of a spec in :func:`cotbench.experiments.benchmark.run`.
 
 What the benchmark does with a learner depends on what it *can do*, never on its name:
 it learns predict-then-learn if the model has ``partial_fit`` (else it fits the learning
@@ -19,7 +19,7 @@ and it gets the learning targets' range, ``(min, 95th percentile)`` of the learn
 CoT, if its constructor takes ``target_bounds`` (the binned Hoeffding tree's CoT classes).
 
 A feature declares ``name``, ``dim`` (columns), ``needs_image`` (walk scans only) and
-``extract(context, centres) -> (n, dim)`` (see :class:`cotbench.features.FeatureContext`).
+``extract(context, centres) -> (n, dim)`` (see :class:`cotbench.perception.features.FeatureContext`).
 Its output is checked: the right shape and finite values, or one error naming the spec.
 
 Each plug-in has a *code identity*: the hash of the source of the module that defines it,

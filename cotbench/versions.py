@@ -47,6 +47,13 @@ def software() -> dict[str, str | None]:
 
 
 @cache
+def numeric_versions() -> tuple[tuple[str, str | None], ...]:
+    """The installed versions of :data:`NUMERIC_PACKAGES` (cache keys hold them: another
+    version of a dependency recomputes what it may have moved)."""
+    return tuple((name, installed(name)) for name in NUMERIC_PACKAGES)
+
+
+@cache
 def locked() -> dict[str, str]:
     """The lock's pins of :data:`NUMERIC_PACKAGES` and its Python (major.minor)."""
     text = LOCK.read_text()

@@ -14,7 +14,7 @@ import argparse
 
 import gymnasium as gym
 
-import sim  # noqa: F401  registers HexapodTerrain-v0
+import sim.envs  # noqa: F401  registers HexapodTerrain-v0
 from sim.envs.policies import AdaptiveGaitPolicy, rollout
 
 

@@ -48,7 +48,7 @@ def episode_cot(job: tuple[str, tuple[float, ...], int, float, float]) -> float:
     """CoT of one seeded episode of gait ``gait`` with parameters ``x`` (in [-1, 1])."""
     import gymnasium as gym
 
-    import sim  # noqa: F401  registers HexapodTerrain-v0
+    import sim.envs  # noqa: F401  registers HexapodTerrain-v0
     from sim.envs.policies import AdaptiveGaitPolicy, rollout
 
     gait, x, seed, seconds, difficulty = job

@@ -68,8 +68,8 @@ def write_inputs(folder: Path, seed: int, rows: list[list[str]]) -> Path:
 
 def measured_cot_by_terrain(dataset: Path) -> dict[str, float]:
     """Median valid CoT per terrain under the robot over the dataset's walks."""
-    from cotbench.cot import cost_of_transport
-    from cotbench.dataset import read_label_map, read_meta, read_poses, read_power
+    from cotbench.data.cot import cost_of_transport
+    from cotbench.data.dataset import read_label_map, read_meta, read_poses, read_power
     from sim.terrain.layout import labels_at
 
     values: dict[str, list[float]] = {}
@@ -97,7 +97,7 @@ def oracle_costmap(costmap, layout, cot_by_terrain: dict[str, float]):
 
 
 def walk_path(job: tuple[str, int, int, list]) -> dict:
-    from cotbench.summary import walk_summary
+    from cotbench.cli.summary import walk_summary
     from sim.episode import WalkConfig, walk
 
     course, terrain_seed, seed, path = job
@@ -112,7 +112,7 @@ def walk_path(job: tuple[str, int, int, list]) -> dict:
 
 def costmap_error(costmap, walks: list[dict]) -> float:
     """Mean absolute error of the predicted CoT at the robot's cell against the CoT walked."""
-    from cotbench.cot import cost_of_transport
+    from cotbench.data.cot import cost_of_transport
 
     errors = []
     for w in walks:
@@ -130,13 +130,13 @@ def costmap_error(costmap, walks: list[dict]) -> float:
 
 
 def run_seed(seed: int, out: Path, workers: int) -> dict:
-    from cotbench import mapfiles
-    from cotbench.costmap import build_costmap
-    from cotbench.dataset import read_meta
+    from cotbench.maps import mapfiles
+    from cotbench.maps.costmap import build_costmap
+    from cotbench.data.dataset import read_meta
     from cotbench.executors import run_jobs
-    from cotbench.generate import generate
-    from cotbench.planning import plan_path
-    from cotbench.recipe import load_recipe
+    from cotbench.data.generate import generate
+    from cotbench.maps.planning import plan_path
+    from cotbench.data.recipe import load_recipe
     from sim.terrain import load_layout
 
     folder = out / f"seed-{seed}"

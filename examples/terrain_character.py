@@ -19,7 +19,7 @@ import numpy as np
 
 
 def _one(job: tuple[str, int, float]) -> dict:
-    from cotbench.summary import walk_summary
+    from cotbench.cli.summary import walk_summary
     from sim.episode import WalkConfig, walk
 
     terrain, seed, length = job

@@ -9,7 +9,7 @@ import argparse
 
 import gymnasium as gym
 
-import sim  # noqa: F401  registers HexapodTerrain-v0
+import sim.envs  # noqa: F401  registers HexapodTerrain-v0
 from sim.envs.policies import TRIPOD_ACTION, rollout
 
 

@@ -5,5 +5,3 @@ import os
 # Headless rendering by default (Mesa llvmpipe on CPU, the GPU where there is one); must
 # be set before mujoco is first imported. Set MUJOCO_GL yourself to override.
 os.environ.setdefault("MUJOCO_GL", "egl")
-
-import sim.envs  # noqa: E402,F401  registers HexapodTerrain-v0 with gymnasium

@@ -5,11 +5,11 @@ import sys
 import numpy as np
 import pytest
 
-from cotbench import scenarios
-from cotbench.learners import Learner
-from cotbench.reproduce import reproduce
-from cotbench.scenarios import plan, run_protocol
-from cotbench.storage import FeatureStore
+from cotbench.experiments import scenarios
+from cotbench.experiments.learners import Learner
+from cotbench.experiments.reproduce import reproduce
+from cotbench.experiments.scenarios import plan, run_protocol
+from cotbench.perception.storage import FeatureStore
 
 # the merge gates (10 mm) need about this resolution: coarser clouds are all "outliers"
 CI_RECIPE = """[dataset]
@@ -83,7 +83,7 @@ def test_storage_pairs_only_within_0_2_m_and_keeps_its_capacity():
 
 
 def test_pairs_of_all_features_stay_aligned_when_the_store_prunes(reproduced):
-    from cotbench.streams import walk_pairs
+    from cotbench.perception.pairs import walk_pairs
 
     out, _ = reproduced
     pairs = walk_pairs(out / "dataset" / "walk-blocks-0", ["Lab-M", "Shape", "Lab-M Ori"], capacity=200)
@@ -125,7 +125,7 @@ def test_report_rebuilds_from_saved_results(reproduced):
 
 def test_interrupted_benchmark_reuses_finished_cells(reproduced):
     out, _ = reproduced
-    from cotbench.benchmark import run_benchmark
+    from cotbench.experiments.benchmark import run_benchmark
 
     cells = sorted((out / "walk-to-walk" / "cells").glob("*.json"))
     stamps = {c.name: c.stat().st_mtime_ns for c in cells}
@@ -174,7 +174,7 @@ def test_scenario_without_aerial_scans_is_refused(tmp_path, reproduced):
 
 def test_a_dask_cluster_gives_the_local_results(reproduced, tmp_path):
     distributed = pytest.importorskip("distributed")
-    from cotbench.benchmark import run_benchmark
+    from cotbench.experiments.benchmark import run_benchmark
 
     out, _ = reproduced
     grid = {"learners": ("igmn", "hoeffding", "tree", "mean"), "feature_names": ("Lab-M", "RGB-M Shape"),
@@ -201,7 +201,7 @@ SMALL = {"learners": ("igmn", "mean"), "feature_names": ("Lab-M", "RGB-M Shape")
 def test_a_rerun_with_another_seed_gives_what_a_fresh_folder_gives(reproduced, tmp_path):
     import shutil
 
-    from cotbench.benchmark import run_benchmark
+    from cotbench.experiments.benchmark import run_benchmark
 
     out, _ = reproduced
     reused = tmp_path / "reused"
@@ -218,8 +218,8 @@ def test_frames_pair_by_timestamp_and_shuffled_lists_are_refused(reproduced, tmp
     timestamp and changes nothing; a shuffled frame list is refused as validate refuses it."""
     import shutil
 
-    from cotbench.benchmark import run_benchmark
-    from cotbench.dataset import DatasetError, validate
+    from cotbench.experiments.benchmark import run_benchmark
+    from cotbench.data.dataset import DatasetError, validate
 
     out, _ = reproduced
     data = tmp_path / "dataset"

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 import yaml
 
-from cotbench import mapfiles
-from cotbench.costmap import Costmap, Grid
-from cotbench.planning import PlanError, plan_path, read_waypoints, write_waypoints
+from cotbench.maps import mapfiles
+from cotbench.maps.costmap import Costmap, Grid
+from cotbench.maps.planning import PlanError, plan_path, read_waypoints, write_waypoints
 
 
 def synthetic(shape=(12, 16), cell_m=0.05, origin=(-0.6, -0.3), seed=0, unknown=0.1) -> Costmap:
@@ -197,8 +197,8 @@ def test_walks_over_another_terrain_are_refused(mapped, tmp_path):
     import json
     import shutil
 
-    from cotbench.costmap import build_costmap
-    from cotbench.dataset import DatasetError
+    from cotbench.maps.costmap import build_costmap
+    from cotbench.data.dataset import DatasetError
 
     data = tmp_path / "data"
     shutil.copytree(mapped / "data", data)

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from cotbench.cot import G_M_S2, cost_of_transport
+from cotbench.data.cot import G_M_S2, cost_of_transport
 
 
 def test_constant_power_and_speed_give_the_analytic_cot():

@@ -2,8 +2,8 @@ import cv2
 import numpy as np
 import pytest
 
-from cotbench.features import FEATURES, FeatureContext, GroundFrame, dimension, extract, needs_image, parse
-from cotbench.features.image import wavelet_energy_maps
+from cotbench.perception.features import FEATURES, FeatureContext, GroundFrame, dimension, extract, needs_image, parse
+from cotbench.perception.features.image import wavelet_energy_maps
 
 RNG = np.random.default_rng(0)
 FLAT = GroundFrame.from_normal(np.zeros(3), [0, 0, 1])

@@ -14,8 +14,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cotbench.cli import main
-from cotbench.dataset import DatasetError, validate
-from cotbench.recipe import RecipeError, load_recipe
+from cotbench.data.dataset import DatasetError, validate
+from cotbench.data.recipe import RecipeError, load_recipe
 from tests.recipes import flat_tripod_walk
 
 NASTY_NUMBERS = ["-1", "0", "nan", "inf", "-inf", "1e9", "1e-12", "", "x", "3.5", "99999999999999999999"]
@@ -171,7 +171,7 @@ TINY = flat_tripod_walk("fuzz", 0.1, seed=5)
 
 @pytest.fixture(scope="module")
 def tiny_dataset(tmp_path_factory):
-    from cotbench.generate import generate
+    from cotbench.data.generate import generate
 
     root = tmp_path_factory.mktemp("fuzz")
     (root / "tiny.toml").write_text(TINY)
@@ -225,7 +225,7 @@ EPISODE_FILES = ["meta.json", "rgb.txt", "depth.txt", "groundtruth.txt", "trajec
 
 
 def _check_dataset(tiny_dataset, tmp_path, mutation):
-    from cotbench.streams import walk_pairs
+    from cotbench.perception.pairs import walk_pairs
 
     data = tmp_path / "data"
     if data.exists():

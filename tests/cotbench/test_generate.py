@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cotbench.dataset import read_tum_list, validate
-from cotbench.generate import generate
-from cotbench.recipe import RecipeError, load_recipe
+from cotbench.data.dataset import read_tum_list, validate
+from cotbench.data.generate import generate
+from cotbench.data.recipe import RecipeError, load_recipe
 from cotbench.versions import software
 from tests.recipes import RECORDING
 
@@ -158,7 +158,7 @@ def test_episode_exports_to_a_ros2_bag(dataset, tmp_path):
     pytest.importorskip("rosbags")
     from rosbags.rosbag2 import Reader
 
-    from cotbench.rosbag import export_episode
+    from cotbench.data.rosbag import export_episode
 
     export_episode(dataset / "walk-blocks-0", tmp_path / "bag")
     frames = json.loads((dataset / "walk-blocks-0" / "meta.json").read_text())["frames"]
@@ -291,8 +291,8 @@ CORRUPTIONS = {
 def test_validate_and_the_readers_refuse_each_corruption_naming_the_file(dataset, tmp_path, corruption):
     import shutil
 
-    from cotbench.dataset import DatasetError
-    from cotbench.streams import walk_pairs
+    from cotbench.data.dataset import DatasetError
+    from cotbench.perception.pairs import walk_pairs
 
     damage, file, word = CORRUPTIONS[corruption]
     damaged = tmp_path / "damaged"

@@ -9,10 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cotbench import features, learners, plugins
+from cotbench import plugins
+from cotbench.experiments import learners
+from cotbench.perception import features
 from cotbench.cli import main
-from cotbench.generate import generate
-from cotbench.recipe import load_recipe
+from cotbench.data.generate import generate
+from cotbench.data.recipe import load_recipe
 from tests.golden.measure import CELL_RECIPE
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -134,7 +136,7 @@ def test_what_a_learner_gets_depends_on_what_it_can_do():
 
 
 def test_a_plugin_feature_has_its_own_random_stream_and_changes_no_builtin(dataset, tmp_path, monkeypatch):
-    from cotbench.descriptors import episode_descriptors
+    from cotbench.perception.descriptors import episode_descriptors
 
     monkeypatch.syspath_prepend(str(_module(tmp_path / "mods", "streamy", '''
         from dataclasses import dataclass
@@ -160,7 +162,7 @@ def test_a_plugin_feature_has_its_own_random_stream_and_changes_no_builtin(datas
 @pytest.mark.slow
 def test_import_path_plugins_run_alike_on_two_workers_and_on_dask(dataset, tmp_path, monkeypatch):
     distributed = pytest.importorskip("distributed")
-    from cotbench.benchmark import run
+    from cotbench.experiments.benchmark import run
 
     mods = _module(tmp_path / "mods", "myplugin", PLUGIN)
     grid = ["--learners", "igmn", "myplugin:knn(n_neighbors=4)", "--features", "Lab-M", "myplugin:HEIGHT",
@@ -258,7 +260,7 @@ def test_a_bad_plugin_ends_in_one_line_naming_it(dataset, tmp_path, monkeypatch,
 def test_a_renamed_episode_folder_benchmarks_the_same(dataset, tmp_path):
     import shutil
 
-    from cotbench.benchmark import run
+    from cotbench.experiments.benchmark import run
 
     moved = tmp_path / "moved"
     shutil.copytree(dataset, moved)

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from cotbench.pointcloud import (CELL_PER_RADIUS, MergedCloud, back_project, frame_cloud, in_view, sample_points, to_world,
+from cotbench.perception.pointcloud import (CELL_PER_RADIUS, MergedCloud, back_project, frame_cloud, in_view, sample_points, to_world,
                                  visible, write_ply)
 
 K = {"width": 64, "height": 48, "fx": 60.0, "fy": 60.0, "cx": 31.5, "cy": 23.5}

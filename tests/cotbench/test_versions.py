@@ -1,6 +1,6 @@
 """The versions on record and the lock: what a run outside the lock says."""
 
-from cotbench.report import run_lines
+from cotbench.experiments.report import run_lines
 from cotbench.versions import LOCK, NUMERIC_PACKAGES, drift, drift_line, locked, software
 
 

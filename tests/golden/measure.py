@@ -43,7 +43,7 @@ def _sha256(*arrays: np.ndarray) -> str:
 
 def walk_figures() -> dict:
     """A short walk's distance, power, energy and CoT, and the hashes of its poses and power."""
-    from cotbench.summary import walk_summary
+    from cotbench.cli.summary import walk_summary
     from sim.episode import Walk, WalkConfig
 
     log = Walk(WalkConfig(**WALK)).run()
@@ -56,9 +56,9 @@ def walk_figures() -> dict:
 
 def cell_figures(work: Path) -> dict:
     """A one-walk dataset's rendered frames' hash and the benchmark cells' MAE on it (in sample)."""
-    from cotbench.benchmark import run_benchmark
-    from cotbench.generate import generate
-    from cotbench.recipe import load_recipe
+    from cotbench.experiments.benchmark import run_benchmark
+    from cotbench.data.generate import generate
+    from cotbench.data.recipe import load_recipe
 
     (work / "golden.toml").write_text(CELL_RECIPE)
     generate(load_recipe(work / "golden.toml"), work / "dataset", workers=1, progress=False)

@@ -46,7 +46,7 @@ def test_the_wheel_installs_cleanly_and_runs_outside_the_source_tree(tmp_path):
         assert proc.returncode == 0, proc.stderr
         return proc.stdout
 
-    where = run(str(python), "-c", "import cotbench, cotbench.recipes as r; print(cotbench.__file__); "
+    where = run(str(python), "-c", "import cotbench, cotbench.data.recipes as r; print(cotbench.__file__); "
                                    "print(r.resolve('reproduce-quick'))").split()
     assert all(str(venv) in w for w in where), where  # the wheel's files, not the source tree's
     assert run(str(cotbench), "--version").startswith("cotbench ")

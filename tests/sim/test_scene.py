@@ -32,7 +32,7 @@ def test_the_robot_is_attached_once_at_its_start():
 def test_walks_envs_and_aerial_scans_build_through_the_factory():
     import gymnasium as gym
 
-    import sim  # noqa: F401  registers the env
+    import sim.envs  # noqa: F401  registers the env
 
     walk = Walk(WalkConfig(terrain="black", distance_m=0.5))
     assert _bodies(walk.robot.model).count("torso") == 1

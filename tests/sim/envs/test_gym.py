@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-import sim  # noqa: F401  registers the env
+import sim.envs  # noqa: F401  registers the env
 
 
 @pytest.mark.parametrize("kwargs", [{}, {"action_type": "gait"}, {"depth_observation": True}, {"height_scan": True}])

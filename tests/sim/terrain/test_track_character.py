@@ -16,7 +16,7 @@ SEEDS = (0, 1, 2)
 
 
 def _walk(job):
-    from cotbench.summary import walk_summary
+    from cotbench.cli.summary import walk_summary
     from sim.episode import WalkConfig, walk
 
     terrain, seed = job

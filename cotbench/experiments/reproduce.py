@@ -8,13 +8,13 @@ import sys
 import time
 from pathlib import Path
 
-from cotbench import recipes
-from cotbench.benchmark import compute_pairs, plan_grid, run_benchmark
+from cotbench.data import recipes
+from cotbench.experiments.benchmark import compute_pairs, plan_grid, run_benchmark
 from cotbench.executors import local_pool
-from cotbench.generate import generate, worker_init
-from cotbench.recipe import load_recipe
-from cotbench.report import write_report
-from cotbench.scenarios import SCENARIOS
+from cotbench.data.generate import generate, worker_init
+from cotbench.data.recipe import load_recipe
+from cotbench.experiments.report import write_report
+from cotbench.experiments.scenarios import SCENARIOS
 from cotbench.versions import drift_line, software
 
 QUICK_FEATURES = ("Lab-M", "RGB-M", "Lab-M Ori", "RGB-M Shape", "Shape", "Lab-S")

@@ -7,7 +7,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from cotbench.features.context import FeatureContext
+from cotbench.perception.features.context import FeatureContext
 
 MEAN_RADIUS_M = 0.2
 

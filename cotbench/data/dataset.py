@@ -15,12 +15,13 @@ import os
 import shutil
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import cv2
 import numpy as np
 
-from sim.recording import Frame
+if TYPE_CHECKING:  # the format needs no simulator to be read
+    from sim.recording import Frame
 
 # OpenCV's own warnings about unreadable files stay out: the checks name them
 cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)

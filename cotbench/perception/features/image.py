@@ -15,8 +15,8 @@ import numpy as np
 import pywt
 from skimage.segmentation import slic
 
-from cotbench.features.colour import to_lab
-from cotbench.features.context import FeatureContext
+from cotbench.perception.features.colour import to_lab
+from cotbench.perception.features.context import FeatureContext
 
 SLIC_SEGMENTS = 200
 SLIC_COMPACTNESS = 10.0

@@ -12,7 +12,7 @@ the lowest y:
 - ``elevation``: mean height of those points, m.
 
 :class:`Costmap` saves to a folder (``layers.npz`` + ``costmap.json``, what ``cotbench
-plan`` reads) and exports to planners' and GIS tools' formats (:mod:`cotbench.mapfiles`).
+plan`` reads) and exports to planners' and GIS tools' formats (:mod:`cotbench.maps.mapfiles`).
 """
 
 from __future__ import annotations
@@ -26,13 +26,14 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from cotbench import features, learners
-from cotbench.dataset import DatasetError, episode_names, read_label_map
-from cotbench.episode import Episode
-from cotbench.descriptors import TRACK_GROUND, scan_cloud
-from cotbench.features import FeatureContext
-from cotbench.scenarios import new_learner
-from cotbench.streams import Pairs, walk_pairs
+from cotbench.experiments import learners
+from cotbench.perception import features
+from cotbench.data.dataset import DatasetError, episode_names, read_label_map
+from cotbench.data.episode import Episode
+from cotbench.perception.descriptors import TRACK_GROUND, scan_cloud
+from cotbench.perception.features import FeatureContext
+from cotbench.experiments.scenarios import new_learner
+from cotbench.perception.pairs import Pairs, walk_pairs
 
 DEFAULT_LEARNER = "igmn"
 DEFAULT_FEATURE = "Lab-M Height"  # the best IGMN feature of flight-to-flight in the README's full run

@@ -19,7 +19,7 @@ import numpy as np
 from skimage.graph import route_through_array
 from skimage.measure import approximate_polygon
 
-from cotbench.costmap import Costmap
+from cotbench.maps.costmap import Costmap
 
 SIMPLIFY_M = 0.1
 

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cotbench.dataset import DatasetError, read_tum_list
-from cotbench.episode import Episode
+from cotbench.data.dataset import DatasetError, read_tum_list
+from cotbench.data.episode import Episode
 
 
 class ExportError(RuntimeError):

@@ -29,10 +29,10 @@ from typing import Any
 
 import numpy as np
 
-from cotbench.dataset import DatasetError, episode_names
-from cotbench.episode import Episode
-from cotbench import learners
-from cotbench.learners import Learner
+from cotbench.data.dataset import DatasetError, episode_names
+from cotbench.data.episode import Episode
+from cotbench.experiments import learners
+from cotbench.experiments.learners import Learner
 
 TRACK_ORDER = ("flat", "grass", "black", "blocks", "grass_rough", "black_rough")
 EXPLORATION_LEARN = ("flat", "grass", "black", "blocks")
@@ -113,7 +113,7 @@ def plan(root: str | Path, scenario: str, in_sample: bool = False) -> Plan:
 
 
 def new_learner(learner: str | Learner, y_learn: np.ndarray, seed: int = 0) -> Any:
-    """An unfitted learner as the benchmark makes it (:meth:`cotbench.learners.Learner.new`):
+    """An unfitted learner as the benchmark makes it (:meth:`cotbench.experiments.learners.Learner.new`):
     seeded with ``seed``, given the range of ``y_learn`` (the learning targets) where it
     takes them."""
     return (learner if isinstance(learner, Learner) else learners.resolve(learner)).new(y_learn, seed)

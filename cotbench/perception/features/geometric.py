@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cotbench.features.context import MIN_NEIGHBOURS, FeatureContext
+from cotbench.perception.features.context import MIN_NEIGHBOURS, FeatureContext
 
 SPHERE_RADIUS_M = 0.3
 NORMAL_NEIGHBOURS = 5

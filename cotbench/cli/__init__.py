@@ -15,8 +15,9 @@ from pathlib import Path
 from collections.abc import Sequence
 from typing import Any, NoReturn
 
-from cotbench import __version__, recipes
-from cotbench.arguments import integer, out_file, out_folder, out_prefix, point, real
+from cotbench import __version__
+from cotbench.data import recipes
+from cotbench.cli.arguments import integer, out_file, out_folder, out_prefix, point, real
 from sim import limits
 
 SEED = integer(*limits.SEED)
@@ -44,8 +45,8 @@ def _print(result: dict[str, Any], as_json: bool) -> None:
 
 
 def _cmd_walk(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    from cotbench.planning import read_waypoints
-    from cotbench.summary import walk_summary
+    from cotbench.maps.planning import read_waypoints
+    from cotbench.cli.summary import walk_summary
     from sim.episode import Walk, WalkConfig
 
     distance = args.distance if args.distance is not None or args.course or args.path else 1.0
@@ -98,8 +99,8 @@ def _cmd_terrain_labels(args: argparse.Namespace, parser: argparse.ArgumentParse
 
 
 def _cmd_generate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    from cotbench.generate import GenerateError, generate
-    from cotbench.recipe import load_recipe
+    from cotbench.data.generate import GenerateError, generate
+    from cotbench.data.recipe import load_recipe
 
     try:
         path = recipes.resolve(args.recipe)
@@ -118,7 +119,7 @@ def _cmd_generate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
 
 
 def _cmd_validate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    from cotbench.dataset import validate
+    from cotbench.data.dataset import validate
 
     problems = validate(args.dataset)
     for line in problems:
@@ -131,8 +132,8 @@ def _cmd_validate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
 def _cmd_features(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     import csv
 
-    from cotbench import features
-    from cotbench.descriptors import episode_descriptors
+    from cotbench.perception import features
+    from cotbench.perception.descriptors import episode_descriptors
 
     try:
         dims = {n: features.dimension(n) for n in args.features}
@@ -161,8 +162,8 @@ def _cmd_features(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
 
 
 def _cmd_costmap(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    from cotbench import mapfiles
-    from cotbench.costmap import build_costmap
+    from cotbench.maps import mapfiles
+    from cotbench.maps.costmap import build_costmap
 
     given = {"learner": args.learner, "feature": args.feature, "cell_m": args.cell, "min_points": args.min_points}
     try:
@@ -185,9 +186,9 @@ def _cmd_costmap(args: argparse.Namespace, parser: argparse.ArgumentParser) -> i
 
 
 def _cmd_plan(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    from cotbench import mapfiles
-    from cotbench.costmap import Costmap
-    from cotbench.planning import plan_path, write_waypoints
+    from cotbench.maps import mapfiles
+    from cotbench.maps.costmap import Costmap
+    from cotbench.maps.planning import plan_path, write_waypoints
 
     try:
         costmap = Costmap.load(args.costmap)
@@ -205,7 +206,7 @@ def _cmd_plan(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
 
 
 def _cmd_benchmark(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    from cotbench.benchmark import run_benchmark
+    from cotbench.experiments.benchmark import run_benchmark
     from cotbench.executors import ClusterError
 
     try:
@@ -221,7 +222,7 @@ def _cmd_benchmark(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
 
 
 def _cmd_reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    from cotbench.reproduce import reproduce
+    from cotbench.experiments.reproduce import reproduce
 
     try:
         report = reproduce(args.out, quick=args.quick, workers=args.workers, progress=sys.stderr.isatty(),
@@ -233,7 +234,7 @@ def _cmd_reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
 
 
 def _cmd_report(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    from cotbench.report import write_report
+    from cotbench.experiments.report import write_report
 
     try:
         print(write_report(args.results))
@@ -245,7 +246,7 @@ def _cmd_report(args: argparse.Namespace, parser: argparse.ArgumentParser) -> in
 
 
 def _cmd_export_rosbag(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    from cotbench.rosbag import ExportError, export_episode
+    from cotbench.data.rosbag import ExportError, export_episode
 
     try:
         print(export_episode(args.episode, args.out))
@@ -255,7 +256,7 @@ def _cmd_export_rosbag(args: argparse.Namespace, parser: argparse.ArgumentParser
 
 
 def _cmd_bench(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    from cotbench import bench
+    from cotbench.cli import bench
 
     only = [s.strip() for s in args.only.split(",")] if args.only else None
     try:
@@ -404,7 +405,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 141
     finally:
         signal.signal(signal.SIGTERM, previous)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -26,7 +26,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from cotbench.costmap import Costmap, Grid
+from cotbench.maps.costmap import Costmap, Grid
 
 NAV2_LEVELS = 100  # CoT maps onto 0..99; 100 is lethal
 NODATA = -9999.0

@@ -23,8 +23,8 @@ import numpy as np
 
 from cotbench import plugins
 
-from cotbench.features import colour, geometric, image
-from cotbench.features.context import FeatureContext, GroundFrame
+from cotbench.perception.features import colour, geometric, image
+from cotbench.perception.features.context import FeatureContext, GroundFrame
 
 
 @dataclass(frozen=True)

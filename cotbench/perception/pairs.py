@@ -14,10 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from cotbench.cot import cost_of_transport
-from cotbench.episode import Episode
-from cotbench.descriptors import episode_descriptors
-from cotbench.storage import FeatureStore
+from cotbench.data.cot import cost_of_transport
+from cotbench.data.episode import Episode
+from cotbench.perception.descriptors import episode_descriptors
+from cotbench.perception.storage import FeatureStore
 from sim.terrain.layout import labels_at
 
 

@@ -16,10 +16,11 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from cotbench import features, plugins
-from cotbench.episode import Episode
-from cotbench.features import FeatureContext, GroundFrame
-from cotbench.pointcloud import MergedCloud, frame_cloud, sample_points, visible
+from cotbench import plugins
+from cotbench.perception import features
+from cotbench.data.episode import Episode
+from cotbench.perception.features import FeatureContext, GroundFrame
+from cotbench.perception.pointcloud import MergedCloud, frame_cloud, sample_points, visible
 
 WALK_RANGE_M = 2.0
 AERIAL_RANGE_M = 1.5

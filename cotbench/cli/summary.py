@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from cotbench.cot import cost_of_transport
+from cotbench.data.cot import cost_of_transport
 from sim.episode import WalkLog
 from sim.steering import Route
 

@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from cotbench.versions import LOCK, drift_line  # noqa: E402
-from cotbench.learners import label as learner_label  # noqa: E402
+from cotbench.experiments.learners import label as learner_label  # noqa: E402
 from cotbench.plugins import file_name  # noqa: E402
 
 TERRAIN_COLOURS = {"flat": "#d9d4c7", "grass": "#8fc97a", "black": "#555555", "blocks": "#d8a46a",

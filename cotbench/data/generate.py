@@ -1,7 +1,7 @@
 """``cotbench generate``: a recipe's episodes, in parallel, resumable.
 
 Episodes run in local worker processes (spawned, one llvmpipe thread each) or on a Dask
-cluster. Each is written atomically (:class:`cotbench.dataset.EpisodeWriter`); a re-run
+cluster. Each is written atomically (:class:`cotbench.data.dataset.EpisodeWriter`); a re-run
 of the same command skips the complete episodes and redoes any partial one.
 
 Provenance: every episode's ``meta.json`` carries the hash of what made it (its recipe
@@ -25,9 +25,9 @@ from typing import Any
 from tqdm import tqdm
 
 from cotbench import __version__
-from cotbench.dataset import DEPTH_SCALE, FORMAT, EpisodeWriter, is_complete, provenance_of, remove_partials
+from cotbench.data.dataset import DEPTH_SCALE, FORMAT, EpisodeWriter, is_complete, provenance_of, remove_partials
 from cotbench.executors import ClusterError, run_jobs
-from cotbench.recipe import EpisodeJob, Recipe
+from cotbench.data.recipe import EpisodeJob, Recipe
 from cotbench.versions import software
 
 

@@ -13,7 +13,6 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-import mujoco
 import numpy as np
 
 from sim.episode import Walk, WalkConfig
@@ -37,6 +36,8 @@ def _walk_rtf(terrain: str, gait: str, max_time_s: float | None = None, deformab
 def _bare_rtf(steps: int) -> dict[str, float]:
     """``mj_step`` alone on the same scene: the robot standing, its joint torques frozen at
     the servos' holding torques (so the contacts are those of a standing robot)."""
+    import mujoco  # after sim: its headless GL default comes first
+
     walk = Walk(WalkConfig())
     walk.plant.advance(walk.robot.home_joint_angles_rad, 250)
     model, data = walk.robot.model, walk.robot.data
@@ -80,11 +81,9 @@ def _stream(n: int, d_in: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     return X, levels[k] + 3.0 * np.sin(X[:, 0]) + rng.standard_normal(n)
 
 
-def _predict_then_learn_rate(name: str, X: np.ndarray, y: np.ndarray) -> float:
+def _predict_then_learn_rate(model: Any, X: np.ndarray, y: np.ndarray) -> float:
     """Samples per second of predict(x_i) then partial_fit(x_i, y_i), one at a time."""
-    from models import registry
-
-    model = registry.make(name).partial_fit(X[:1], y[:1])
+    model.partial_fit(X[:1], y[:1])
     start = time.perf_counter()
     for i in range(1, len(X)):
         model.predict(X[i : i + 1])
@@ -93,24 +92,28 @@ def _predict_then_learn_rate(name: str, X: np.ndarray, y: np.ndarray) -> float:
 
 
 def bench_learners() -> dict[str, Any]:
-    """Predict+learn rate of the incremental learners; fit/predict time of batch ones."""
+    """Every built-in learner as the benchmark makes it, timed by what it can do: the
+    predict+learn rate of an incremental one at D = 7 and 8 (IGMN's cost grows with D),
+    the fit and predict times of a batch one."""
+    from cotbench.experiments import learners
     from models import registry
 
     out: dict[str, Any] = {}
-    for d_in in (6, 7):
-        X, y = _stream(5000, d_in)
-        out[f"igmn_D{d_in + 1}_samples_per_s"] = round(_predict_then_learn_rate("igmn", X, y))
     X, y = _stream(5000, 6)
-    for name in ("hoeffding", "hoeffding-regressor", "hoeffding-adaptive", "mean"):
-        out[f"{name}_D7_samples_per_s"] = round(_predict_then_learn_rate(name, X, y))
-    for n in (5000, 20000):
-        X, y = _stream(n, 6)
-        for name in ("svr", "tree"):
-            model = registry.make(name)
+    for name in registry.names():
+        learner = learners.resolve(name)
+        if learners.is_incremental(learner.new(y)):
+            for d_in in (6, 7):
+                Xd, yd = _stream(5000, d_in)
+                out[f"{name}_D{d_in + 1}_samples_per_s"] = round(_predict_then_learn_rate(learner.new(yd), Xd, yd))
+            continue
+        for n in (5000, 20000):
+            Xn, yn = _stream(n, 6)
+            model = learner.new(yn)
             start = time.perf_counter()
-            model.fit(X, y)
+            model.fit(Xn, yn)
             fitted = time.perf_counter()
-            model.predict(X)
+            model.predict(Xn)
             out[f"{name}_fit_s_n{n}"] = round(fitted - start, 3)
             out[f"{name}_predict_s_n{n}"] = round(time.perf_counter() - fitted, 3)
     return out
@@ -118,6 +121,8 @@ def bench_learners() -> dict[str, Any]:
 
 def _env_rate(steps: int = 500, **kwargs: Any) -> float:
     import gymnasium as gym
+
+    import sim.envs  # noqa: F401  registers the env
 
     env = gym.make("HexapodTerrain-v0", terrains=("flat",), max_episode_steps=10 * steps, **kwargs)
     env.reset(seed=0)
@@ -201,7 +206,7 @@ def bench_render() -> dict[str, Any]:
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    from cotbench.generate import worker_init
+    from cotbench.data.generate import worker_init
 
     n, workers = 40, os.cpu_count() or 1
     single = n / _render_pairs(n)
@@ -220,9 +225,9 @@ def bench_generate() -> dict[str, Any]:
     import tempfile
     from pathlib import Path
 
-    from cotbench import recipes
-    from cotbench.generate import generate
-    from cotbench.recipe import load_recipe
+    from cotbench.data import recipes
+    from cotbench.data.generate import generate
+    from cotbench.data.recipe import load_recipe
 
     recipe = load_recipe(recipes.folder() / "quick.toml")
     with tempfile.TemporaryDirectory() as tmp:
@@ -261,8 +266,8 @@ def _ground_view() -> np.ndarray:
     robot's camera, in the walk scans' range (0.8-2.0 m)."""
     from scipy.spatial.transform import Rotation
 
-    from cotbench.descriptors import WALK_RANGE_M
-    from cotbench.pointcloud import back_project
+    from cotbench.perception.descriptors import WALK_RANGE_M
+    from cotbench.perception.pointcloud import back_project
     from sim.sensors import XtionSpec
 
     spec = XtionSpec()
@@ -278,7 +283,7 @@ def _ground_view() -> np.ndarray:
 def _ground_frame(x_m: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """World points and colours of that view from the camera at ``x_m``, the ground
     bumpy by +-1 cm."""
-    from cotbench.pointcloud import to_world
+    from cotbench.perception.pointcloud import to_world
 
     points = to_world(_ground_view(), np.array([x_m, 0.0, CAMERA_HEIGHT_M]), _camera_quat())
     points[:, 2] = 0.01 * np.sin(20 * points[:, 0]) * np.cos(15 * points[:, 1])
@@ -292,11 +297,11 @@ def bench_features(cloud_points: int = 500_000, warm_frames: int = 30, frames: i
     1.2 m apart until it holds ``cloud_points``; then the camera walks on 1 cm a frame,
     ``warm_frames`` frames (the walk's steady state) and ``frames`` timed ones (the
     median reported)."""
-    from cotbench import features
-    from cotbench.descriptors import TRACK_GROUND, sample_in_view
-    from cotbench.features import FeatureContext
-    from cotbench.features.colour import to_lab
-    from cotbench.pointcloud import MergedCloud
+    from cotbench.perception import features
+    from cotbench.perception.descriptors import TRACK_GROUND, sample_in_view
+    from cotbench.perception.features import FeatureContext
+    from cotbench.perception.features.colour import to_lab
+    from cotbench.perception.pointcloud import MergedCloud
     from sim.sensors import XtionSpec
 
     to_lab(np.zeros((1, 3)))  # OpenCV's first conversion initialises tables: not a step's cost
@@ -360,9 +365,9 @@ def bench_dask() -> dict[str, Any]:
     except ImportError:
         return {"skipped": "needs Dask: pip install 'cotbench[dask]'"}
 
-    from cotbench.benchmark import run_benchmark
-    from cotbench.generate import generate
-    from cotbench.recipe import load_recipe
+    from cotbench.experiments.benchmark import run_benchmark
+    from cotbench.data.generate import generate
+    from cotbench.data.recipe import load_recipe
 
     out: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as tmp:

@@ -21,7 +21,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from cotbench.dataset import (DEPTH_SCALE, DatasetError, associate, check_episode, image_problem, read_label_map,
+from cotbench.data.dataset import (DEPTH_SCALE, DatasetError, associate, check_episode, image_problem, read_label_map,
                               read_meta, read_poses, read_power, read_tum_list)
 
 HASH_CHUNK_BYTES = 1 << 20  # files are hashed a MiB at a time: a large file costs no memory

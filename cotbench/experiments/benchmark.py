@@ -34,14 +34,17 @@ from typing import Any, NamedTuple
 import numpy as np
 from tqdm import tqdm
 
-from cotbench import cot, descriptors, features, learners, plugins, pointcloud, scenarios, storage, streams
-from cotbench.episode import Episode
+from cotbench import plugins
+from cotbench.data import cot
+from cotbench.experiments import learners, scenarios
+from cotbench.perception import descriptors, features, pairs, pointcloud, storage
+from cotbench.data.episode import Episode
 from cotbench.executors import local_pool, run_jobs
-from cotbench.features import colour, context, geometric, image
-from cotbench.learners import Learner
-from cotbench.scenarios import Part, Plan, plan, run_protocol
-from cotbench.streams import Pairs, walk_pairs
-from cotbench.versions import software
+from cotbench.perception.features import colour, context, geometric, image
+from cotbench.experiments.learners import Learner
+from cotbench.experiments.scenarios import Part, Plan, plan, run_protocol
+from cotbench.perception.pairs import Pairs, walk_pairs
+from cotbench.versions import numeric_versions, software
 from models import registry
 from sim.terrain import layout
 
@@ -59,9 +62,11 @@ def default_features(p: Plan) -> tuple[str, ...]:
 
 def builtin_identity() -> str:
     """The code identity of the built-in stack: the modules that make pairs and the
-    thesis' features (one unit: they share the context's random stream)."""
-    return plugins.file_identity(features, colour, context, geometric, image, descriptors, pointcloud, streams,
+    thesis' features (one unit: they share the context's random stream), and the versions
+    of the packages that can move a number."""
+    code = plugins.file_identity(features, colour, context, geometric, image, descriptors, pointcloud, pairs,
                                  storage, cot, layout)
+    return hashlib.sha1(json.dumps([code, numeric_versions()]).encode()).hexdigest()[:16]
 
 
 def _part_key(part: Part, names: tuple[str, ...], seed: int, content: dict[str, str]) -> str:
@@ -81,7 +86,7 @@ def _plugin_key(part_key: str, name: str, given: dict[str, Any] | None) -> str:
 
 def _cell_key(part_keys: list[str], learner: Learner, feature: str, seed: int) -> str:
     text = json.dumps([part_keys, learner.spec, learner.identity, feature, seed,
-                       plugins.file_identity(scenarios, learners)])
+                       plugins.file_identity(scenarios, learners), numeric_versions()])
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 
 
@@ -233,7 +238,7 @@ def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners:
     learner, summed over the workers). Parts and cells run on the local cores
     (``workers``), or as tasks on the Dask cluster at ``scheduler`` (same results).
     ``learners``: specs or estimator objects; ``given``: feature objects by name."""
-    from cotbench.report import write_scenario_report
+    from cotbench.experiments.report import write_scenario_report
 
     out = Path(out)
     cache = Path(cache) if cache is not None else out / "cache"
