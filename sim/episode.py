@@ -22,7 +22,7 @@ from sim.plant import Plant
 from sim.scene import START_X_M, EpisodeSeeds, robot_scene
 from sim.steering import Route
 from sim.terrain import TERRAIN_TYPES, Course, load_layout
-from sim.terrain.layout import Layout
+from sim.terrain.layout import Layout, off_terrain
 
 SEGMENT_LENGTH_M = 3.0  # a terrain's track is one segment this long (the thesis' 3 m), or the walk's distance
 
@@ -193,6 +193,8 @@ class Walk:
                 self.status = "fallen"
             elif (route.done if route is not None else x - start_x >= self.distance_m):
                 self.status = "ok"
+            elif off_terrain(self.layout, xy):
+                self.status = "off_terrain"  # past a wall or the end: what follows is not this terrain
             elif robot.time_s >= time_limit_s or (
                 len(window) == window.maxlen and window[-1] - window[0] < c.stuck_progress_m
             ):

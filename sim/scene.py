@@ -75,6 +75,7 @@ class RobotScene:
     robot: Hexapod
     ground: DeformableGround | None  # None: no soft patch, or the layer switched off
     record: dict[str, Any]  # every drawn terrain and lighting value
+    layout: Layout  # the terrain it was built from
 
     def restart(self, rng: np.random.Generator, joint_noise_rad: float) -> None:
         """Back to the start in place: the robot home on the start pad (heading +x, joint
@@ -96,7 +97,7 @@ def robot_scene(layout: Layout, terrain_seed: int | np.random.SeedSequence, yaw_
     robot.reset_home(yaw_rad=yaw_rad, xy_m=start_xy_m)
     show_soil(robot.model, grids)
     ground = DeformableGround(grids, robot.model, FOOT_GEOMS) if grids and deformable_ground else None
-    return RobotScene(robot, ground, record)
+    return RobotScene(robot, ground, record, layout)
 
 
 class ScenePool:

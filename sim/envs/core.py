@@ -18,6 +18,7 @@ from sim.plant import Plant
 from sim.robot import N_JOINTS, Hexapod
 from sim.scene import ScenePool, robot_scene
 from sim.terrain import TERRAIN_TYPES, Course
+from sim.terrain.layout import off_terrain
 
 STATE_SIZE = 2 * N_JOINTS + 4 + 3 + 3 + 1  # positions, loads, quaternion, gyro, velocity, power
 # gait action: [stride, lift, period] in [-1, 1] -> these ranges
@@ -106,7 +107,7 @@ class HexapodTask:
             index, plant_seed = rng.integers(0, [c.scene_pool_size, 2**63])
             scene = self._pool.scene(self.terrain, self.difficulty, index)
         scene.restart(rng, c.reset_noise_scale)
-        self.robot, self.terrain_record = scene.robot, scene.record
+        self.robot, self.terrain_record, self.layout = scene.robot, scene.record, scene.layout
         self.plant = Plant(self.robot, np.random.default_rng(int(plant_seed)), ground=scene.ground)
         self._lo, self._hi = self.robot.model.jnt_range[1:].T
         self._gait = PeriodicGait(LegGeometry.from_model(self.robot.model), TRIPOD, name="tripod")
@@ -137,7 +138,7 @@ class HexapodTask:
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, dict[str, float], bool]:
         """Advance one control step; return the state, the reward terms and whether the
-        torso tipped over."""
+        torso tipped over. ``off_terrain`` says when it has left the terrain."""
         c, r = self.config, self.robot
         before = r.torso_position_m.copy()
         self.plant.advance(self.goals(action), c.frame_skip)
@@ -167,6 +168,11 @@ class HexapodTask:
         return {"episode_energy_j": energy, "episode_distance_m": distance,
                 "episode_cot": cost_of_transport(energy, self.robot.mass_kg, distance),
                 **{f"energy_{term}_j": budget[term] for term in TERMS}}
+
+    @property
+    def off_terrain(self) -> bool:
+        """The torso has left the episode's terrain (past its end or a wall)."""
+        return off_terrain(self.layout, self.robot.torso_position_m[:2])
 
     # ------------------------------------------------------------------ observations
 

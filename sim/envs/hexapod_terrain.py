@@ -71,8 +71,11 @@ class HexapodTerrainEnv(gym.Env):
     uniform noise of +-``reset_noise_scale`` rad.
 
     ## Episode End
-    Termination when the torso tilts more than ``max_tilt_deg``. Truncation after
-    ``max_episode_steps`` (1000 at registration: 20 s at the default 50 Hz).
+    Termination when the torso tilts more than ``max_tilt_deg``. Truncation when the
+    torso leaves the terrain (past the segment's end strip, behind the start pad or beyond
+    a side wall: ``info["truncation"] == "off_terrain"``; what follows would be bare
+    floor, not the terrain named in ``info``), and after ``max_episode_steps`` (1000 at
+    registration: 20 s at the default 50 Hz).
 
     ## Arguments
     ``terrains``, ``terrain_probs`` (the reset distribution), ``segment_length_m``,
@@ -151,7 +154,10 @@ class HexapodTerrainEnv(gym.Env):
         state, terms, terminated = self.task.step(action)
         reward = terms["reward_forward"] + terms["reward_energy"] + terms["reward_healthy"]
         info = {**terms, "terrain": self.task.terrain, "difficulty": self.task.difficulty}
-        return self._observation(state), float(reward), terminated, False, info
+        truncated = self.task.off_terrain  # past the terrain's end or a wall: not the terrain named any more
+        if truncated:
+            info["truncation"] = "off_terrain"
+        return self._observation(state), float(reward), terminated, truncated, info
 
     def set_difficulty(self, difficulty: float) -> None:
         """The terrain difficulty of the next reset, in [0, 1]."""

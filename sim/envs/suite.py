@@ -49,6 +49,7 @@ from sim.plant import Plant
 from sim.robot import N_JOINTS
 from sim.scene import EpisodeSeeds, RobotScene, robot_scene
 from sim.terrain import Course
+from sim.terrain.layout import off_terrain
 
 CONTROL_TIMESTEP_S = 0.02
 TIME_LIMIT_S = 20.0
@@ -118,6 +119,10 @@ class Physics(mujoco.Physics):
         """The current sensor's last reading times the bus voltage, W."""
         return self.plant.power.last_power_w
 
+    def off_terrain(self) -> bool:
+        """The torso has left the terrain (past its end or a side wall)."""
+        return off_terrain(self.scene.layout, self.robot.torso_position_m[:2])
+
     def distance(self) -> float:
         """Progress along +x this episode, m."""
         return float(self.robot.torso_position_m[0]) - self.start_x_m
@@ -179,7 +184,11 @@ class Walk(base.Task):
         return float(upright * move)
 
     def get_termination(self, physics: Physics) -> float | None:
-        return 0.0 if physics.torso_upright() < np.cos(np.deg2rad(MAX_TILT_DEG)) else None
+        """0 (a failure) when the torso tips over; 1 when it leaves the terrain (past its
+        end or a wall: what follows is bare floor); None while it walks."""
+        if physics.torso_upright() < np.cos(np.deg2rad(MAX_TILT_DEG)):
+            return 0.0
+        return 1.0 if physics.off_terrain() else None
 
 
 class WalkEfficient(Walk):

@@ -110,6 +110,14 @@ class PatchMap:
 Layout = Course | PatchMap
 
 
+def off_terrain(layout: Layout, xy_m: np.ndarray) -> bool:
+    """Whether the point (the torso's x, y, m) has left the layout's terrain: past its end,
+    behind its start pad, or beyond a side wall."""
+    (x0, x1), (y0, y1) = layout.bounds_m
+    x, y = float(xy_m[0]), float(xy_m[1])
+    return not (x0 <= x <= x1 and y0 <= y <= y1)
+
+
 # --------------------------------------------------------------------------- TOML
 
 

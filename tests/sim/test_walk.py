@@ -146,3 +146,8 @@ def test_bad_paths_are_refused(config, word):
 def test_a_path_off_the_terrain_is_refused():
     with pytest.raises(ValueError, match="outside"):
         Walk(WalkConfig(path=((-0.3, 0.0), (1.0, 2.0)), distance_m=None))
+
+
+def test_a_walk_that_leaves_the_terrain_ends_off_terrain_not_ok():
+    log = walk(WalkConfig(path=((-0.6, 0.4), (-0.2, 0.4)), distance_m=None, seed=0))  # along the wall
+    assert log.status == "off_terrain" and np.abs(log.position_m[:, 1]).max() < 0.41  # stopped at the wall

@@ -114,3 +114,15 @@ def test_a_bad_action_is_refused_and_the_episode_stays_finite(action):
 def test_bad_constructor_arguments_are_one_line_value_errors(kwargs, word):
     with pytest.raises(ValueError, match=word):
         gym.make("HexapodTerrain-v0", **{"terrains": ("flat",), **kwargs})
+
+
+def test_an_episode_ends_where_the_robot_leaves_its_terrain():
+    env = gym.make("HexapodTerrain-v0", terrains=("blocks",), action_type="gait")
+    env.reset(seed=0)
+    for step in range(1000):
+        _, _, terminated, truncated, info = env.step(np.array([1.0, 1.0, -1.0], np.float32))
+        if terminated or truncated:
+            break
+    assert truncated and info["truncation"] == "off_terrain" and step < 999
+    assert 3.0 <= info["x_position"] <= 3.05 and info["terrain"] == "blocks"  # the segment's end, not the floor
+    env.close()

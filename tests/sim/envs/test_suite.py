@@ -72,3 +72,12 @@ def test_the_viewer_runs_the_loader():
 
 if __name__ == "__main__":
     absltest.main()
+
+
+def test_the_suite_ends_an_episode_off_its_terrain_without_a_failure():
+    env = suite.load("walk", terrain="flat", random=0)
+    env.reset()
+    physics = env.physics
+    assert env.task.get_termination(physics) is None
+    physics.robot.reset_home(xy_m=(3.2, 0.0))  # past the segment's end
+    assert physics.off_terrain() and env.task.get_termination(physics) == 1.0
