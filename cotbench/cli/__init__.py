@@ -16,8 +16,9 @@ from collections.abc import Sequence
 from typing import Any, NoReturn
 
 from cotbench import __version__
-from cotbench.data import recipes
 from cotbench.cli.arguments import integer, out_file, out_folder, out_prefix, point, real
+from cotbench.data import recipes
+from cotbench.locks import FolderBusy
 from sim import limits
 
 SEED = integer(*limits.SEED)
@@ -112,7 +113,7 @@ def _cmd_generate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     try:
         done = generate(recipe, args.out, workers=args.workers, scheduler=args.scheduler,
                         progress=sys.stderr.isatty(), overwrite=args.overwrite)
-    except GenerateError as exc:
+    except (GenerateError, FolderBusy) as exc:
         parser.error(str(exc))
     print(f"{args.out}: {len(done)} episodes generated, {len(recipe.jobs) - len(done)} already there")
     return 0
@@ -213,7 +214,7 @@ def _cmd_benchmark(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
         cells = run_benchmark(args.dataset, args.scenario, args.out, learners=args.learners,
                               feature_names=args.features, workers=args.workers, seed=args.seed,
                               progress=sys.stderr.isatty(), scheduler=args.scheduler, in_sample=args.in_sample)
-    except (ValueError, OSError, ClusterError) as exc:  # unknown names, missing or damaged data, no cluster
+    except (ValueError, OSError, ClusterError, FolderBusy) as exc:  # bad names or data, no cluster, --out in use
         parser.error(str(exc))
     best = min((c for c in cells if c["mean_abs_error"] == c["mean_abs_error"]), key=lambda c: c["mean_abs_error"])
     print(f"{args.out}: {len(cells)} cells; best {best['learner']} with {best['feature']}: "

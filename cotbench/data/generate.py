@@ -27,6 +27,7 @@ from tqdm import tqdm
 from cotbench import __version__
 from cotbench.data.dataset import DEPTH_SCALE, FORMAT, EpisodeWriter, is_complete, provenance_of, remove_partials
 from cotbench.executors import ClusterError, run_jobs
+from cotbench.locks import output_lock
 from cotbench.data.recipe import EpisodeJob, Recipe
 from cotbench.versions import software
 
@@ -154,9 +155,16 @@ def _claim(recipe: Recipe, out: Path, overwrite: bool) -> None:
 
 def generate(recipe: Recipe, out: str | Path, workers: int | None = None, scheduler: str | None = None,
              progress: bool = True, overwrite: bool = False) -> list[dict[str, Any]]:
-    """Generate the recipe's missing episodes into ``out``; return their summaries."""
+    """Generate the recipe's missing episodes into ``out``; return their summaries. One
+    run at a time per folder (:func:`cotbench.locks.output_lock`)."""
     out = Path(out)
     _prepare(out)
+    with output_lock(out, f"cotbench generate {recipe.name}"):
+        return _generate(recipe, out, workers, scheduler, progress, overwrite)
+
+
+def _generate(recipe: Recipe, out: Path, workers: int | None, scheduler: str | None, progress: bool,
+              overwrite: bool) -> list[dict[str, Any]]:
     _claim(recipe, out, overwrite)
     remove_partials(out)
     _write_index(recipe, out)

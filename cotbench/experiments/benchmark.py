@@ -40,6 +40,7 @@ from cotbench.experiments import learners, scenarios
 from cotbench.perception import descriptors, features, pairs, pointcloud, storage
 from cotbench.data.episode import Episode
 from cotbench.executors import local_pool, run_jobs
+from cotbench.locks import output_lock
 from cotbench.perception.features import colour, context, geometric, image
 from cotbench.experiments.learners import Learner
 from cotbench.experiments.scenarios import Part, Plan, plan, run_protocol
@@ -238,11 +239,17 @@ def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners:
     learner, summed over the workers). Parts and cells run on the local cores
     (``workers``), or as tasks on the Dask cluster at ``scheduler`` (same results).
     ``learners``: specs or estimator objects; ``given``: feature objects by name."""
-    from cotbench.experiments.report import write_scenario_report
-
     out = Path(out)
     cache = Path(cache) if cache is not None else out / "cache"
-    grid = plan_grid(dataset, scenario, cache, learners, feature_names, seed, in_sample, given)
+    grid = plan_grid(dataset, scenario, cache, learners, feature_names, seed, in_sample, given)  # writes nothing
+    with output_lock(out, f"cotbench benchmark {scenario}"):  # one run at a time into ``out``
+        return _run_grid(grid, dataset, scenario, out, seed, workers, progress, scheduler)
+
+
+def _run_grid(grid: Grid, dataset: str | Path, scenario: str, out: Path, seed: int, workers: int | None,
+              progress: bool, scheduler: str | None) -> list[dict]:
+    from cotbench.experiments.report import write_scenario_report
+
     p, names = grid.plan, grid.features
     (out / "cells").mkdir(parents=True, exist_ok=True)
     workers = workers or os.cpu_count() or 1

@@ -11,6 +11,7 @@ from pathlib import Path
 from cotbench.data import recipes
 from cotbench.experiments.benchmark import compute_pairs, plan_grid, run_benchmark
 from cotbench.executors import local_pool
+from cotbench.locks import output_lock
 from cotbench.data.generate import generate, worker_init
 from cotbench.data.recipe import load_recipe
 from cotbench.experiments.report import write_report
@@ -30,7 +31,8 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
     if (moved := drift_line()) is not None:
         print(f"cotbench reproduce: {moved}", file=sys.stderr)
     recipe = Path(recipe) if recipe else recipes.folder() / ("reproduce-quick.toml" if quick else "thesis-lab.toml")
-    with local_pool(workers, worker_init) if scheduler is None else contextlib.nullcontext():  # workers start once
+    with output_lock(out, "cotbench reproduce"), \
+            local_pool(workers, worker_init) if scheduler is None else contextlib.nullcontext():  # workers start once
         return _reproduce(out, quick, workers, progress, recipe, scheduler)
 
 

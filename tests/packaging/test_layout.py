@@ -18,7 +18,7 @@ def test_the_stages_are_folders_and_no_module_is_left_beside_them():
     folders = {p.name for p in (ROOT / "cotbench").iterdir() if (p / "__init__.py").is_file()}
     assert set(STAGES) <= folders
     loose = {p.stem for p in (ROOT / "cotbench").glob("*.py")} - {"__init__"}
-    assert loose == {"executors", "plugins", "versions"}  # shared by every stage
+    assert loose == {"executors", "locks", "plugins", "versions"}  # shared by every stage
 
 
 def test_the_data_layer_imports_no_simulator_environment_and_no_renderer():
