@@ -96,8 +96,9 @@ def _exit_with_parent(parent_pid: int) -> None:
 
 
 def _terminate(pool: ProcessPoolExecutor) -> None:
-    """Cancel what has not started and kill the workers now (the pool has no public way)."""
-    for process in list(getattr(pool, "_processes", {}).values()):
+    """Cancel what has not started and kill the workers now (the pool has no public way);
+    a pool already shut down (by an inner run) has nothing left to kill."""
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
         process.terminate()
     pool.shutdown(wait=False, cancel_futures=True)
 

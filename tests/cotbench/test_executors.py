@@ -2,6 +2,8 @@
 
 import os
 
+import pytest
+
 from cotbench.executors import local_pool, run_jobs
 
 
@@ -17,3 +19,14 @@ def test_runs_inside_a_local_pool_share_its_workers_and_others_start_their_own()
 
 def _pid(_: int) -> int:
     return os.getpid()
+
+
+def _interrupted(job):
+    raise KeyboardInterrupt
+
+
+def test_an_interrupt_inside_a_shared_pool_stops_it_once_and_stays_an_interrupt():
+    with pytest.raises(KeyboardInterrupt):
+        with local_pool(1):
+            for result in run_jobs(_interrupted, [0], 1):
+                result()
