@@ -258,6 +258,17 @@ def _power_problems(path: Path, walk: bool) -> list[str]:
     return _times_problems(path, values)
 
 
+def _association_problems(ep: Path, lists: dict[str, list]) -> list[str]:
+    """Whether every colour frame has its depth frame and its pose, as the readers pair them."""
+    rgb_t = np.array(sorted(t for t, _ in lists["rgb"]))
+    try:
+        associate(rgb_t, np.array([t for t, _ in lists["depth"]]), f"{ep / 'depth.txt'}")
+        associate(rgb_t, read_poses(ep / "groundtruth.txt")[0], f"{ep / 'groundtruth.txt'}")
+    except DatasetError as exc:
+        return [str(exc)]
+    return []
+
+
 def check_episode(ep: Path, images: bool = True) -> list[str]:
     """Every problem of one episode, each naming the file (and line or key): what the
     pipeline reads, with the values it needs. ``images=False`` skips decoding the PNGs
@@ -269,6 +280,8 @@ def check_episode(ep: Path, images: bool = True) -> list[str]:
         meta = json.loads((ep / "meta.json").read_text())
     except FileNotFoundError:
         return [f"{ep / 'meta.json'}: missing (incomplete episode)"]
+    except IsADirectoryError:
+        return [f"{ep / 'meta.json'}: a folder, not a file"]
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         return [f"{ep / 'meta.json'}: not valid JSON ({getattr(exc, 'msg', exc)})"]
     problems += _meta_problems(ep / "meta.json", meta)
@@ -291,6 +304,9 @@ def check_episode(ep: Path, images: bool = True) -> list[str]:
         lists[kind] = rows
         problems += _times_problems(path, [t for t, _ in rows])
         for _, (fname, *_) in rows:
+            if Path(fname).is_absolute() or ".." in Path(fname).parts:
+                problems.append(f"{path}: entry {fname!r} points outside the episode")
+                continue
             if not images:
                 if not (ep / fname).is_file():
                     problems.append(f"{ep / fname}: missing or unreadable PNG")
@@ -306,6 +322,8 @@ def check_episode(ep: Path, images: bool = True) -> list[str]:
         problems.append(f"{ep / 'depth.txt'}: {len(lists['depth'])} depth frames for {n_frames} rgb frames")
     for pose_file in ("groundtruth.txt", "trajectory.txt"):
         problems += _pose_problems(ep / pose_file, n_frames if "rgb" in lists else None)
+    if "rgb" in lists and "depth" in lists and not problems:  # the readers' own pairing (TUM's rule)
+        problems += _association_problems(ep, lists)
     problems += _power_problems(ep / "power.csv", meta["kind"] == "walk")
     try:
         read_label_map(ep)
@@ -324,6 +342,10 @@ def validate(root: str | Path) -> list[str]:
         meta = json.loads(index.read_text())
     except FileNotFoundError:
         return [f"{index}: missing (not a cotbench dataset)"]
+    except IsADirectoryError:
+        return [f"{index}: a folder, not a file"]
+    except UnicodeDecodeError:
+        return [f"{index}: not UTF-8 text (a JSON file is)"]
     except json.JSONDecodeError as exc:
         return [f"{index}: not valid JSON ({exc.msg})"]
     if not isinstance(meta, dict):
@@ -333,8 +355,9 @@ def validate(root: str | Path) -> list[str]:
     episodes = meta.get("episodes")
     if not isinstance(episodes, list) or not all(isinstance(e, str) and e and "/" not in e for e in episodes):
         return [f"{index}: key 'episodes': expected a list of episode folder names, got {episodes!r}"]
-    problems = []
-    for name in episodes:
+    problems = [f"{index}: key 'episodes': {name!r} is listed {episodes.count(name)} times"
+                for name in sorted({e for e in episodes if episodes.count(e) > 1})]
+    for name in dict.fromkeys(episodes):
         problems += check_episode(root / name) if (root / name).is_dir() else [
             f"{root / name}: episode listed in dataset.json is missing"]
     return problems
@@ -354,6 +377,8 @@ def episode_names(root: str | Path) -> list[str]:
         names = json.loads(index.read_text())["episodes"]
     except FileNotFoundError:
         raise DatasetError(f"{index}: missing (not a cotbench dataset)") from None
+    except IsADirectoryError:
+        raise DatasetError(f"{index}: a folder, not a file") from None
     except (ValueError, KeyError, TypeError):  # not JSON, not text, no list of episodes
         raise DatasetError(f"{index}: damaged") from None
     if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
@@ -367,8 +392,10 @@ def read_meta(episode_dir: str | Path) -> dict[str, Any]:
         return json.loads(path.read_text())
     except FileNotFoundError:
         raise DatasetError(f"{path}: missing (not a complete episode)") from None
-    except json.JSONDecodeError as exc:
-        raise DatasetError(f"{path}: damaged ({exc.msg})") from None
+    except IsADirectoryError:
+        raise DatasetError(f"{path}: a folder, not a file") from None
+    except ValueError as exc:  # not JSON, not UTF-8
+        raise DatasetError(f"{path}: damaged ({getattr(exc, 'msg', exc)})") from None
 
 
 def read_poses(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -25,8 +25,10 @@ import csv
 import hashlib
 import json
 import os
+import sys
 import tempfile
 import time
+import zipfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -151,6 +153,17 @@ def _pairs_job(job: PartJob) -> None:
             _save_npz(job.plugin_path(key), X=p.X[name])
 
 
+def _readable(path: Path) -> bool:
+    """The cache entry opens and every array in it reads."""
+    try:
+        with np.load(path) as d:
+            for name in d.files:
+                d[name]
+        return True
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile):
+        return False
+
+
 def _load_pairs(job: PartJob, names: tuple[str, ...]) -> Pairs:
     d = np.load(job.path)
     plugin = dict(job.plugins)
@@ -218,7 +231,13 @@ def _resolve_learner(item: str | Any) -> Learner:
 def compute_pairs(jobs: list[PartJob], workers: int | None = None, scheduler: str | None = None,
                   progress: bool = True, desc: str = "pairs") -> None:
     """Compute (and cache) the parts not cached yet: each once, walk scans (the dearest,
-    images and a growing cloud) first, longest first, so the workers finish together."""
+    images and a growing cloud) first, longest first, so the workers finish together. A
+    damaged cache entry (truncated, empty) is recomputed, with one warning line."""
+    for job in jobs:
+        for path in (job.path, *(job.plugin_path(k) for _, k in job.plugins)):
+            if path.exists() and not _readable(path):
+                print(f"cotbench: {path}: damaged cache entry; recomputing it", file=sys.stderr)
+                path.unlink(missing_ok=True)
     todo = {(job.key, job.plugins): job for job in jobs if job.missing()}
     if not todo:
         return

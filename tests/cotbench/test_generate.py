@@ -263,7 +263,15 @@ def _zero_quaternion(body):
     return [" ".join([t, x, y, z, "0", "0", "0", "0"]), *body[1:]]
 
 
+def _shifted(body):  # every timestamp 0.3 s later: no frame pairs within the readers' 0.02 s
+    return [" ".join([f"{float(line.split()[0]) + 0.3:.6f}", *line.split()[1:]]) for line in body]
+
+
 CORRUPTIONS = {
+    "depth 0.3 s late": (lambda ep: _edit_lines(ep / "depth.txt", _shifted), "depth.txt", "within"),
+    "poses 0.3 s late": (lambda ep: _edit_lines(ep / "groundtruth.txt", _shifted), "groundtruth.txt", "within"),
+    "rgb from another episode": (lambda ep: _edit_lines(ep / "rgb.txt", lambda b: [
+        b[0].replace(" rgb/", " ../walk-blocks-0/rgb/"), *b[1:]]), "rgb.txt", "outside the episode"),
     "NaN in groundtruth": (lambda ep: _edit_lines(ep / "groundtruth.txt", _nan_pose), "groundtruth.txt", "finite"),
     "NaN in trajectory": (lambda ep: _edit_lines(ep / "trajectory.txt", _nan_pose), "trajectory.txt", "finite"),
     "NaN in power": (lambda ep: _edit_lines(ep / "power.csv", lambda b: [b[0], "0.5,nan,0.3", *b[2:]]),
@@ -302,6 +310,36 @@ def test_validate_and_the_readers_refuse_each_corruption_naming_the_file(dataset
     assert any(file in p and word in p for p in problems), problems
     with pytest.raises(DatasetError, match=word):
         list(walk_pairs(damaged / "walk-flat-0", ["Lab-M"]))
+
+
+def test_validate_refuses_an_episode_listed_twice(dataset, tmp_path):
+    import shutil
+
+    twice = tmp_path / "twice"
+    shutil.copytree(dataset, twice)
+    index = json.loads((twice / "dataset.json").read_text())
+    index["episodes"].append(index["episodes"][0])
+    (twice / "dataset.json").write_text(json.dumps(index))
+    assert any("listed 2 times" in p for p in validate(twice))
+
+
+def _to_folder(path: Path) -> None:
+    path.unlink()
+    path.mkdir()
+
+
+@pytest.mark.parametrize("file, damage, word", [
+    ("dataset.json", lambda p: p.write_bytes(b"\xff\xfe{}"), "not UTF-8"),
+    ("dataset.json", _to_folder, "a folder"),
+    ("walk-flat-0/meta.json", _to_folder, "a folder"),
+])
+def test_validate_says_what_is_wrong_with_a_json_file_that_is_no_text(dataset, tmp_path, file, damage, word):
+    import shutil
+
+    damaged = tmp_path / "damaged"
+    shutil.copytree(dataset, damaged)
+    damage(damaged / file)
+    assert any(file.split("/")[-1] in p and word in p for p in validate(damaged)), validate(damaged)
 
 
 def test_features_refuses_damaged_data_with_validate_s_words(dataset, tmp_path):

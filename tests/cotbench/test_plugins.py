@@ -272,3 +272,34 @@ def test_a_renamed_episode_folder_benchmarks_the_same(dataset, tmp_path):
     assert ([{k: v for k, v in r.items() if k != "wall_s"} for r in run(moved, "walk-to-walk", tmp_path / "b", **grid)]
             == [{k: v for k, v in r.items() if k != "wall_s"} for r in run(dataset, "walk-to-walk", tmp_path / "a",
                                                                           **grid)])
+
+
+def test_a_damaged_cache_entry_is_recomputed_with_one_warning(dataset, tmp_path, capsys):
+    from cotbench.experiments.benchmark import run
+
+    grid = {"learners": ["igmn"], "features": ["Lab-M"], "in_sample": True, "progress": False, "workers": 1}
+    first = run(dataset, "walk-to-walk", tmp_path / "out", **grid)
+    (entry,) = (tmp_path / "out" / "cache").glob("*.npz")
+    entry.write_bytes(entry.read_bytes()[:100])  # truncated
+    capsys.readouterr()
+    again = run(dataset, "walk-to-walk", tmp_path / "again", cache=tmp_path / "out" / "cache", **grid)
+    warned = capsys.readouterr().err.strip().splitlines()
+    assert len(warned) == 1 and "damaged cache entry" in warned[0]
+    assert [r["mean_abs_error"] for r in again] == [r["mean_abs_error"] for r in first]
+
+
+def test_a_benchmark_without_a_finite_error_says_so_in_one_line(dataset, tmp_path, monkeypatch, capsys):
+    mods = _module(tmp_path / "mods", "nanlearner", '''
+        import numpy as np
+
+        class Never:
+            def fit(self, X, y):
+                return self
+
+            def predict(self, X):
+                return np.full(len(X), np.nan)
+    ''')
+    monkeypatch.syspath_prepend(str(mods))
+    assert main(["benchmark", str(dataset), "--scenario", "walk-to-walk", "--in-sample", "--learners",
+                 "nanlearner:Never", "--features", "Lab-M", "--out", str(tmp_path / "out"), "--workers", "1"]) == 0
+    assert "none with an error to report" in capsys.readouterr().out
