@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -25,7 +26,9 @@ def walk_summary(log: WalkLog) -> dict[str, Any]:
     q1, median, q3 = np.percentile(values, [25, 50, 75]) if values.size else (np.nan,) * 3
     rate = (len(log.power_time_s) - 1) / float(log.power_time_s[-1] - log.power_time_s[0])
     return {
-        "terrain": c.terrain,
+        "terrain": c.terrain if c.course is None else None,  # a course walk: its course's terrains, not one
+        "course": None if c.course is None else Path(c.course).stem,
+        "terrain_types": sorted({p.terrain for p in c.layout().patches()}),
         "gait": c.gait,
         "seed": c.seed,
         "status": log.status,

@@ -326,10 +326,24 @@ def check_episode(ep: Path, images: bool = True) -> list[str]:
         problems += _association_problems(ep, lists)
     problems += _power_problems(ep / "power.csv", meta["kind"] == "walk")
     try:
-        read_label_map(ep)
+        problems += _terrain_problems(ep, meta, *read_label_map(ep))
     except DatasetError as exc:
         problems.append(str(exc))
     return problems
+
+
+def _terrain_problems(ep: Path, meta: dict[str, Any], labels: np.ndarray, georef: dict[str, Any]) -> list[str]:
+    """The terrain the meta names agrees with the label map: the types it lists are the
+    ones the map holds, and a walk said to be on one terrain type has it in its map."""
+    ids = set(np.unique(labels).tolist()) - {georef["no_terrain"]}
+    mapped = sorted(georef["classes"].get(str(i), f"id {i}") for i in ids)
+    listed = meta.get("terrain_types")
+    if listed is not None and sorted(listed) != mapped:
+        return [f"{ep / 'meta.json'}: key 'terrain_types': {listed}, but terrain_labels.png holds {mapped}"]
+    named = meta["terrain"]
+    if named in georef["classes"].values() and named not in mapped:
+        return [f"{ep / 'meta.json'}: key 'terrain': {named!r}, but terrain_labels.png holds only {mapped}"]
+    return []
 
 
 def validate(root: str | Path) -> list[str]:
