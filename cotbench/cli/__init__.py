@@ -232,7 +232,7 @@ def _cmd_reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
 
     try:
         report = reproduce(args.out, quick=args.quick, workers=args.workers, progress=sys.stderr.isatty(),
-                           scheduler=args.scheduler)
+                           scheduler=args.scheduler, overwrite=args.overwrite)
     except (ValueError, OSError, RuntimeError) as exc:
         parser.error(str(exc))
     print(report)
@@ -372,6 +372,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("reproduce", help="generate the thesis dataset and run all five scenarios")
     p.add_argument("--out", type=out_folder, required=True, help="results folder: dataset, scenarios, REPORT.md")
     p.add_argument("--quick", action="store_true", help="a small dataset and grid (minutes)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the episodes of another dataset found in OUT/dataset (default: refuse)")
     p.add_argument("--workers", type=WORKERS, help="processes (default: all cores)")
     p.add_argument("--scheduler", help="Dask scheduler address (needs the [dask] extra)")
     p.set_defaults(func=_cmd_reproduce, parser=p)

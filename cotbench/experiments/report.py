@@ -161,7 +161,8 @@ def run_lines(run: dict) -> list[str]:
     if not run:
         return []
     lines = ["Made by:", "", "```", *run.get("commands", []), "```", "",
-             f"Versions: `{json.dumps(run.get('software', {}))}`; wall time {run.get('wall_s', '?')} s.", ""]
+             f"Versions: `{json.dumps(run.get('software', {}))}`; wall time {run.get('wall_s', '?')} s"
+             + (" (this run only: it resumed earlier work in this folder)." if run.get("resumed") else "."), ""]
     moved = drift_line(run["software"]) if "software" in run else None
     lines += [f"**Not the README's versions:** {moved}.", ""] if moved else [
         f"Versions: those of the lock (`{LOCK.name}`), as the README's tables.", ""]

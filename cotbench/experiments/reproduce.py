@@ -22,10 +22,11 @@ QUICK_FEATURES = ("Lab-M", "RGB-M", "Lab-M Ori", "RGB-M Shape", "Shape", "Lab-S"
 
 
 def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, progress: bool = True,
-              recipe: str | Path | None = None, scheduler: str | None = None) -> Path:
+              recipe: str | Path | None = None, scheduler: str | None = None, overwrite: bool = False) -> Path:
     """Generate the dataset into ``out/dataset``, run every scenario into ``out/<scenario>``
     and write ``out/REPORT.md``; on the local cores, or on the Dask cluster at
-    ``scheduler``. Re-running resumes. Says first, on stderr, where the installed versions
+    ``scheduler``. Re-running resumes; ``overwrite`` replaces a dataset of another recipe
+    found in ``out/dataset`` (as ``generate --overwrite``). Says first, on stderr, where the installed versions
     differ from the lock's (the report says it too)."""
     out = Path(out)
     if (moved := drift_line()) is not None:
@@ -33,13 +34,15 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
     recipe = Path(recipe) if recipe else recipes.folder() / ("reproduce-quick.toml" if quick else "thesis-lab.toml")
     with output_lock(out, "cotbench reproduce"), \
             local_pool(workers, worker_init) if scheduler is None else contextlib.nullcontext():  # workers start once
-        return _reproduce(out, quick, workers, progress, recipe, scheduler)
+        return _reproduce(out, quick, workers, progress, recipe, scheduler, overwrite)
 
 
-def _reproduce(out: Path, quick: bool, workers: int | None, progress: bool, recipe: Path, scheduler: str | None
-               ) -> Path:
+def _reproduce(out: Path, quick: bool, workers: int | None, progress: bool, recipe: Path, scheduler: str | None,
+               overwrite: bool) -> Path:
     start = time.perf_counter()
-    generate(load_recipe(recipe), out / "dataset", workers=workers, scheduler=scheduler, progress=progress)
+    resumed = (out / "dataset" / "dataset.json").exists()  # earlier work here: this run's wall time is not the whole
+    generate(load_recipe(recipe), out / "dataset", workers=workers, scheduler=scheduler, progress=progress,
+             overwrite=overwrite)
     stages = {"generate_s": round(time.perf_counter() - start, 1)}
     on = f" --scheduler {scheduler}" if scheduler else ""
     commands = [f"cotbench generate {recipe} --out {out / 'dataset'}{on}"]
@@ -58,7 +61,7 @@ def _reproduce(out: Path, quick: bool, workers: int | None, progress: bool, reci
         commands.append(f"cotbench benchmark {out / 'dataset'} --scenario {scenario}{grid} --out {out / scenario}{on}")
     (out / "run.json").write_text(json.dumps({
         "commands": [f"cotbench reproduce --out {out}{' --quick' if quick else ''}{on}", "# which runs:", *commands],
-        "software": software(), "wall_s": round(time.perf_counter() - start, 1), "stages": stages,
+        "software": software(), "wall_s": round(time.perf_counter() - start, 1), "resumed": resumed, "stages": stages,
         "recipe": str(recipe)}, indent=1))
     return write_report(out)
 

@@ -31,3 +31,11 @@ def test_the_report_says_when_its_run_was_outside_the_lock():
     assert "those of the lock" in said and "Not the README's versions" not in said
     said = "\n".join(run_lines({"commands": ["cotbench reproduce"], "software": {**under, "numpy": "1.0"}}))
     assert "**Not the README's versions:** outside the lock (requirements-lock.txt): numpy 1.0 (lock " in said
+
+
+def test_a_resumed_run_says_its_wall_time_is_its_own_only():
+    from cotbench.cli import build_parser
+
+    said = "\n".join(run_lines({"commands": ["cotbench reproduce"], "software": {}, "wall_s": 12.0, "resumed": True}))
+    assert "wall time 12.0 s (this run only: it resumed earlier work in this folder)" in said
+    assert build_parser().parse_args(["reproduce", "--out", "x", "--overwrite"]).overwrite  # the remedy it names
