@@ -62,7 +62,13 @@ class WalkConfig:
         if self.gait not in GAITS:
             raise ValueError(f"unknown gait {self.gait!r}; expected one of {', '.join(GAITS)}")
         if self.path is not None:
-            Route(np.array(self.path, dtype=float))  # raises for a bad polyline
+            route = Route(np.array(self.path, dtype=float))  # raises for a bad polyline
+            low, high = limits.PATH_WAYPOINTS
+            if not low <= len(self.path) <= high:
+                raise ValueError(f"a path has {low}-{high} waypoints, got {len(self.path)}")
+            if route.length_m > limits.WALK_DISTANCE_M[1]:
+                raise ValueError(f"a path is at most {limits.WALK_DISTANCE_M[1]:g} m long (as a walk), got "
+                                 f"{route.length_m:.1f} m")
             if self.gait != "adaptive":
                 raise ValueError(f"a path needs the adaptive gait (it turns on the spot at corners), not {self.gait!r}")
             if self.distance_m is not None:

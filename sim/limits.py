@@ -9,6 +9,8 @@ from __future__ import annotations
 
 # a walk: the adaptive gait makes ~0.018 m/s, so 100 m is ~1.5 h of simulated time
 WALK_DISTANCE_M = (1e-3, 100.0)
+# a path walk: as long as a walk may be; a corner every 10 cm of the longest at most
+PATH_WAYPOINTS = (2, 1000)
 # a course: the thesis track is 18 m; 100 m of blocks is ~8,000 geoms at 0.8 m width
 COURSE_LENGTH_M = (0.1, 100.0)
 COURSE_WIDTH_M = (0.3, 5.0)
@@ -30,6 +32,9 @@ AERIAL_HEIGHT_M = (0.3, 20.0)
 AERIAL_SPEED_M_S = (0.01, 10.0)
 AERIAL_PITCH_DEG = (10.0, 90.0)
 LANE_SPACING_M = (0.1, 10.0)
+# an env's scene pool: scenes kept across (terrain, difficulty) pairs, least recently used
+# dropped first; a 3 m blocks scene holds ~1.3 MB, so the pool stays within ~130 MB
+SCENE_POOL_SCENES = 96
 REPEATS = (1, 1000)
 SEED = (0, 2**63 - 1)
 WORKERS = (1, 1024)

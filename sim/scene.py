@@ -10,12 +10,14 @@ environments and the preview build through it; the aerial scan builds the arena 
 from __future__ import annotations
 
 import warnings
+from collections import OrderedDict
 from dataclasses import asdict, dataclass
 from typing import Any
 
 import mujoco
 import numpy as np
 
+from sim import limits
 from sim.robot import FOOT_GEOMS, N_JOINTS, ROBOT_XML, Hexapod
 from sim.terrain import TERRAIN_TYPES, Course, build_arena
 from sim.terrain.ground import DeformableGround, show_soil
@@ -110,12 +112,17 @@ class ScenePool:
         if size < 1:
             raise ValueError(f"scene pool size must be >= 1, got {size}")
         self.size, self.segment_length_m, self.seed = size, segment_length_m, seed
-        self._scenes: dict[tuple[str, float, int], RobotScene] = {}
+        self._scenes: OrderedDict[tuple[str, float, int], RobotScene] = OrderedDict()
 
     def scene(self, terrain: str, difficulty: float, index: int) -> RobotScene:
+        """The scene, built on first use; at most ``limits.SCENE_POOL_SCENES`` are kept, the
+        least recently used dropped first (rebuilt alike from its seed when drawn again)."""
         key = (terrain, float(difficulty), int(index))
         if key not in self._scenes:
             entropy = [self.seed, TERRAIN_TYPES.index(terrain), round(difficulty * 1_000_000), int(index)]
             course = Course.single(terrain, self.segment_length_m, difficulty)
             self._scenes[key] = robot_scene(course, np.random.SeedSequence(entropy))
+            while len(self._scenes) > limits.SCENE_POOL_SCENES:
+                self._scenes.popitem(last=False)
+        self._scenes.move_to_end(key)
         return self._scenes[key]

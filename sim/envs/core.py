@@ -11,6 +11,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from sim import limits
 from sim.energy import G_M_S2, TERMS, cost_of_transport
 from sim.gait import TRIPOD, PeriodicGait
 from sim.kinematics import LegGeometry
@@ -58,7 +59,7 @@ class TaskConfig:
         if isinstance(self.frame_skip, bool) or not isinstance(self.frame_skip, int | np.integer) \
                 or self.frame_skip < 1:
             raise ValueError(f"frame_skip must be an integer >= 1 (physics steps per env step), got {self.frame_skip!r}")
-        _check_number("segment_length_m", self.segment_length_m, low=0.1, high=100.0)
+        _check_number("segment_length_m", self.segment_length_m, *limits.COURSE_LENGTH_M)
         _check_number("max_tilt_deg", self.max_tilt_deg, low=1.0, high=180.0)
         _check_number("reset_noise_scale", self.reset_noise_scale, low=0.0, high=0.5)
         for name in ("forward_reward_weight", "energy_cost_weight", "healthy_reward"):

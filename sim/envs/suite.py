@@ -43,6 +43,7 @@ from dm_control.suite import base
 from dm_control.utils import containers, rewards
 from dm_env import specs
 
+from sim import limits
 from sim.energy import cost_of_transport
 from sim.envs.height_scan import HeightScan
 from sim.plant import Plant
@@ -206,6 +207,10 @@ class WalkEfficient(Walk):
 
 def _environment(task: Walk, terrain: str, difficulty: float, segment_length_m: float,
                  environment_kwargs: dict | None) -> control.Environment:
+    low, high = limits.COURSE_LENGTH_M
+    if not isinstance(segment_length_m, int | float) or not low <= segment_length_m <= high:
+        raise ValueError(f"segment_length_m must be a number of metres in [{low:g}, {high:g}], got "
+                         f"{segment_length_m!r}")
     seeds = EpisodeSeeds.from_seed(int(task.random.randint(2**31)))
     course = Course.single(terrain, segment_length_m, difficulty)
     physics = Physics.of_scene(robot_scene(course, seeds.terrain))

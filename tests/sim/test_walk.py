@@ -151,3 +151,12 @@ def test_a_path_off_the_terrain_is_refused():
 def test_a_walk_that_leaves_the_terrain_ends_off_terrain_not_ok():
     log = walk(WalkConfig(path=((-0.6, 0.4), (-0.2, 0.4)), distance_m=None, seed=0))  # along the wall
     assert log.status == "off_terrain" and np.abs(log.position_m[:, 1]).max() < 0.41  # stopped at the wall
+
+
+@pytest.mark.parametrize("path, word", [
+    (tuple((0.1 * k, 0.0) for k in range(1200)), "waypoints"),
+    (((0.0, 0.0), (60.0, 0.0), (0.0, 0.0)), "at most 100 m"),
+])
+def test_an_unbounded_path_is_refused(path, word):
+    with pytest.raises(ValueError, match=word):
+        WalkConfig(path=path, distance_m=None)

@@ -81,3 +81,22 @@ def test_the_suite_ends_an_episode_off_its_terrain_without_a_failure():
     assert env.task.get_termination(physics) is None
     physics.robot.reset_home(xy_m=(3.2, 0.0))  # past the segment's end
     assert physics.off_terrain() and env.task.get_termination(physics) == 1.0
+
+
+@pytest.mark.parametrize("length", [300, 1e4, 0.0, "3"])
+def test_an_unbounded_segment_is_refused(length):
+    with pytest.raises(ValueError, match="segment_length_m"):
+        suite.load("walk", segment_length_m=length)
+
+
+def test_a_scene_pool_keeps_at_most_its_bound_and_rebuilds_alike(monkeypatch):
+    from sim import limits
+    from sim.scene import ScenePool
+
+    monkeypatch.setattr(limits, "SCENE_POOL_SCENES", 2)
+    pool = ScenePool(1, 1.0)
+    first = pool.scene("blocks", 0.0, 0).record
+    for difficulty in (0.5, 1.0):
+        pool.scene("blocks", difficulty, 0)
+    assert len(pool._scenes) == 2 and ("blocks", 0.0, 0) not in pool._scenes
+    assert pool.scene("blocks", 0.0, 0).record == first  # rebuilt from its own seed
