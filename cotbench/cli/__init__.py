@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import signal
 import sys
@@ -32,9 +33,20 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+def _strict(value: Any) -> Any:
+    """``value`` for strict JSON: a NaN or infinite number (no number to give) is null."""
+    if isinstance(value, dict):
+        return {k: _strict(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_strict(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
 def _print(result: dict[str, Any], as_json: bool) -> None:
     if as_json:
-        print(json.dumps(result))
+        print(json.dumps(_strict(result), allow_nan=False))
         return
     for key, value in result.items():
         if isinstance(value, dict):
@@ -192,11 +204,13 @@ def _cmd_plan(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from cotbench.maps.planning import plan_path, write_waypoints
 
     try:
+        out = Path(args.out)
+        if out.with_suffix(".png").resolve() == (Path(args.costmap) / "costmap.png").resolve():
+            raise ValueError(f"{out.with_suffix('.png')}: the costmap's own picture; give --out another name")
         costmap = Costmap.load(args.costmap)
         simplify = {} if args.simplify is None else {"simplify_m": args.simplify}
         planned = plan_path(costmap, args.start, args.goal, std_weight=args.std_weight, unknown_cot=args.unknown_cot,
                             **simplify)
-        out = Path(args.out)
         write_waypoints(out.with_suffix(".csv"), planned.waypoints_m)
         mapfiles.write_picture(costmap, out.with_suffix(".png"), paths={"planned": planned.waypoints_m})
     except (ValueError, OSError) as exc:

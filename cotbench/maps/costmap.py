@@ -124,9 +124,18 @@ class Costmap:
             raise DatasetError(f"{exc.filename}: missing (not a cotbench costmap folder)") from None
         except (ValueError, KeyError, TypeError, OSError) as exc:
             raise DatasetError(f"{path}: damaged costmap ({exc})") from None
+        if not (grid.cell_m > 0 and np.isfinite(grid.cell_m) and np.isfinite(grid.origin_m).all()
+                and len(grid.shape) == 2 and min(grid.shape) >= 1):
+            raise DatasetError(f"{path}: damaged costmap (cell_m {doc['cell_m']!r}, origin_m {doc['origin_m']!r}, "
+                               f"shape {doc['shape']!r}: expected a positive cell, a finite origin, cells)")
         if any(layers.get(k) is None or layers[k].shape[:2] != grid.shape
                for k in ("cot", "count", "elevation", "rgb")):
             raise DatasetError(f"{folder / 'layers.npz'}: layers missing or not of shape {grid.shape}")
+        for name in ("cot", "std"):  # unknown is NaN; a known cost or spread is never negative nor infinite
+            band = layers.get(name)
+            if band is not None and (np.isinf(band).any() or (band[np.isfinite(band)] < 0).any()):
+                raise DatasetError(f"{folder / 'layers.npz'}: damaged costmap (layer {name!r} holds negative or "
+                                   "infinite values)")
         meta = {k: v for k, v in doc.items() if k not in ("origin_m", "cell_m", "shape", "row_axis", "column_axis",
                                                          "layers")}
         return cls(grid, layers["cot"], layers.get("std"), layers["count"], layers["elevation"], layers["rgb"], meta)

@@ -58,6 +58,8 @@ def cost_layer(costmap: Costmap, std_weight: float = 0.0, unknown_cot: float | N
 def plan_path(costmap: Costmap, start_m: tuple[float, float], goal_m: tuple[float, float], std_weight: float = 0.0,
               unknown_cot: float | None = None, simplify_m: float = SIMPLIFY_M) -> PlannedPath:
     grid = costmap.grid
+    if np.allclose(np.asarray(start_m, float), np.asarray(goal_m, float)):
+        raise PlanError(f"start and goal are the same point ({start_m[0]:g}, {start_m[1]:g}) m: nothing to plan")
     cost = cost_layer(costmap, std_weight, unknown_cot)
     ends = []
     for name, xy in (("start", start_m), ("goal", goal_m)):

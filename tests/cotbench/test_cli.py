@@ -39,3 +39,12 @@ def test_unknown_bench_section_is_one_line():
     proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "bench", "--only", "nope"],
                           capture_output=True, text=True)
     assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_json_output_is_strict_json_where_a_number_is_missing():
+    import json
+
+    from cotbench.cli import _strict
+
+    text = json.dumps(_strict({"cot_median": float("nan"), "x": [1.0, float("inf")], "ok": {"n": 2}}), allow_nan=False)
+    assert json.loads(text) == {"cot_median": None, "x": [1.0, None], "ok": {"n": 2}}

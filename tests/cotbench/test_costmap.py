@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
+from cotbench.data.dataset import DatasetError
 from cotbench.maps import mapfiles
 from cotbench.maps.costmap import Costmap, Grid
 from cotbench.maps.planning import PlanError, plan_path, read_waypoints, write_waypoints
@@ -101,6 +102,29 @@ def test_plan_refuses_what_it_cannot_do():
     costmap.cot[:, 5] = np.nan
     with pytest.raises(PlanError, match="no path"):
         plan_path(costmap, (-0.5, 0.0), (0.1, 0.0))
+    with pytest.raises(PlanError, match="same point"):
+        plan_path(costmap, (-0.3, 0.0), (-0.3, 0.0))
+
+
+@pytest.mark.parametrize("damage, word", [
+    (lambda doc, layers: doc.update(cell_m=0.0), "positive cell"),
+    (lambda doc, layers: doc.update(cell_m=-0.1), "positive cell"),
+    (lambda doc, layers: doc.update(origin_m=[float("nan"), 0.0]), "finite origin"),
+    (lambda doc, layers: layers["cot"].__setitem__((0, 0), -5.0), "negative or infinite"),
+    (lambda doc, layers: layers["std"].__setitem__((0, 0), float("inf")), "negative or infinite"),
+])
+def test_a_costmap_with_impossible_values_is_damaged(tmp_path, damage, word):
+    import json
+
+    folder = synthetic().save(tmp_path / "c")
+    doc = json.loads((folder / "costmap.json").read_text())
+    with np.load(folder / "layers.npz") as z:
+        layers = {k: z[k].copy() for k in z.files}
+    damage(doc, layers)
+    (folder / "costmap.json").write_text(json.dumps(doc))
+    np.savez(folder / "layers.npz", **layers)
+    with pytest.raises(DatasetError, match=word):
+        Costmap.load(folder)
 
 
 def test_waypoints_round_trip_and_bad_files_name_the_line(tmp_path):
@@ -183,6 +207,7 @@ def test_plan_writes_waypoints_a_walk_can_follow(mapped, tmp_path):
     (["costmap", "{data}", "--feature", "Wave", "--out", "{tmp}/m"], "images"),
     (["costmap", "{tmp}", "--out", "{tmp}/m"], "dataset.json"),
     (["walk", "--path", "{tmp}/none.csv"], "none.csv"),
+    (["plan", "{map}", "--start=0,0", "--goal=0.5,0", "--out", "{map}/costmap"], "own picture"),
 ])
 def test_bad_costmap_and_plan_requests_give_one_line(mapped, tmp_path, args, word):
     fill = {"map": str(mapped / "map"), "data": str(mapped / "data"), "tmp": str(tmp_path)}
