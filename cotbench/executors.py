@@ -4,7 +4,9 @@
 returns the job's result (or raises its error), in job order or as jobs finish. Locally
 the workers are spawned processes (MuJoCo and OpenGL state stay out of the parent);
 with ``scheduler`` the jobs go to the Dask cluster at that address (``cotbench[dask]``),
-whose workers must see the same files (a shared filesystem).
+whose workers must see the same files (a shared filesystem). A scheduler with no worker
+is waited for, with a message, for up to ``Scheduler.timeout_s``; then the run ends with
+one line.
 
 Local workers never outlive the run: each watches its parent and exits as soon as the
 parent is gone (killed, even by SIGKILL), and an interrupt or error in the parent
@@ -19,20 +21,35 @@ import functools
 import multiprocessing
 import os
 import signal
+import sys
 import threading
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
 from typing import Any
 
 PARENT_POLL_S = 0.5  # how often a worker checks that its parent is alive
+SCHEDULER_TIMEOUT_S = 60.0  # how long a run waits for a Dask worker to join, by default
+
+
+@dataclass(frozen=True)
+class Scheduler:
+    """A Dask scheduler's address and how long to wait for its first worker (s)."""
+
+    address: str
+    timeout_s: float = SCHEDULER_TIMEOUT_S
+
+    def __str__(self) -> str:
+        return self.address
 
 
 class ClusterError(RuntimeError):
     """The Dask scheduler cannot be used; the message says why in one line."""
 
 
-def run_jobs(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int | None = None, scheduler: str | None = None,
+def run_jobs(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int | None = None,
+             scheduler: str | Scheduler | None = None,
              initializer: Callable[[], None] | None = None, ordered: bool = True) -> Iterator[Callable[[], Any]]:
     """``fn(job)`` for every job: locally on ``workers`` processes (default: every core),
     or on the Dask cluster at ``scheduler``; ``initializer`` runs once per worker first."""
@@ -103,19 +120,33 @@ def _terminate(pool: ProcessPoolExecutor) -> None:
     pool.shutdown(wait=False, cancel_futures=True)
 
 
-def _dask(fn: Callable[[Any], Any], jobs: Sequence[Any], scheduler: str, initializer: Callable[[], None] | None,
-          ordered: bool) -> Iterable[Callable[[], Any]]:
+def _dask(fn: Callable[[Any], Any], jobs: Sequence[Any], scheduler: str | Scheduler,
+          initializer: Callable[[], None] | None, ordered: bool) -> Iterable[Callable[[], Any]]:
     try:
         from distributed import Client, as_completed as dask_completed
     except ImportError:
         raise ClusterError("--scheduler needs Dask: pip install 'cotbench[dask]'") from None
+    scheduler = scheduler if isinstance(scheduler, Scheduler) else Scheduler(scheduler)
     try:
-        client = Client(scheduler, timeout="10s")
+        client = Client(scheduler.address, timeout="10s")
     except OSError as exc:
         raise ClusterError(f"cannot reach the Dask scheduler at {scheduler} ({exc})") from None
     with client:
+        _wait_for_a_worker(client, scheduler)
         if initializer is not None:
             client.run(initializer)
         futures = client.map(fn, list(jobs), pure=False)
         for future in futures if ordered else dask_completed(futures):
             yield future.result
+
+
+def _wait_for_a_worker(client: Any, scheduler: Scheduler) -> None:
+    if client.scheduler_info().get("workers"):
+        return
+    print(f"cotbench: waiting for a worker to join the Dask scheduler at {scheduler} "
+          f"(up to {scheduler.timeout_s:g} s)", file=sys.stderr, flush=True)
+    try:
+        client.wait_for_workers(1, timeout=scheduler.timeout_s)
+    except TimeoutError:
+        raise ClusterError(f"no worker joined the Dask scheduler at {scheduler} within {scheduler.timeout_s:g} s "
+                           f"(start one: dask worker {scheduler}; or wait longer: --scheduler-timeout)") from None

@@ -38,3 +38,5 @@ SCENE_POOL_SCENES = 96
 REPEATS = (1, 1000)
 SEED = (0, 2**63 - 1)
 WORKERS = (1, 1024)
+# waiting for a Dask worker: a second at least, a day at most
+SCHEDULER_TIMEOUT_S = (1.0, 86_400.0)

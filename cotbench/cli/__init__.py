@@ -19,6 +19,7 @@ from typing import Any, NoReturn
 from cotbench import __version__
 from cotbench.cli.arguments import integer, out_file, out_folder, out_prefix, point, real
 from cotbench.data import recipes
+from cotbench.executors import SCHEDULER_TIMEOUT_S, Scheduler
 from cotbench.locks import FolderBusy
 from sim import limits
 
@@ -123,7 +124,7 @@ def _cmd_generate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     except ValueError as exc:
         parser.error(str(exc))
     try:
-        done = generate(recipe, args.out, workers=args.workers, scheduler=args.scheduler,
+        done = generate(recipe, args.out, workers=args.workers, scheduler=_scheduler(args),
                         progress=sys.stderr.isatty(), overwrite=args.overwrite)
     except (GenerateError, FolderBusy) as exc:
         parser.error(str(exc))
@@ -227,7 +228,7 @@ def _cmd_benchmark(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
     try:
         cells = run_benchmark(args.dataset, args.scenario, args.out, learners=args.learners,
                               feature_names=args.features, workers=args.workers, seed=args.seed,
-                              progress=sys.stderr.isatty(), scheduler=args.scheduler, in_sample=args.in_sample)
+                              progress=sys.stderr.isatty(), scheduler=_scheduler(args), in_sample=args.in_sample)
     except (ValueError, OSError, ClusterError, FolderBusy) as exc:  # bad names or data, no cluster, --out in use
         parser.error(str(exc))
     finite = [c for c in cells if c["mean_abs_error"] == c["mean_abs_error"]]
@@ -246,7 +247,7 @@ def _cmd_reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
 
     try:
         report = reproduce(args.out, quick=args.quick, workers=args.workers, progress=sys.stderr.isatty(),
-                           scheduler=args.scheduler, overwrite=args.overwrite)
+                           scheduler=_scheduler(args), overwrite=args.overwrite)
     except (ValueError, OSError, RuntimeError) as exc:
         parser.error(str(exc))
     print(report)
@@ -285,6 +286,16 @@ def _cmd_bench(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
         parser.error(str(exc))
     _print(result, args.json)
     return 0
+
+
+def _scheduler_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scheduler", help="Dask scheduler address (needs the [dask] extra)")
+    p.add_argument("--scheduler-timeout", type=real(*limits.SCHEDULER_TIMEOUT_S), default=SCHEDULER_TIMEOUT_S,
+                   help=f"seconds to wait for a Dask worker to join (default: {SCHEDULER_TIMEOUT_S:g})")
+
+
+def _scheduler(args: argparse.Namespace) -> Scheduler | None:
+    return Scheduler(args.scheduler, args.scheduler_timeout) if args.scheduler else None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -326,7 +337,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true",
                    help="replace the episodes of another dataset found in --out (default: refuse)")
     p.add_argument("--workers", type=WORKERS, help="local worker processes (default: all cores)")
-    p.add_argument("--scheduler", help="Dask scheduler address (needs the [dask] extra)")
+    _scheduler_arguments(p)
     p.set_defaults(func=_cmd_generate, parser=p)
 
     p = sub.add_parser("validate", help="check a dataset against the format")
@@ -376,7 +387,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--features", nargs="+", help='features (default: the thesis grid): names, import paths or entry '
                    'points (cotbench.features), combined with spaces, e.g. "Lab-M Ori" "Lab-M mypkg.rough:Roughness"')
     p.add_argument("--workers", type=WORKERS, help="processes (default: all cores)")
-    p.add_argument("--scheduler", help="Dask scheduler address (needs the [dask] extra)")
+    _scheduler_arguments(p)
     p.add_argument("--seed", type=SEED, default=0)
     p.add_argument("--in-sample", action="store_true", help="allow learning and inferring on the same walk "
                    "(a dataset with one walk per terrain); results are marked in-sample")
@@ -389,7 +400,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true",
                    help="replace the episodes of another dataset found in OUT/dataset (default: refuse)")
     p.add_argument("--workers", type=WORKERS, help="processes (default: all cores)")
-    p.add_argument("--scheduler", help="Dask scheduler address (needs the [dask] extra)")
+    _scheduler_arguments(p)
     p.set_defaults(func=_cmd_reproduce, parser=p)
 
     p = sub.add_parser("report", help="rebuild REPORT.md, tables and figures from saved results")

@@ -314,7 +314,7 @@ def _run_grid(grid: Grid, dataset: str | Path, scenario: str, out: Path, seed: i
     (out / "timing.json").write_text(json.dumps({
         "pairs_s": round(paired - started, 1), "cells_s": round(learned - paired, 1),
         "report_s": round(time.perf_counter() - learned, 1), "cell_cpu_s_by_learner": by_learner,
-        "workers": scheduler or workers}, indent=1))
+        "workers": str(scheduler) if scheduler else workers}, indent=1))
     return cells
 
 

@@ -30,3 +30,13 @@ def test_an_interrupt_inside_a_shared_pool_stops_it_once_and_stays_an_interrupt(
         with local_pool(1):
             for result in run_jobs(_interrupted, [0], 1):
                 result()
+
+
+def test_a_scheduler_without_workers_is_waited_for_with_a_message_then_given_up(capsys):
+    distributed = pytest.importorskip("distributed")
+    from cotbench.executors import ClusterError, Scheduler
+
+    with distributed.LocalCluster(n_workers=0, processes=False, dashboard_address=None) as cluster:
+        with pytest.raises(ClusterError, match=r"no worker joined .* within 1 s"):
+            list(run_jobs(_pid, [0], scheduler=Scheduler(cluster.scheduler_address, 1.0)))
+    assert "waiting for a worker" in capsys.readouterr().err
