@@ -59,13 +59,12 @@ class TaskConfig:
         if isinstance(self.frame_skip, bool) or not isinstance(self.frame_skip, int | np.integer) \
                 or self.frame_skip < 1:
             raise ValueError(f"frame_skip must be an integer >= 1 (physics steps per env step), got {self.frame_skip!r}")
-        _check_number("segment_length_m", self.segment_length_m, *limits.COURSE_LENGTH_M)
-        _check_number("max_tilt_deg", self.max_tilt_deg, low=1.0, high=180.0)
-        _check_number("reset_noise_scale", self.reset_noise_scale, low=0.0, high=0.5)
+        check_number("segment_length_m", self.segment_length_m, *limits.COURSE_LENGTH_M)
+        check_number("max_tilt_deg", self.max_tilt_deg, low=1.0, high=180.0)
+        check_number("reset_noise_scale", self.reset_noise_scale, low=0.0, high=0.5)
         for name in ("forward_reward_weight", "energy_cost_weight", "healthy_reward"):
-            _check_number(name, getattr(self, name))
-        if not 0.0 <= self.difficulty <= 1.0:
-            raise ValueError(f"difficulty must be in [0, 1], got {self.difficulty}")
+            check_number(name, getattr(self, name))
+        check_number("difficulty", self.difficulty, 0.0, 1.0)
         for name in ("scene_pool_size", "scene_pool_seed"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
@@ -76,7 +75,7 @@ class TaskConfig:
         return N_JOINTS if self.action_type == "joints" else len(GAIT_RANGES)
 
 
-def _check_number(name: str, value: float, low: float = -np.inf, high: float = np.inf) -> None:
+def check_number(name: str, value: float, low: float = -np.inf, high: float = np.inf) -> None:
     """``value`` is a finite real number in [low, high], or ``ValueError`` naming it."""
     ok = isinstance(value, int | float | np.floating | np.integer) and not isinstance(value, bool)
     if not ok or not np.isfinite(value) or not low <= value <= high:

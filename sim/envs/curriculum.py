@@ -14,6 +14,8 @@ from typing import Any
 
 import gymnasium as gym
 
+from sim.envs.core import check_number
+
 
 class TerrainCurriculum(gym.Wrapper):
     """Wrap a ``HexapodTerrain-v0`` env (any wrappers around it are fine)."""
@@ -21,8 +23,13 @@ class TerrainCurriculum(gym.Wrapper):
     def __init__(self, env: gym.Env, levels: int = 10, start_level: int = 0, promote_fraction: float = 0.5,
                  demote_fraction: float = 0.5, expected_speed_m_s: float = 0.015) -> None:
         super().__init__(env)
-        if levels < 2 or not 0 <= start_level < levels:
-            raise ValueError(f"need levels >= 2 and 0 <= start_level < levels, got {levels}, {start_level}")
+        whole = [isinstance(v, int) and not isinstance(v, bool) for v in (levels, start_level)]
+        if not all(whole) or levels < 2 or not 0 <= start_level < levels:
+            raise ValueError(f"need integer levels >= 2 and 0 <= start_level < levels, got {levels!r}, "
+                             f"{start_level!r}")
+        for name, value in (("promote_fraction", promote_fraction), ("demote_fraction", demote_fraction)):
+            check_number(name, value, 0.0, 1.0)
+        check_number("expected_speed_m_s", expected_speed_m_s, 1e-4, 1.0)
         self.levels, self.level = levels, start_level
         self.promote_fraction, self.demote_fraction = promote_fraction, demote_fraction
         self.expected_speed_m_s = expected_speed_m_s

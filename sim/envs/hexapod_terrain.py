@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from sim.envs.core import STATE_SIZE, HexapodTask, TaskConfig
+from sim.envs.core import STATE_SIZE, HexapodTask, TaskConfig, check_number
 from sim.envs.height_scan import HeightScan
 from sim.render import offscreen_renderer
 
@@ -161,8 +161,7 @@ class HexapodTerrainEnv(gym.Env):
 
     def set_difficulty(self, difficulty: float) -> None:
         """The terrain difficulty of the next reset, in [0, 1]."""
-        if not 0.0 <= difficulty <= 1.0:
-            raise ValueError(f"difficulty must be in [0, 1], got {difficulty}")
+        check_number("difficulty", difficulty, 0.0, 1.0)
         self.task.difficulty = float(difficulty)
 
     def render(self):

@@ -45,6 +45,7 @@ from dm_env import specs
 
 from sim import limits
 from sim.energy import cost_of_transport
+from sim.envs.core import check_number
 from sim.envs.height_scan import HeightScan
 from sim.plant import Plant
 from sim.robot import N_JOINTS
@@ -151,6 +152,8 @@ class Walk(base.Task):
     def __init__(self, speed_m_s: float = 0.03, joint_noise_rad: float = 0.02, height_scan: bool = False,
                  random: int | np.random.RandomState | None = None) -> None:
         super().__init__(random=random)
+        check_number("speed_m_s", speed_m_s, 1e-3, 1.0)
+        check_number("joint_noise_rad", joint_noise_rad, 0.0, 0.5)
         self.speed_m_s, self.joint_noise_rad = speed_m_s, joint_noise_rad
         self.scan = HeightScan() if height_scan else None
 
@@ -197,6 +200,7 @@ class WalkEfficient(Walk):
 
     def __init__(self, cot: float = 50.0, **kwargs) -> None:
         super().__init__(**kwargs)
+        check_number("cot", cot, 1e-3, 1e6)  # the CoT at which a step earns the full reward
         self.cot = cot
 
     def get_reward(self, physics: Physics) -> float:

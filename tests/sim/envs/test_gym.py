@@ -110,6 +110,7 @@ def test_a_bad_action_is_refused_and_the_episode_stays_finite(action):
     (dict(terrains="flat"), "tuple"), (dict(segment_length_m=float("inf")), "segment_length_m"),
     (dict(terrain_probs=(float("nan"),)), "terrain_probs"), (dict(energy_cost_weight=float("nan")), "energy_cost"),
     (dict(scene_pool_size=-2), "scene_pool_size"), (dict(depth_max_m=0), "depth_max_m"),
+    (dict(difficulty=True), "difficulty"), (dict(difficulty="0.5"), "difficulty"),
 ])
 def test_bad_constructor_arguments_are_one_line_value_errors(kwargs, word):
     with pytest.raises(ValueError, match=word):
@@ -126,3 +127,14 @@ def test_an_episode_ends_where_the_robot_leaves_its_terrain():
     assert truncated and info["truncation"] == "off_terrain" and step < 999
     assert 3.0 <= info["x_position"] <= 3.05 and info["terrain"] == "blocks"  # the segment's end, not the floor
     env.close()
+
+
+@pytest.mark.parametrize("kwargs, word", [
+    (dict(levels=2.5), "integer levels"), (dict(start_level=0.5), "integer levels"),
+    (dict(promote_fraction=-1), "promote_fraction"), (dict(demote_fraction=float("nan")), "demote_fraction"),
+])
+def test_a_bad_curriculum_is_refused_at_construction(kwargs, word):
+    from sim.envs.curriculum import TerrainCurriculum
+
+    with pytest.raises(ValueError, match=word):
+        TerrainCurriculum(gym.make("HexapodTerrain-v0", terrains=("flat",)), **kwargs)

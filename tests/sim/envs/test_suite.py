@@ -100,3 +100,12 @@ def test_a_scene_pool_keeps_at_most_its_bound_and_rebuilds_alike(monkeypatch):
         pool.scene("blocks", difficulty, 0)
     assert len(pool._scenes) == 2 and ("blocks", 0.0, 0) not in pool._scenes
     assert pool.scene("blocks", 0.0, 0).record == first  # rebuilt from its own seed
+
+
+@pytest.mark.parametrize("task, kwargs, word", [
+    ("walk", dict(speed_m_s=-0.01), "speed_m_s"), ("walk", dict(joint_noise_rad=-0.1), "joint_noise_rad"),
+    ("walk_efficient", dict(cot=float("nan")), "cot"), ("walk_efficient", dict(cot=-50.0), "cot"),
+])
+def test_bad_task_arguments_are_refused_at_construction(task, kwargs, word):
+    with pytest.raises(ValueError, match=word):
+        suite.load(task, **kwargs)
