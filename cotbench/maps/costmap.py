@@ -212,6 +212,9 @@ def build_costmap(dataset: str | Path, walks: list[str] | None = None, aerial: s
     grid = Grid.covering(((x0, x0 + nx * res), (y0, y0 + ny * res)), cell_m)
     count, height, colour = cloud_cells(grid, points, colours)
     cells = np.argwhere(count >= min_points)
+    if not len(cells):  # nothing would be known: refused before any file is written
+        raise ValueError(f"no cell of {cell_m:g} m holds {min_points} cloud points (the densest holds "
+                         f"{int(count.max())}): lower --min-points or give larger --cell")
     cot = np.full(grid.shape, np.nan, np.float32)
     std = np.full(grid.shape, np.nan, np.float32) if _gives_std(model) else None
     ctx = FeatureContext(points, colours, feature_rng, ground=TRACK_GROUND)

@@ -206,6 +206,7 @@ def test_plan_writes_waypoints_a_walk_can_follow(mapped, tmp_path):
     (["costmap", "{data}", "--learner", "oracle", "--out", "{tmp}/m"], "learner"),
     (["costmap", "{data}", "--feature", "Wave", "--out", "{tmp}/m"], "images"),
     (["costmap", "{tmp}", "--out", "{tmp}/m"], "dataset.json"),
+    (["costmap", "{data}", "--min-points", "1000000", "--out", "{tmp}/m"], "lower --min-points"),
     (["walk", "--path", "{tmp}/none.csv"], "none.csv"),
     (["plan", "{map}", "--start=0,0", "--goal=0.5,0", "--out", "{map}/costmap"], "own picture"),
 ])
