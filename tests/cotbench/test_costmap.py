@@ -13,6 +13,7 @@ from cotbench.data.dataset import DatasetError
 from cotbench.maps import mapfiles
 from cotbench.maps.costmap import Costmap, Grid
 from cotbench.maps.planning import PlanError, plan_path, read_waypoints, write_waypoints
+from tests.recipes import PAIRING_RECORDING
 
 
 def synthetic(shape=(12, 16), cell_m=0.05, origin=(-0.6, -0.3), seed=0, unknown=0.1) -> Costmap:
@@ -145,14 +146,10 @@ def test_a_saved_costmap_loads_as_it_was(tmp_path):
 
 # --------------------------------------------------------------------------- from data, through the CLI
 
-RECIPE = """[dataset]
+RECIPE = f"""[dataset]
 name = "costmap-ci"
 seed = 3
-[recording]
-rate_hz = 1.0
-width_px = 320
-height_px = 240
-[[walk]]
+{PAIRING_RECORDING}[[walk]]
 course = "map.toml"
 path = [[-0.3, 0.25], [0.8, 0.25]]
 [[aerial]]

@@ -17,16 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
+from tests.recipes import PAIRING_RECORDING
+
 FIXTURE = Path(__file__).with_name("golden.json")
 WALK = {"terrain": "black_rough", "distance_m": 0.15, "seed": 0}  # adaptive gait, soil under a loose sheet
-CELL_RECIPE = """[dataset]
+CELL_RECIPE = f"""[dataset]
 name = "golden"
 seed = 3
-[recording]
-rate_hz = 1.0
-width_px = 320
-height_px = 240
-[[walk]]
+{PAIRING_RECORDING}[[walk]]
 terrain = "grass"
 distance_m = 1.0
 gait = "tripod"
