@@ -67,13 +67,30 @@ def _cmd_walk(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     try:
         path = read_waypoints(args.path) if args.path else None
         course = str(recipes.resolve(args.course, "course")) if args.course else None
-        walk = Walk(WalkConfig(terrain=args.terrain or "flat", gait=args.gait, distance_m=distance, seed=args.seed,
-                               course=course, path=path))
+        terrain, terrain_seed = args.terrain or "flat", None
+        if args.costmap:  # the terrain the costmap was built from: its aerial scan's layout and terrain seed
+            terrain, course, terrain_seed = _mapped_terrain(args.costmap)
+        walk = Walk(WalkConfig(terrain=terrain, gait=args.gait, distance_m=distance, seed=args.seed,
+                               course=course, path=path, terrain_seed=terrain_seed))
     except ValueError as exc:  # bad arguments, or a LayoutError naming file and key
         parser.error(str(exc))
     summary = walk_summary(walk.run())
     _print(summary, args.json)
     return 0 if summary["status"] == "ok" else 3
+
+
+def _mapped_terrain(costmap: str) -> tuple[str, str | None, int]:
+    """(terrain type, course file, terrain seed) of the aerial scan a costmap was built from."""
+    from cotbench.data.dataset import DatasetError
+    from cotbench.data.episode import Episode
+    from cotbench.maps.costmap import Costmap
+    from sim.terrain import TERRAIN_TYPES
+
+    made = Costmap.load(costmap).meta
+    scan = Episode.open(Path(made["dataset"]) / made["aerial"]).meta
+    if scan.get("course") is None and scan["terrain"] not in TERRAIN_TYPES:
+        raise DatasetError(f"{Path(costmap) / 'costmap.json'}: its aerial scan names no terrain type or course")
+    return (scan["terrain"] if scan.get("course") is None else "flat"), scan.get("course"), int(scan["terrain_seed"])
 
 
 def _layout(args: argparse.Namespace, parser: argparse.ArgumentParser):
@@ -308,6 +325,8 @@ def build_parser() -> argparse.ArgumentParser:
     source.add_argument("--terrain", help="terrain type (default: flat)")
     source.add_argument("--course", help="course or patch-map TOML file, or a bundled one: "
                         f"{', '.join(recipes.names('course'))} (instead of --terrain)")
+    source.add_argument("--costmap", help="a costmap folder: walk the terrain it was built from (its aerial scan's "
+                        "course and terrain seed), e.g. along the path `cotbench plan` made on it")
     p.add_argument("--gait", default="adaptive", help="adaptive, tripod or wave (default: adaptive)")
     p.add_argument("--distance", type=real(*limits.WALK_DISTANCE_M),
                    help="distance along +x, m (default: 1.0; the whole course)")

@@ -231,7 +231,7 @@ def build_costmap(dataset: str | Path, walks: list[str] | None = None, aerial: s
             cot[rc[:, 0], rc[:, 1]], std[rc[:, 0], rc[:, 1]] = mean, sd
     elevation = np.where(count > 0, height, np.nan).astype(np.float32)
     rgb = np.where(count[..., None] > 0, np.nan_to_num(colour), 1.0).astype(np.float32)
-    meta = {"dataset": str(dataset), "learn_walks": walks, "aerial": aerial, "learner": learner.spec, "feature": feature,
+    meta = {"dataset": str(dataset.resolve()), "learn_walks": walks, "aerial": aerial, "learner": learner.spec, "feature": feature,
             "min_points": min_points, "seed": seed, "learning_pairs": len(pairs)}
     return Costmap(grid, cot, std, count, elevation, rgb, meta)
 

@@ -1,5 +1,6 @@
 """Costmaps: the files read back by their users' rules, the planner's optimum, the CLI."""
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -194,6 +195,10 @@ def test_plan_writes_waypoints_a_walk_can_follow(mapped, tmp_path):
     waypoints = read_waypoints(tmp_path / "p.csv")
     assert waypoints[0] == (-0.3, 0.25) and waypoints[-1] == (0.75, -0.25)
     assert (tmp_path / "p.png").is_file()
+    walked = subprocess.run([*run, "walk", "--costmap", str(mapped / "map"), "--path", str(tmp_path / "p.csv"),
+                             "--json"], capture_output=True, text=True)
+    summary = json.loads(walked.stdout)  # the mapped terrain: the aerial scan's patch map, its terrain seed
+    assert summary["course"] == "map" and summary["terrain_types"] == ["blocks", "flat", "grass"], walked.stderr
 
 
 @pytest.mark.parametrize("args, word", [
