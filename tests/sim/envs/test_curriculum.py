@@ -45,5 +45,5 @@ def test_pooled_resets_are_seeded_and_reuse_their_scenes():
 
 
 def test_difficulty_out_of_range_is_refused():
-    with pytest.raises(ValueError, match=r"difficulty must be in \[0, 1\]"):
+    with pytest.raises(ValueError, match=r"difficulty must be a finite number in \[0, 1\]"):
         gym.make("HexapodTerrain-v0", difficulty=1.5)
