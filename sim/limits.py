@@ -32,6 +32,8 @@ AERIAL_HEIGHT_M = (0.3, 20.0)
 AERIAL_SPEED_M_S = (0.01, 10.0)
 AERIAL_PITCH_DEG = (10.0, 90.0)
 LANE_SPACING_M = (0.1, 10.0)
+# an episode's frames: a VGA colour + depth pair is ~0.5 MB of PNG, so ~50 GB at most
+EPISODE_FRAMES = 100_000
 # an env's scene pool: scenes kept across (terrain, difficulty) pairs, least recently used
 # dropped first; a 3 m blocks scene holds ~1.3 MB, so the pool stays within ~130 MB
 SCENE_POOL_SCENES = 96

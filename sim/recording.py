@@ -46,6 +46,15 @@ class AerialPath:
     margin_m: float = 0.3  # start before and end after the layout
     lane_spacing_m: float | None = None
 
+    def frames_per_lane(self, layout: Layout, rate_hz: float) -> int:
+        """Frames of one pass over ``layout`` (margins included) at ``rate_hz``."""
+        (x0, x1), _ = layout.bounds_m
+        return int(np.floor((x1 - x0 + 2.0 * self.margin_m) / self.speed_m_s * rate_hz)) + 1
+
+    def frames(self, layout: Layout, rate_hz: float) -> int:
+        """Frames of the whole scan: every lane's pass."""
+        return self.frames_per_lane(layout, rate_hz) * len(self.lanes_y_m(layout.bounds_m[1]))
+
     def lanes_y_m(self, y_bounds_m: tuple[float, float]) -> np.ndarray:
         """The lanes' y, m."""
         if self.lane_spacing_m is None:
@@ -129,8 +138,8 @@ class AerialScan:
     def __iter__(self) -> Iterator[Frame]:
         (x0, x1), y_bounds = self.layout.bounds_m
         p = self.path
-        start, end = x0 - p.margin_m, x1 + p.margin_m
-        n = int(np.floor((end - start) / p.speed_m_s * self.recording.rate_hz)) + 1
+        start = x0 - p.margin_m
+        n = p.frames_per_lane(self.layout, self.recording.rate_hz)
         cam = self.model.camera(AERIAL_CAMERA).id
         body_quat = _xyzw(self.model.cam_quat[cam])
         lanes = p.lanes_y_m(y_bounds)

@@ -126,6 +126,19 @@ def _waypoints(path: Path, key: str, value: Any) -> tuple[tuple[float, float], .
     return tuple((float(x), float(y)) for x, y in value)
 
 
+def _check_frames(path: Path, prefix: str, terrain: str | None, course: str | None, aerial: dict[str, float],
+                  recording: dict[str, Any]) -> None:
+    """An aerial scan's frame count, before any work: at most ``limits.EPISODE_FRAMES``."""
+    from sim.recording import AerialPath, Recording
+    from sim.terrain import Course, load_layout
+
+    layout = load_layout(course) if course else Course.single(terrain)
+    frames = AerialPath(**aerial).frames(layout, recording.get("rate_hz", Recording.rate_hz))
+    if frames > limits.EPISODE_FRAMES:
+        raise _err(path, prefix, f"a scan of at most {limits.EPISODE_FRAMES:,} frames (a slower pass, closer lanes "
+                   "or a higher frame rate make more)", f"{frames:,} frames")
+
+
 def _check_path(path: Path, key: str, terrain: str | None, course: str | None,
                 waypoints: tuple[tuple[float, float], ...], gait: str) -> None:
     from sim.episode import WalkConfig
@@ -177,6 +190,8 @@ def load_recipe(path: str | Path) -> Recipe:
                 distance = _number(path, f"{prefix}.distance_m", distance)
             aerial = {k: _number(path, f"{prefix}.{k}", entry[k])
                       for k in ("height_m", "speed_m_s", "pitch_deg", "lane_spacing_m") if k in entry}
+            if kind == "aerial":
+                _check_frames(path, prefix, terrain, course, aerial, recording)
             for _ in range(repeats):
                 k = counts.get(track, 0)
                 counts[track] = k + 1

@@ -111,6 +111,7 @@ def test_dask_local_cluster(tiny_recipe, tmp_path):
     ('[[walk]]\nterrain = "lava"\n', "walk[0].terrain"),
     ('[recording]\nrate_hz = -1\n[[walk]]\nterrain = "flat"\n', "recording.rate_hz"),
     ('[dataset]\nname = "x"\n', "walk"),
+    ('[recording]\nrate_hz = 30.0\n[[aerial]]\nterrain = "flat"\nspeed_m_s = 0.01\nlane_spacing_m = 0.1\n', "aerial[0]"),
 ])
 def test_bad_recipes_fail_with_one_clear_message_and_write_nothing(tmp_path, text, key):
     path = tmp_path / "bad.toml"
