@@ -305,7 +305,9 @@ def _cmd_bench(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
     return 0
 
 
-def _scheduler_arguments(p: argparse.ArgumentParser) -> None:
+def _where_arguments(p: argparse.ArgumentParser) -> None:
+    """Where a long run works: local processes, or a Dask cluster."""
+    p.add_argument("--workers", type=WORKERS, help="local worker processes (default: all cores)")
     p.add_argument("--scheduler", help="Dask scheduler address (needs the [dask] extra)")
     p.add_argument("--scheduler-timeout", type=real(*limits.SCHEDULER_TIMEOUT_S), default=SCHEDULER_TIMEOUT_S,
                    help=f"seconds to wait for a Dask worker to join (default: {SCHEDULER_TIMEOUT_S:g})")
@@ -355,8 +357,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=out_folder, required=True, help="dataset folder (created; re-run to resume)")
     p.add_argument("--overwrite", action="store_true",
                    help="replace the episodes of another dataset found in --out (default: refuse)")
-    p.add_argument("--workers", type=WORKERS, help="local worker processes (default: all cores)")
-    _scheduler_arguments(p)
+    _where_arguments(p)
     p.set_defaults(func=_cmd_generate, parser=p)
 
     p = sub.add_parser("validate", help="check a dataset against the format")
@@ -405,8 +406,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "parameters, e.g. 'igmn(delta=0.7)' 'mypkg.knn:KNN(n_neighbors=7)'")
     p.add_argument("--features", nargs="+", help='features (default: the thesis grid): names, import paths or entry '
                    'points (cotbench.features), combined with spaces, e.g. "Lab-M Ori" "Lab-M mypkg.rough:Roughness"')
-    p.add_argument("--workers", type=WORKERS, help="processes (default: all cores)")
-    _scheduler_arguments(p)
+    _where_arguments(p)
     p.add_argument("--seed", type=SEED, default=0)
     p.add_argument("--in-sample", action="store_true", help="allow learning and inferring on the same walk "
                    "(a dataset with one walk per terrain); results are marked in-sample")
@@ -418,8 +418,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="a small dataset and grid (minutes)")
     p.add_argument("--overwrite", action="store_true",
                    help="replace the episodes of another dataset found in OUT/dataset (default: refuse)")
-    p.add_argument("--workers", type=WORKERS, help="processes (default: all cores)")
-    _scheduler_arguments(p)
+    _where_arguments(p)
     p.set_defaults(func=_cmd_reproduce, parser=p)
 
     p = sub.add_parser("report", help="rebuild REPORT.md, tables and figures from saved results")

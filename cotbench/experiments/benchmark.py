@@ -154,12 +154,11 @@ def _pairs_job(job: PartJob) -> None:
 
 
 def _readable(path: Path) -> bool:
-    """The cache entry opens and every array in it reads."""
+    """The cache entry opens as an archive (a truncated or empty one has no central
+    directory); its arrays are read only when used."""
     try:
         with np.load(path) as d:
-            for name in d.files:
-                d[name]
-        return True
+            return bool(d.files)
     except (OSError, ValueError, EOFError, zipfile.BadZipFile):
         return False
 

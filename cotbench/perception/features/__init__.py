@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Callable
+from functools import cache
 from dataclasses import dataclass
 from typing import Any
 
@@ -68,6 +69,12 @@ def resolve(part: str, given: dict[str, Any] | None = None) -> Feature | Any:
         return FEATURES[part]
     if given and part in given:
         return _check(given[part], part)
+    return _plugin(part)
+
+
+@cache
+def _plugin(part: str) -> Any:
+    """A plug-in spec resolved once per process (every step of a walk asks again)."""
     head, params = plugins.split_params(part)
     obj = plugins.locate(head, plugins.FEATURE_GROUP, FEATURES)
     if callable(obj) and not hasattr(obj, "extract"):  # a factory or class of features
@@ -82,7 +89,7 @@ def resolve(part: str, given: dict[str, Any] | None = None) -> Feature | Any:
 
 
 def is_builtin(name: str) -> bool:
-    return all(p in FEATURES for p in name.split())
+    return not plugin_parts(name)
 
 
 def parse(name: str, given: dict[str, Any] | None = None) -> list[Feature]:
