@@ -69,16 +69,19 @@ def write_inputs(folder: Path, seed: int, rows: list[list[str]]) -> Path:
 def measured_cot_by_terrain(dataset: Path) -> dict[str, float]:
     """Median valid CoT per terrain under the robot over the dataset's walks."""
     from cotbench.data.cot import cost_of_transport
-    from cotbench.data.dataset import read_label_map, read_meta, read_poses, read_power
-    from sim.terrain.layout import labels_at
+    from cotbench.data.dataset import episode_names
+    from cotbench.data.episode import Episode
 
     values: dict[str, list[float]] = {}
-    for walk in sorted(dataset.glob("walk-*")):
-        t, p, _ = read_poses(walk / "trajectory.txt")
-        pt, v, i = read_power(walk)
-        cot = cost_of_transport(pt, v * i, t, p[:, :2], read_meta(walk)["robot"]["mass_kg"])
+    for name in episode_names(dataset):
+        walk = Episode.open(dataset / name)
+        if walk.kind != "walk":
+            continue
+        t, p, _ = walk.poses("trajectory")
+        pt, power_w = walk.power()
+        cot = cost_of_transport(pt, power_w, t, p[:, :2], walk.meta["robot"]["mass_kg"])
         xy = np.column_stack([np.interp(pt, t, p[:, k]) for k in range(2)])
-        for terrain, c, ok in zip(labels_at(*read_label_map(walk), xy), cot.cot, cot.valid):
+        for terrain, c, ok in zip(walk.terrain_at(xy), cot.cot, cot.valid):
             if ok:
                 values.setdefault(terrain, []).append(float(c))
     return {k: float(np.median(v)) for k, v in values.items()}

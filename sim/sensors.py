@@ -123,6 +123,14 @@ def camera_pose(model: mujoco.MjModel, data: mujoco.MjData, camera: str) -> tupl
     return data.cam_xpos[cam].copy(), Rotation.from_matrix(rot).as_quat()
 
 
+def camera_mount(model: mujoco.MjModel, camera: str) -> tuple[str, np.ndarray, np.ndarray]:
+    """Where a camera's optical frame sits on its body: the body's name, position (3,)
+    and quaternion x y z w in the body's frame (a robot's static base-to-camera transform)."""
+    cam = model.camera(camera).id
+    rot = Rotation.from_quat(model.cam_quat[cam], scalar_first=True).as_matrix() @ _MUJOCO_TO_OPTICAL
+    return model.body(model.cam_bodyid[cam]).name, model.cam_pos[cam].copy(), Rotation.from_matrix(rot).as_quat()
+
+
 @dataclass(frozen=True)
 class DriftSpec:
     """SLAM-like error of the base pose estimate; all zero gives the ground truth."""

@@ -28,6 +28,15 @@ cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)
 FORMAT = "cotbench-dataset/1"
 DEPTH_SCALE = 5000.0  # depth PNG units per metre (TUM): 16-bit, 0 = no data
 META_KEYS = ("kind", "name", "seed", "terrain", "camera", "depth_scale", "units", "status", "frames")
+UNITS = {"time": "s", "length": "m", "angle": "rad", "voltage": "V", "current": "A", "power": "W",
+         "quaternion": "x y z w (TUM)", "depth_png": "1/5000 m, 0 = no data"}
+SOURCES = ("simulated", "recorded")  # meta.json's "source": generated here, or imported from a robot's bag
+POWER_HEADERS = (["t", "voltage_v", "current_a"], ["t", "power_w"])  # a battery sensor, or a power topic
+
+
+def recorded(meta: dict[str, Any]) -> bool:
+    """Whether an episode was recorded by a robot (imported from a bag) rather than simulated."""
+    return meta.get("source", "simulated") == "recorded"
 _TUM_HEADER = "# {what}\n# file: '{name}'\n# timestamp {column}\n"
 
 
@@ -156,7 +165,9 @@ def _meta_problems(path: Path, meta: Any) -> list[str]:
         problems.append(f"{path}: key 'kind': expected 'walk' or 'aerial', got {meta['kind']!r}")
     if not isinstance(meta["name"], str) or not meta["name"]:  # the recorded name; the folder may be renamed
         problems.append(f"{path}: key 'name': expected the episode's name, got {meta['name']!r}")
-    if not _is_number(meta["seed"], 0, integer=True):
+    if meta.get("source", "simulated") not in SOURCES:
+        problems.append(f"{path}: key 'source': expected one of {', '.join(SOURCES)}, got {meta['source']!r}")
+    elif not recorded(meta) and not _is_number(meta["seed"], 0, integer=True):  # a robot's bag has no seed
         problems.append(f"{path}: key 'seed': expected an integer >= 0, got {meta['seed']!r}")
     camera = meta["camera"]
     if not isinstance(camera, dict):
@@ -240,19 +251,24 @@ def _power_problems(path: Path, walk: bool) -> list[str]:
             rows = list(csv.reader(f))
     except UnicodeDecodeError:
         rows = []
-    if not rows or rows[0] != ["t", "voltage_v", "current_a"]:
-        return [f"{path}: line 1: header must be t,voltage_v,current_a"]
+    if not rows or rows[0] not in POWER_HEADERS:
+        return [f"{path}: line 1: header must be {' or '.join(','.join(h) for h in POWER_HEADERS)}"]
+    header = ",".join(rows[0])
     values = []
     for line, row in enumerate(rows[1:], start=2):
         try:
-            t, v, i = (float(x) for x in row)
+            numbers = [float(x) for x in row]
         except ValueError:
-            return [f"{path}: line {line}: expected three numbers t,voltage_v,current_a, got {','.join(row)!r}"]
-        if not (np.isfinite(t) and np.isfinite(v) and np.isfinite(i)):
+            numbers = []
+        if len(numbers) != len(rows[0]):
+            return [f"{path}: line {line}: expected {len(rows[0])} numbers {header}, got {','.join(row)!r}"]
+        if not np.isfinite(numbers).all():
             return [f"{path}: line {line}: values must be finite, got {','.join(row)!r}"]
-        if v <= 0:
-            return [f"{path}: line {line}: battery voltage must be positive, got {v}"]
-        values.append(t)
+        if len(numbers) == 3 and numbers[1] <= 0:
+            return [f"{path}: line {line}: battery voltage must be positive, got {numbers[1]}"]
+        if len(numbers) == 2 and numbers[1] < 0:
+            return [f"{path}: line {line}: power must be >= 0 W, got {numbers[1]}"]
+        values.append(numbers[0])
     if walk and len(values) < 2:
         return [f"{path}: a walk needs power samples, it has {len(values)}"]
     return _times_problems(path, values)
@@ -325,6 +341,8 @@ def check_episode(ep: Path, images: bool = True) -> list[str]:
     if "rgb" in lists and "depth" in lists and not problems:  # the readers' own pairing (TUM's rule)
         problems += _association_problems(ep, lists)
     problems += _power_problems(ep / "power.csv", meta["kind"] == "walk")
+    if recorded(meta) and not (ep / "terrain_labels.png").exists():  # a robot's walk has no label map
+        return problems
     try:
         problems += _terrain_problems(ep, meta, *read_label_map(ep))
     except DatasetError as exc:
@@ -428,34 +446,47 @@ def read_poses(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 ASSOCIATE_TOLERANCE_S = 0.02  # TUM RGB-D associate.py's default max_difference
 
 
-def associate(times_s: np.ndarray, other_s: np.ndarray, what: str, tolerance_s: float = ASSOCIATE_TOLERANCE_S
-              ) -> np.ndarray:
-    """For each time of ``times_s``, the index of the nearest time of ``other_s``, one to
-    one and within ``tolerance_s`` (as TUM's associate.py pairs RGB, depth and poses);
-    ``DatasetError`` naming ``what`` where a time has no partner."""
+def match_times(times_s: np.ndarray, other_s: np.ndarray, tolerance_s: float = ASSOCIATE_TOLERANCE_S) -> np.ndarray:
+    """TUM's associate.py rule: of all pairs of a time of ``times_s`` and one of ``other_s``
+    closer than ``tolerance_s``, the closest first, each time used once. For each time of
+    ``times_s``, the index of its partner in ``other_s``, or -1 where it has none."""
     times, other = np.asarray(times_s, float), np.asarray(other_s, float)
-    if len(other) == 0:
-        raise DatasetError(f"{what}: no entries to pair the frames with")
     order = np.argsort(other, kind="stable")
     ranked = other[order]
-    right = np.clip(np.searchsorted(ranked, times), 0, len(other) - 1)
-    left = np.clip(right - 1, 0, len(other) - 1)
-    index = order[np.where(np.abs(ranked[left] - times) <= np.abs(ranked[right] - times), left, right)]
-    far = np.abs(other[index] - times) > tolerance_s
-    if far.any():
-        raise DatasetError(f"{what}: no entry within {tolerance_s} s of the frame at t = {times[far][0]:.6f} s")
-    if len(np.unique(index)) != len(index):
-        raise DatasetError(f"{what}: two frames pair with one entry (duplicated or missing timestamps)")
+    lo = np.searchsorted(ranked, times - tolerance_s, side="left")
+    hi = np.searchsorted(ranked, times + tolerance_s, side="right")
+    candidates = [(abs(times[i] - ranked[k]), i, int(order[k])) for i in range(len(times)) for k in range(lo[i], hi[i])
+                  if abs(times[i] - ranked[k]) < tolerance_s]
+    partner = np.full(len(times), -1)
+    taken = np.zeros(len(other), bool)
+    for _, i, j in sorted(candidates):
+        if partner[i] < 0 and not taken[j]:
+            partner[i], taken[j] = j, True
+    return partner
+
+
+def associate(times_s: np.ndarray, other_s: np.ndarray, what: str, tolerance_s: float = ASSOCIATE_TOLERANCE_S
+              ) -> np.ndarray:
+    """For each time of ``times_s``, the index of its partner in ``other_s`` by TUM's rule
+    (:func:`match_times`); ``DatasetError`` naming ``what`` where a time has none."""
+    if len(other_s) == 0:
+        raise DatasetError(f"{what}: no entries to pair the frames with")
+    index = match_times(times_s, other_s, tolerance_s)
+    if (index < 0).any():
+        t = np.asarray(times_s, float)[index < 0][0]
+        raise DatasetError(f"{what}: no entry within {tolerance_s} s of the frame at t = {t:.6f} s "
+                           "(or a nearer frame took it: duplicated or missing timestamps)")
     return index
 
 
-def read_power(episode_dir: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def read_power(episode_dir: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(t s, electrical power W) of the battery line: voltage x current, or the power itself."""
     path = Path(episode_dir) / "power.csv"
     try:
         data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
     except (FileNotFoundError, ValueError):
         raise DatasetError(f"{path}: missing or damaged") from None
-    return data[:, 0], data[:, 1], data[:, 2]
+    return data[:, 0], data[:, 1] * data[:, 2] if data.shape[1] == 3 else data[:, 1]
 
 
 def read_label_map(episode_dir: str | Path) -> tuple[np.ndarray, dict[str, Any]]:

@@ -22,7 +22,7 @@ import cv2
 import numpy as np
 
 from cotbench.data.dataset import (DEPTH_SCALE, DatasetError, associate, check_episode, image_problem, read_label_map,
-                              read_meta, read_poses, read_power, read_tum_list)
+                              read_meta, read_poses, read_power, read_tum_list, recorded)
 
 HASH_CHUNK_BYTES = 1 << 20  # files are hashed a MiB at a time: a large file costs no memory
 
@@ -110,9 +110,23 @@ class Episode:
         the robot's localization estimate."""
         return read_poses(self.path / f"{which}.txt")
 
-    def power(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(t, voltage V, current A) of the battery line."""
+    def power(self) -> tuple[np.ndarray, np.ndarray]:
+        """(t s, electrical power W) of the battery line."""
         return read_power(self.path)
+
+    @property
+    def recorded(self) -> bool:
+        """Recorded by a robot (imported from a bag), not simulated."""
+        return recorded(self.meta)
 
     def label_map(self) -> tuple[np.ndarray, dict[str, Any]]:
         return read_label_map(self.path)
+
+    def terrain_at(self, xy_m: np.ndarray) -> np.ndarray:
+        """Terrain names at the points (n, 2): from the label map, or, for a robot's
+        recording that has none, the one terrain its meta names."""
+        if self.recorded and not (self.path / "terrain_labels.png").exists():
+            return np.full(len(xy_m), self.terrain)
+        from sim.terrain.layout import labels_at
+
+        return np.array(labels_at(*self.label_map(), xy_m))

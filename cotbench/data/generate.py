@@ -25,7 +25,8 @@ from typing import Any
 from tqdm import tqdm
 
 from cotbench import __version__
-from cotbench.data.dataset import DEPTH_SCALE, FORMAT, EpisodeWriter, is_complete, provenance_of, remove_partials
+from cotbench.data.dataset import (DEPTH_SCALE, FORMAT, UNITS, EpisodeWriter, is_complete, provenance_of,
+                                   remove_partials)
 from cotbench.executors import ClusterError, run_jobs
 from cotbench.locks import output_lock
 from cotbench.data.recipe import EpisodeJob, Recipe
@@ -93,8 +94,7 @@ def run_episode(job: EpisodeJob, out: str) -> dict[str, Any]:
             "camera": {**recording.camera.intrinsics(), "model": "ASUS Xtion Pro Live",
                        "min_range_m": recording.camera.min_range_m, "max_range_m": recording.camera.max_range_m},
             "depth_scale": DEPTH_SCALE, "rate_hz": recording.rate_hz,
-            "units": {"time": "s", "length": "m", "angle": "rad", "voltage": "V", "current": "A",
-                      "quaternion": "x y z w (TUM)", "depth_png": "1/5000 m, 0 = no data"},
+            "units": UNITS, "source": "simulated",
             "localization": asdict(recording.drift), "status": status, "terrain_record": record,
             "software": software(), "provenance": {"job_sha1": job_sha1(job)}, **extra,
         }

@@ -12,6 +12,11 @@ track's terrain order) with the view their descriptors come from:
   infer on grass_rough, black_rough and flat (a second flat walk where there is one),
   from walk or aerial scans.
 
+The terrains are the thesis' six tracks, in that order, then any other terrain name the
+dataset's episodes carry (a robot's recordings: ``import-rosbag --terrain``, or
+``unknown``): walk-to-walk, walk-to-flight and flight-to-flight take every terrain that
+has walks; the exploration scenarios need the named thesis terrains.
+
 A scenario never learns and infers on the same walk: where the dataset has one walk of a
 terrain that both parts need, it is refused, or run with ``in_sample=True`` (and marked
 so in its results).
@@ -81,8 +86,10 @@ def plan(root: str | Path, scenario: str, in_sample: bool = False) -> Plan:
         raise ValueError(f"unknown scenario {scenario!r}; expected one of {', '.join(SCENARIOS)}")
     root = Path(root)
     eps = _episodes(root)
-    walks = {t: eps.get(f"walk:{t}", []) for t in TRACK_ORDER}
-    aerials = {t: eps.get(f"aerial:{t}", []) for t in TRACK_ORDER}
+    named = [key.split(":", 1)[1] for key in eps]  # the thesis' tracks in their order, then any other terrain
+    terrains = [*TRACK_ORDER, *(t for t in dict.fromkeys(named) if t not in TRACK_ORDER)]
+    walks = {t: eps.get(f"walk:{t}", []) for t in terrains}
+    aerials = {t: eps.get(f"aerial:{t}", []) for t in terrains}
     flight_learn = scenario in ("flight-to-flight", "exploration-flight")
     flight_infer = scenario in ("walk-to-flight", "flight-to-flight", "exploration-flight")
 
@@ -99,7 +106,7 @@ def plan(root: str | Path, scenario: str, in_sample: bool = False) -> Plan:
         learn = tuple(part(t, 0, flight_learn) for t in learn_t)
         infer = tuple(part(t, 1, flight_infer) for t in infer_t)
     else:
-        present = [t for t in TRACK_ORDER if walks[t]]
+        present = [t for t in terrains if walks[t]]
         if not present:
             raise DatasetError(f"{root}: scenario {scenario} needs walks; the dataset has none")
         learn = tuple(part(t, 0, flight_learn) for t in present)

@@ -18,7 +18,6 @@ from cotbench.data.cot import cost_of_transport
 from cotbench.data.episode import Episode
 from cotbench.perception.descriptors import episode_descriptors
 from cotbench.perception.storage import FeatureStore
-from sim.terrain.layout import labels_at
 
 
 @dataclass(frozen=True)
@@ -50,19 +49,14 @@ class Pairs:
                      ("y", "time_s", "robot_xy_m", "position_m", "terrain")))
 
 
-def _terrain_under(episode: Episode, xy_m: np.ndarray) -> np.ndarray:
-    """Terrain names at the points, from the episode's saved label map."""
-    return np.array(labels_at(*episode.label_map(), xy_m))
-
-
 def walk_pairs(walk: str | Path, names: list[str], views_from: str | Path | None = None, seed: int = 0,
                samples: int = 30, capacity: int = 5000, given: dict[str, Any] | None = None) -> Pairs:
     """Pairs of one walk; descriptors from the walk's scan, or from the aerial scan
     ``views_from`` seen along this walk (``given``: feature objects by name)."""
     walk = Episode.open(walk)
     t_traj, p_traj, _ = walk.poses("trajectory")
-    pt, volts, amps = walk.power()
-    cot = cost_of_transport(pt, volts * amps, t_traj, p_traj[:, :2], walk.meta["robot"]["mass_kg"])
+    pt, power_w = walk.power()
+    cot = cost_of_transport(pt, power_w, t_traj, p_traj[:, :2], walk.meta["robot"]["mass_kg"])
     store: FeatureStore | None = None  # one store for all features: they are paired (and pruned) together
     dims: dict[str, int] = {}
     out: dict[str, list] = {k: [] for k in ("y", "t", "robot", "pos", "values")}
@@ -93,5 +87,5 @@ def walk_pairs(walk: str | Path, names: list[str], views_from: str | Path | None
         np.concatenate(out["t"]) if out["t"] else np.empty(0),
         robot_xy,
         np.vstack(out["pos"]) if out["pos"] else np.empty((0, 3)),
-        _terrain_under(walk, robot_xy) if len(robot_xy) else np.empty(0, str),
+        walk.terrain_at(robot_xy) if len(robot_xy) else np.empty(0, str),
     )

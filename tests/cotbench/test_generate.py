@@ -159,7 +159,7 @@ def test_episode_exports_to_a_ros2_bag(dataset, tmp_path):
     pytest.importorskip("rosbags")
     from rosbags.rosbag2 import Reader
 
-    from cotbench.data.rosbag import export_episode
+    from cotbench.data.ros.export import export_episode
 
     export_episode(dataset / "walk-blocks-0", tmp_path / "bag")
     frames = json.loads((dataset / "walk-blocks-0" / "meta.json").read_text())["frames"]

@@ -1,0 +1,536 @@
+"""A robot's recordings in: ROS 1 ``.bag`` and ROS 2 bags (sqlite3, mcap) to episodes.
+
+``import_bag(bag, dataset, options)`` reads a bag through ``rosbags``' ``AnyReader`` and
+writes one walk episode into the dataset folder (adding it to ``dataset.json``, or making
+one), in the format :mod:`cotbench.data.dataset` documents, so that ``validate``,
+``features``, ``benchmark`` and ``costmap`` read it as they read a generated walk.
+
+How each file is filled (``datasets/README.md`` says the same):
+
+- ``rgb/``: the colour topic (sensor_msgs/Image rgb8 or bgr8, or CompressedImage jpeg or
+  png), at its header stamps; ``depth/``: the depth topic (Image 16UC1 in mm or 32FC1 in
+  m, or compressedDepth), converted to 1/5000 m (0 = no data, and beyond 13.1 m, which
+  the TUM format cannot hold). Depth must be registered to the colour camera: the same
+  frame id and size; it is refused otherwise. Images with lens distortion in their
+  CameraInfo are undistorted (colour bilinear, depth nearest) to the pinhole ``K``.
+- Each colour frame is paired with a depth frame by TUM's rule (nearest, one to one,
+  within ``max_dt_s``) and needs a camera pose and a base pose at its stamp; frames
+  without are dropped and counted, never paired apart.
+- ``groundtruth.txt``: the camera's optical frame in the world frame, from ``/tf`` and
+  ``/tf_static`` (the chain from the world frame to the image's frame id, dynamic links
+  interpolated, never extrapolated), or from the base pose and the static base-to-camera
+  transform. For a robot this is its localization, not ground truth.
+- ``trajectory.txt``: the base's pose in the world frame at each frame: a PoseStamped,
+  PoseWithCovarianceStamped or Odometry topic (brought into the world frame through tf
+  where its frame differs), or the tf chain to the base frame.
+- ``power.csv``: sensor_msgs/BatteryState as ``t,voltage_v,current_a`` with the current's
+  magnitude (ROS has discharge negative; both signs are taken and the one seen is
+  recorded), or a std_msgs Float32/Float64 power topic (W) as ``t,power_w``; every sample.
+- ``meta.json``: ``source: recorded``, the bag's path and SHA-256, the topics and frames
+  used, what was dropped; the terrain named for the bag (or ``unknown``), the robot's
+  mass. No label map: the walk's terrain is the one named.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import os
+import shutil
+import struct
+import tempfile
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+from tqdm import tqdm
+
+from cotbench.data import ros
+from cotbench.data.dataset import DEPTH_SCALE, FORMAT, PARTIAL, POWER_HEADERS, UNITS, match_times, stamp
+from cotbench.data.episode import HASH_CHUNK_BYTES
+from cotbench.data.ros.tf import Poses, TfError, TfTree, interpolate
+from cotbench.locks import output_lock
+from cotbench.versions import software
+
+UNKNOWN_TERRAIN = "unknown"
+IMAGE = ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage")
+POSE = ("geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/PoseWithCovarianceStamped", "nav_msgs/msg/Odometry")
+POWER = ("sensor_msgs/msg/BatteryState", "std_msgs/msg/Float32", "std_msgs/msg/Float64")
+TF = ("tf2_msgs/msg/TFMessage", "tf/msg/tfMessage")
+REGISTERED_HINT = ("record depth registered to colour (realsense2_camera: align_depth.enable:=true, "
+                   "/camera/aligned_depth_to_color/image_raw; openni2: depth_registration:=true, "
+                   "/camera/depth_registered/image_raw)")
+
+
+@dataclass(frozen=True)
+class ImportOptions:
+    """What to read from a bag; ``None``: the first of the defaults (:mod:`cotbench.data.ros`) it holds."""
+
+    colour_topic: str | None = None
+    depth_topic: str | None = None
+    camera_info_topic: str | None = None
+    power_topic: str | None = None
+    base_pose_topic: str | None = None  # None: the first default topic held, else the tf chain to base_frame
+    world_frame: str | None = None  # None: the root of the camera's tf tree
+    base_frame: str = ros.BASE_FRAME
+    camera_pose: str = "tf"  # "tf": the chain to the image's frame; "base": base pose + static base-to-camera
+    max_dt_s: float = 0.02  # TUM associate.py's default
+    rate_hz: float | None = None  # keep at most this many frames a second (None: all)
+    terrain: str | None = None  # None: the bag's /cotbench/episode, else "unknown"
+    mass_kg: float | None = None  # None: the bag's /cotbench/episode; required otherwise
+    name: str | None = None  # None: the bag's /cotbench/episode, else walk-<bag name>
+
+
+@dataclass
+class _Read:
+    """What one pass over the bag gathered (images are written as they come)."""
+
+    colour: list[tuple[float, str, tuple[int, int]]] = field(default_factory=list)  # stamp, frame id, (h, w)
+    depth: list[tuple[float, str, tuple[int, int]]] = field(default_factory=list)
+    duplicates: int = 0
+    far_depth: int = 0  # depth pixels beyond what the TUM format holds, set to no data
+    tf: TfTree = field(default_factory=TfTree)
+    base: list[tuple[float, str, np.ndarray, np.ndarray]] = field(default_factory=list)
+    power: list[tuple[float, float, float]] = field(default_factory=list)  # t, volts (nan: a power topic), A or W
+    current_signs: list[int] = field(default_factory=lambda: [0, 0])  # samples with negative, positive current
+
+
+def _listing(connections) -> str:
+    return ", ".join(f"{c.topic} ({c.msgtype.replace('/msg/', '/')}, {c.msgcount})" for c in
+                     sorted(connections, key=lambda c: c.topic)) or "no topics"
+
+
+def _fail(bag: Path, what: str, connections=()) -> ros.RosError:
+    held = f"; the bag holds: {_listing(connections)}" if connections is not None else ""
+    return ros.RosError(f"{bag}: {what}{held}")
+
+
+def _pick(bag: Path, connections, given: str | None, defaults: Sequence[str], types: Sequence[str], what: str,
+          flag: str, required: bool = True):
+    """The connection of the given topic, or of the first default the bag holds."""
+    by_topic = {c.topic: c for c in connections}
+    if given is not None:
+        if given not in by_topic:
+            raise _fail(bag, f"no topic {given} ({what}, {flag})", connections)
+        chosen = by_topic[given]
+    else:
+        chosen = next((by_topic[t] for t in defaults if t in by_topic), None)
+        if chosen is None:
+            if not required:
+                return None
+            raise _fail(bag, f"no {what} topic (tried {', '.join(defaults)}; give {flag})", connections)
+    if chosen.msgtype not in types:
+        raise _fail(bag, f"{chosen.topic} is a {chosen.msgtype}, not a {what} topic "
+                         f"({' or '.join(t.replace('/msg/', '/') for t in types)})", connections)
+    if chosen.msgcount == 0:
+        raise _fail(bag, f"{chosen.topic} ({what}) holds no messages", connections)
+    return chosen
+
+
+def _image(msg, depth: bool) -> tuple[np.ndarray, str]:
+    """A decoded image: colour as BGR uint8, depth in metres float32 (0 = no data)."""
+    if msg.__msgtype__.endswith("CompressedImage"):
+        fmt = msg.format.lower()
+        data = np.asarray(msg.data, np.uint8)
+        if depth:
+            if "compresseddepth" not in fmt or "rvl" in fmt:
+                raise ValueError(f"depth format {msg.format!r} not read (16UC1 or 32FC1; compressedDepth png)")
+            png = data[12:]  # a 12-byte header: format, and the inverse-depth quantisation of 32FC1
+            raw = cv2.imdecode(png, cv2.IMREAD_UNCHANGED)
+            if raw is None:
+                raise ValueError("compressedDepth image that does not decode")
+            if fmt.startswith("32fc1"):
+                _, quant_a, quant_b = struct.unpack("<iff", data[:12].tobytes())
+                value = raw.astype(np.float32)
+                with np.errstate(divide="ignore"):
+                    metres = np.where(raw > 0, quant_a / (value - quant_b), 0.0)
+                return metres.astype(np.float32), "32FC1"
+            return raw.astype(np.float32) / 1000.0, "16UC1"
+        if not any(k in fmt for k in ("jpeg", "jpg", "png")):
+            raise ValueError(f"colour format {msg.format!r} not read (jpeg, png)")
+        image = cv2.imdecode(data, cv2.IMREAD_COLOR)
+        if image is None:
+            raise ValueError("compressed colour image that does not decode")
+        return image, fmt
+    h, w, step, encoding = msg.height, msg.width, msg.step, msg.encoding
+    data = np.asarray(msg.data, np.uint8)
+    if len(data) < h * step:
+        raise ValueError(f"image of {len(data)} bytes for {h} rows of {step}")
+    rows = data[: h * step].reshape(h, step)
+    if depth:
+        kinds = {"16UC1": ("u2", 1e-3), "mono16": ("u2", 1e-3), "32FC1": ("f4", 1.0)}
+        if encoding not in kinds:
+            raise ValueError(f"depth encoding {encoding!r} not read (16UC1 in mm, 32FC1 in m)")
+        dtype, scale = kinds[encoding]
+        dtype = (">" if msg.is_bigendian else "<") + dtype
+        values = rows[:, : w * np.dtype(dtype).itemsize].copy().view(dtype).astype(np.float32) * scale
+        return values, encoding
+    if encoding not in ("rgb8", "bgr8"):
+        raise ValueError(f"colour encoding {encoding!r} not read (rgb8, bgr8)")
+    pixels = rows[:, : 3 * w].reshape(h, w, 3)
+    return np.ascontiguousarray(pixels[..., ::-1] if encoding == "rgb8" else pixels), encoding
+
+
+def _depth_png(metres: np.ndarray) -> tuple[np.ndarray, int]:
+    """Depth at 1/5000 m; no data (0, NaN, negative) and what 16 bits cannot hold (beyond
+    13.1 m) as 0, counted."""
+    scaled = np.where(np.isfinite(metres) & (metres > 0), np.round(metres.astype(np.float64) * DEPTH_SCALE), 0.0)
+    far = scaled > 65535
+    scaled[far] = 0
+    return scaled.astype(np.uint16), int(far.sum())
+
+
+class _Undistort:
+    """Maps a distorted image to the pinhole camera ``K`` (identity where the CameraInfo has no distortion)."""
+
+    def __init__(self, info) -> None:
+        self.k = np.asarray(info.k, float).reshape(3, 3)
+        d = np.asarray(info.d, float)
+        self.model = info.distortion_model
+        self.maps = None
+        if d.size and np.any(d != 0):
+            size = (info.width, info.height)
+            if self.model in ("plumb_bob", "rational_polynomial"):
+                self.maps = cv2.initUndistortRectifyMap(self.k, d, None, self.k, size, cv2.CV_32FC1)
+            elif self.model == "equidistant":
+                self.maps = cv2.fisheye.initUndistortRectifyMap(self.k, d[:4], None, self.k, size, cv2.CV_32FC1)
+            else:
+                raise ValueError(f"distortion model {self.model!r} not read (plumb_bob, rational_polynomial, "
+                                 "equidistant)")
+
+    def __call__(self, image: np.ndarray, depth: bool) -> np.ndarray:
+        if self.maps is None:
+            return image
+        return cv2.remap(image, *self.maps, cv2.INTER_NEAREST if depth else cv2.INTER_LINEAR,
+                         borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+
+
+def _pose(msg) -> tuple[np.ndarray, np.ndarray]:
+    pose = msg.pose.pose if msg.__msgtype__ != "geometry_msgs/msg/PoseStamped" else msg.pose
+    p, q = pose.position, pose.orientation
+    return np.array([p.x, p.y, p.z]), np.array([q.x, q.y, q.z, q.w])
+
+
+def bag_sha256(bag: Path) -> str:
+    """Hash of a bag: its file, or every file of a ROS 2 bag's folder (names and bytes)."""
+    digest = hashlib.sha256()
+    files = sorted(p for p in bag.rglob("*") if p.is_file()) if bag.is_dir() else [bag]
+    for path in files:
+        digest.update(str(path.relative_to(bag) if bag.is_dir() else path.name).encode() + b"\0")
+        with open(path, "rb") as f:
+            while chunk := f.read(HASH_CHUNK_BYTES):
+                digest.update(chunk)
+    return digest.hexdigest()
+
+
+def _episode_message(reader, connections) -> dict[str, Any]:
+    """The bag's /cotbench/episode (a cotbench export), or nothing."""
+    conn = next((c for c in connections if c.topic == ros.EPISODE_TOPIC and c.msgtype == "std_msgs/msg/String"), None)
+    if conn is None:
+        return {}
+    for _, _, raw in reader.messages(connections=[conn]):
+        try:
+            value = json.loads(reader.deserialize(raw, conn.msgtype).data)
+        except ValueError:
+            return {}
+        return value if isinstance(value, dict) else {}
+    return {}
+
+
+def _world_poses(bag: Path, read: _Read, world: str, times: np.ndarray) -> Poses:
+    """The base pose topic's poses at ``times``, in the world frame."""
+    samples = sorted(read.base, key=lambda s: s[0])
+    t = np.array([s[0] for s in samples])
+    keep = np.concatenate([[True], np.diff(t) > 0])  # one pose per stamp
+    t = t[keep]
+    frames = {s[1].lstrip("/") for s in samples}
+    if len(frames) > 1:
+        raise _fail(bag, f"the base pose topic changes frame ({', '.join(sorted(frames))})", None)
+    poses = interpolate(t, np.array([s[2] for s in samples])[keep], np.array([s[3] for s in samples])[keep], times)
+    frame = frames.pop()
+    if frame == world:
+        return poses
+    if not read.tf:
+        raise _fail(bag, f"the base poses are in frame {frame!r}, not {world!r}, and the bag has no tf to relate them",
+                    None)
+    return read.tf.lookup(world, frame, times).compose(poses)
+
+
+def _read_bag(bag: Path, reader, conns: dict[str, Any], tmp: Path, undistort: _Undistort, progress: bool) -> _Read:
+    """One pass over the bag: images decoded and written into ``tmp`` as they come (in
+    threads: OpenCV releases the GIL), the rest gathered."""
+    read = _Read()
+    wanted = list({id(c): c for c in conns.values() if c is not None}.values())
+    tf_conns = [c for c in reader.connections if c.topic in ("/tf", "/tf_static") and c.msgtype in TF]
+    seen: dict[str, set[str]] = {"colour": set(), "depth": set()}
+    workers = os.cpu_count() or 1
+    with ThreadPoolExecutor(workers) as pool:
+        pending = []
+
+        def write(path: Path, image: np.ndarray) -> None:
+            if not cv2.imwrite(str(path), image):
+                raise OSError(f"could not write {path}")
+
+        total = sum(c.msgcount for c in wanted + tf_conns)
+        with tqdm(total=total, desc=f"import {bag.name}", unit="msg", disable=not progress, leave=False) as bar:
+            for conn, bag_ns, raw in reader.messages(connections=wanted + tf_conns):
+                bar.update()
+                msg = reader.deserialize(raw, conn.msgtype)
+                if conn in tf_conns:
+                    for tr in msg.transforms:
+                        p, q = tr.transform.translation, tr.transform.rotation
+                        read.tf.add(tr.header.frame_id, tr.child_frame_id, ros.stamp_s(tr.header.stamp),
+                                    [p.x, p.y, p.z], [q.x, q.y, q.z, q.w], static=conn.topic == "/tf_static")
+                    continue
+                for role in [r for r, c in conns.items() if c is conn]:
+                    if role in ("colour", "depth"):
+                        t = ros.stamp_s(msg.header.stamp)
+                        name = stamp(t)
+                        if name in seen[role]:
+                            read.duplicates += 1
+                            continue
+                        seen[role].add(name)
+                        image, _ = _image(msg, depth=role == "depth")
+                        image = undistort(image, depth=role == "depth")
+                        if role == "depth":
+                            image, far = _depth_png(image)
+                            read.far_depth += far
+                        folder = "rgb" if role == "colour" else "depth"
+                        pending.append(pool.submit(write, tmp / folder / f"{name}.png", image))
+                        getattr(read, role).append((t, msg.header.frame_id.lstrip("/"), image.shape[:2]))
+                        if len(pending) > 4 * workers:  # bounded: images wait in memory only so long
+                            pending.pop(0).result()
+                    elif role == "base":
+                        read.base.append((ros.stamp_s(msg.header.stamp), msg.header.frame_id, *_pose(msg)))
+                    elif role == "power":
+                        if conn.msgtype == "sensor_msgs/msg/BatteryState":
+                            read.current_signs[int(msg.current > 0)] += msg.current != 0
+                            read.power.append((ros.stamp_s(msg.header.stamp), float(msg.voltage),
+                                               abs(float(msg.current))))
+                        else:  # a plain power topic has no header: the time it was recorded
+                            read.power.append((bag_ns * 1e-9, float("nan"), float(msg.data)))
+        for job in pending:
+            job.result()
+    return read
+
+
+def import_bag(bag: str | Path, dataset: str | Path, options: ImportOptions = ImportOptions(),
+               progress: bool = True) -> dict[str, Any]:
+    """Import one bag as a walk episode of ``dataset``; its summary. ``RosError`` (one
+    line naming the bag, what is missing, and the topics the bag holds) otherwise, with
+    nothing written."""
+    ros.need_rosbags("import-rosbag")
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    bag, dataset = Path(bag), Path(dataset)
+    if not bag.exists():
+        raise ros.RosError(f"{bag}: no such bag")
+    made = not dataset.exists()  # removed again if the import fails: nothing half-written stays
+    with output_lock(dataset, f"cotbench import-rosbag {bag}"):
+        tmp = Path(tempfile.mkdtemp(prefix=f".{bag.name}{PARTIAL}{os.getpid()}-", dir=dataset))
+        try:
+            (tmp / "rgb").mkdir()
+            (tmp / "depth").mkdir()
+            try:
+                with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as reader:
+                    summary = _import(bag, dataset, reader, tmp, options, progress)
+            except ros.RosError:
+                raise
+            except Exception as exc:  # whatever a damaged or foreign file raises in rosbags, its deserialiser or OpenCV
+                if isinstance(exc, (KeyboardInterrupt, OSError)) and not isinstance(exc, FileNotFoundError):
+                    raise
+                raise ros.RosError(f"{bag}: cannot be read as a ROS bag ({type(exc).__name__}: "
+                                   f"{str(exc).splitlines()[0] if str(exc) else 'damaged'})") from None
+        except BaseException:
+            shutil.rmtree(dataset if made else tmp, ignore_errors=True)
+            raise
+    return summary
+
+
+def _import(bag: Path, dataset: Path, reader, tmp: Path, options: ImportOptions, progress: bool) -> dict[str, Any]:
+    connections = reader.connections
+    held = _episode_message(reader, connections)
+    conns = {
+        "colour": _pick(bag, connections, options.colour_topic, ros.COLOUR_TOPICS, IMAGE, "colour", "--rgb-topic"),
+        "depth": _pick(bag, connections, options.depth_topic, ros.DEPTH_TOPICS, IMAGE, "depth", "--depth-topic"),
+        "power": _pick(bag, connections, options.power_topic, ros.BATTERY_TOPICS, POWER, "power", "--power-topic"),
+    }
+    base_conn = _pick(bag, connections, options.base_pose_topic, ros.BASE_POSE_TOPICS, POSE, "base pose",
+                      "--base-pose-topic", required=False)
+    if base_conn is not None:
+        conns["base"] = base_conn
+    info_conn = _pick(bag, connections, options.camera_info_topic, ros.CAMERA_INFO_TOPICS,
+                      ("sensor_msgs/msg/CameraInfo",), "camera info", "--camera-info-topic")
+    info = reader.deserialize(next(iter(reader.messages(connections=[info_conn])))[2], info_conn.msgtype)
+    try:
+        undistort = _Undistort(info)
+    except ValueError as exc:
+        raise _fail(bag, f"{info_conn.topic}: {exc}", connections) from None
+    mass = options.mass_kg if options.mass_kg is not None else (held.get("robot") or {}).get("mass_kg")
+    if not isinstance(mass, int | float) or not mass > 0:
+        raise _fail(bag, "the robot's mass is not known (a CoT needs it): give --mass-kg", None)
+    name = options.name or held.get("name") or f"walk-{bag.stem if bag.is_file() else bag.name}"
+    index = _index(dataset, name)
+    try:
+        read = _read_bag(bag, reader, conns, tmp, undistort, progress)
+    except ValueError as exc:
+        raise _fail(bag, str(exc), None) from None
+    if not read.colour:
+        raise _fail(bag, f"no colour frames on {conns['colour'].topic}", connections)
+    colour_frames = {f for _, f, _ in read.colour}
+    depth_frames = {f for _, f, _ in read.depth}
+    if len(colour_frames) > 1:
+        raise _fail(bag, f"the colour topic changes frame ({', '.join(sorted(colour_frames))})", None)
+    camera_frame = colour_frames.pop()
+    if depth_frames and depth_frames != {camera_frame}:
+        raise _fail(bag, f"depth ({conns['depth'].topic}, frame {', '.join(sorted(depth_frames))}) is not "
+                         f"registered to the colour camera (frame {camera_frame}): {REGISTERED_HINT}", None)
+    sizes = {s for _, _, s in read.colour + read.depth} | {(info.height, info.width)}
+    if len(sizes) > 1:
+        raise _fail(bag, f"colour, depth and camera info differ in size ({', '.join(f'{w} x {h}' for h, w in sizes)})"
+                         f": depth not registered to the colour camera: {REGISTERED_HINT}", None)
+
+    colour_t = np.array([t for t, _, _ in read.colour])
+    depth_t = np.array([t for t, _, _ in read.depth])
+    partner = match_times(colour_t, depth_t, options.max_dt_s) if len(depth_t) else np.full(len(colour_t), -1)
+    try:
+        world = options.world_frame or (read.tf.root(camera_frame) if read.tf and camera_frame in read.tf.frames
+                                        else camera_frame)
+        base = (_world_poses(bag, read, world, colour_t) if read.base
+                else read.tf.lookup(world, options.base_frame, colour_t))
+        if options.camera_pose == "tf":
+            camera = read.tf.lookup(world, camera_frame, colour_t)
+        else:
+            if not read.tf.is_static(options.base_frame, camera_frame):
+                raise TfError(f"the transform {options.base_frame} -> {camera_frame} is not static")
+            camera = base.compose(read.tf.lookup(options.base_frame, camera_frame, colour_t))
+    except TfError as exc:
+        raise _fail(bag, f"tf: {exc}", connections) from None
+    keep = (partner >= 0) & camera.valid & base.valid
+    if options.rate_hz is not None and keep.any():  # the first kept frame of each 1/rate_hz slot
+        slot = np.floor((colour_t - colour_t[keep][0]) * options.rate_hz)
+        first = np.zeros_like(keep)
+        kept = np.flatnonzero(keep)
+        _, index = np.unique(slot[kept], return_index=True)
+        first[kept[index]] = True
+        thinned, keep = int(keep.sum() - first.sum()), first
+    else:
+        thinned = 0
+    dropped = {"without_depth": int((partner < 0).sum()),
+               "without_pose": int(((partner >= 0) & ~(camera.valid & base.valid)).sum()),
+               "duplicate_stamps": read.duplicates, "thinned": thinned}
+    if not keep.any():
+        raise _fail(bag, f"no colour frame has a depth frame within {options.max_dt_s} s and a pose "
+                         f"({len(colour_t)} colour, {len(depth_t)} depth frames; dropped: "
+                         f"{dropped['without_depth']} without depth, {dropped['without_pose']} without a pose)", None)
+    power = sorted(read.power)
+    power = [p for k, p in enumerate(power) if k == 0 or p[0] > power[k - 1][0]]
+    if len(power) < 2:
+        raise _fail(bag, f"no power: {conns['power'].topic} has {len(power)} sample(s); a walk's CoT needs them",
+                    connections)
+
+    used_depth = set(partner[keep].tolist())
+    for k in np.flatnonzero(~keep):
+        (tmp / "rgb" / f"{stamp(colour_t[k])}.png").unlink()
+    for k in set(range(len(depth_t))) - used_depth:
+        (tmp / "depth" / f"{stamp(depth_t[k])}.png").unlink()
+    terrain = options.terrain or held.get("terrain") or UNKNOWN_TERRAIN
+    frames = np.flatnonzero(keep)
+    _write_lists(tmp, name, colour_t[frames], depth_t[partner[frames]], camera, base, frames, power)
+    duration = colour_t[frames[-1]] - colour_t[frames[0]]
+    k = np.asarray(info.k, float)
+    signs = read.current_signs
+    battery = conns["power"].msgtype == "sensor_msgs/msg/BatteryState"
+    sign = ("negative (discharging, ROS's convention)" if signs[0] and not signs[1] else
+            "positive" if signs[1] and not signs[0] else
+            f"mixed ({signs[0]} negative, {signs[1]} positive)" if signs[0] else "zero")
+    meta = {
+        "kind": "walk", "name": name, "seed": None, "terrain": terrain, "source": "recorded",
+        "camera": {"width": int(info.width), "height": int(info.height), "fx": k[0], "fy": k[4], "cx": k[2],
+                   "cy": k[5]},
+        "depth_scale": DEPTH_SCALE, "rate_hz": (len(frames) - 1) / duration if duration > 0 else 1.0,
+        "units": UNITS, "status": "ok", "robot": {"mass_kg": float(mass)},
+        "bag": {"path": str(bag.resolve()), "sha256": bag_sha256(bag), "storage": _storage(bag),
+                "topics": {role: c.topic for role, c in conns.items()} | {"camera_info": info_conn.topic},
+                "frames": {"world": world, "camera": camera_frame, "base": options.base_frame},
+                "camera_pose": "tf chain" if options.camera_pose == "tf" else "base pose + static tf",
+                "base_pose": conns["base"].topic if "base" in conns else f"tf chain {world} -> {options.base_frame}",
+                "depth_encoding": conns["depth"].msgtype.rsplit("/", 1)[-1],
+                "undistorted": undistort.model if undistort.maps is not None else None,
+                "power": ("BatteryState: voltage x |current|, current " + sign) if battery else
+                         f"{conns['power'].msgtype}: W, stamped when recorded",
+                "colour_frames": len(colour_t), "depth_frames": len(depth_t), "dropped": dropped,
+                "depth_beyond_16_bit_px": read.far_depth, "max_dt_s": options.max_dt_s},
+        "software": software(), "frames": int(len(frames)),
+    }
+    return _finish(dataset, index, tmp, name, meta)
+
+
+def _storage(bag: Path) -> str:
+    if bag.is_file():
+        return "ros1" if bag.suffix == ".bag" else bag.suffix.lstrip(".")
+    return "mcap" if any(bag.glob("*.mcap")) else "sqlite3"
+
+
+def _write_lists(tmp: Path, name: str, colour_t: np.ndarray, depth_t: np.ndarray, camera: Poses, base: Poses,
+                 frames: np.ndarray, power: list[tuple[float, float, float]]) -> None:
+    header = "# {what}\n# file: '{name}'\n# timestamp {column}\n"
+    with open(tmp / "rgb.txt", "w") as f:
+        f.write(header.format(what="color images", name=name, column="filename"))
+        f.writelines(f"{stamp(t)} rgb/{stamp(t)}.png\n" for t in colour_t)
+    with open(tmp / "depth.txt", "w") as f:
+        f.write(header.format(what="depth maps", name=name, column="filename"))
+        f.writelines(f"{stamp(t)} depth/{stamp(t)}.png\n" for t in depth_t)
+    for file, what, poses in [("groundtruth.txt", "camera trajectory (the robot's localization, from the bag)", camera),
+                              ("trajectory.txt", "base trajectory (the robot's localization, from the bag)", base)]:
+        p, q = poses.position_m[frames], poses.quat_xyzw[frames]
+        with open(tmp / file, "w") as f:
+            f.write(header.format(what=what, name=name, column="tx ty tz qx qy qz qw"))
+            f.writelines(stamp(t) + " " + " ".join(f"{v:.6f}" for v in (*pk, *qk)) + "\n"
+                         for t, pk, qk in zip(colour_t, p, q))
+    with open(tmp / "power.csv", "w", newline="") as f:  # as the episode writer has it (csv: CRLF)
+        battery = np.isfinite(power[0][1])
+        writer = csv.writer(f)
+        writer.writerow(POWER_HEADERS[0] if battery else POWER_HEADERS[1])
+        writer.writerows([stamp(t), f"{v:.4f}", f"{i:.4f}"] if battery else [stamp(t), f"{i:.4f}"]
+                         for t, v, i in power)
+    (tmp / "joints.csv").write_text("")
+
+
+def _index(dataset: Path, name: str) -> dict[str, Any]:
+    """The dataset's index (a new one where it has none), refused where ``name`` is taken."""
+    index_path = dataset / "dataset.json"
+    try:
+        index = json.loads(index_path.read_text()) if index_path.exists() else None
+    except (OSError, ValueError):
+        index = {}
+    if index is None:
+        index = {"format": FORMAT, "name": dataset.name, "software": software(), "episodes": []}
+    if not isinstance(index, dict) or index.get("format") != FORMAT or not isinstance(index.get("episodes"), list):
+        raise ros.RosError(f"{index_path}: not a cotbench dataset ({FORMAT}); give another --out")
+    if name in index["episodes"] or (dataset / name).exists():
+        raise ros.RosError(f"{dataset / name}: the dataset holds an episode of that name already "
+                           "(give --name, or another --out)")
+    return index
+
+
+def _finish(dataset: Path, index: dict[str, Any], tmp: Path, name: str, meta: dict[str, Any]) -> dict[str, Any]:
+    """Move the episode into place and list it in ``dataset.json``."""
+    index_path = dataset / "dataset.json"
+    (tmp / "meta.json").write_text(json.dumps(meta, indent=1))
+    tmp.rename(dataset / name)
+    index["episodes"].append(name)
+    index.setdefault("imported", {})[name] = {"bag": meta["bag"]["path"], "sha256": meta["bag"]["sha256"]}
+    partial = dataset / ".dataset.json.partial"
+    partial.write_text(json.dumps(index, indent=1))
+    partial.rename(index_path)
+    return {"episode": str(dataset / name),
+            **{k: meta["bag"][k] for k in ("topics", "frames", "dropped", "power", "base_pose")},
+            "colour_frames": meta["bag"]["colour_frames"], "written": meta["frames"], "terrain": meta["terrain"]}
+
