@@ -185,12 +185,17 @@ def _depth_png(metres: np.ndarray) -> tuple[np.ndarray, int]:
     return scaled.astype(np.uint16), int(far.sum())
 
 
+def _calibration(info, name: str) -> np.ndarray:
+    """A CameraInfo matrix: ``k``, ``d`` in ROS 2, ``K``, ``D`` in ROS 1."""
+    return np.asarray(getattr(info, name, None) if hasattr(info, name) else getattr(info, name.upper()), float)
+
+
 class _Undistort:
     """Maps a distorted image to the pinhole camera ``K`` (identity where the CameraInfo has no distortion)."""
 
     def __init__(self, info) -> None:
-        self.k = np.asarray(info.k, float).reshape(3, 3)
-        d = np.asarray(info.d, float)
+        self.k = _calibration(info, "k").reshape(3, 3)
+        d = _calibration(info, "d")
         self.model = info.distortion_model
         self.maps = None
         if d.size and np.any(d != 0):
@@ -444,7 +449,7 @@ def _import(bag: Path, dataset: Path, reader, tmp: Path, options: ImportOptions,
     frames = np.flatnonzero(keep)
     _write_lists(tmp, name, colour_t[frames], depth_t[partner[frames]], camera, base, frames, power)
     duration = colour_t[frames[-1]] - colour_t[frames[0]]
-    k = np.asarray(info.k, float)
+    k = _calibration(info, "k")
     signs = read.current_signs
     battery = conns["power"].msgtype == "sensor_msgs/msg/BatteryState"
     sign = ("negative (discharging, ROS's convention)" if signs[0] and not signs[1] else

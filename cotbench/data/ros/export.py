@@ -3,8 +3,10 @@
 Topics (names in :mod:`cotbench.data.ros`; frame ids ``world``, ``base_link``,
 ``camera_optical``):
 
-- ``/camera/color/image_raw`` sensor_msgs/Image rgb8, ``/camera/depth/image_raw`` 16UC1
-  (millimetres, the ROS convention; 0 = no data; registered: the colour camera's frame),
+- ``/camera/color/image_raw`` sensor_msgs/Image rgb8, ``/camera/depth/image_raw`` 32FC1
+  (metres, REP 118's canonical depth; NaN = no data; registered: the colour camera's
+  frame). A float32 holds every 1/5000 m step of the episode's depth PNGs exactly, so an
+  imported export has the same depth images, where 16UC1 millimetres would round them;
   ``/camera/color/camera_info`` CameraInfo;
 - ``/tf``: ``world -> base_link`` at every frame (walks; an aerial scan has no robot:
   ``world -> camera_optical``), ``/tf_static``: ``base_link -> camera_optical``, the
@@ -125,14 +127,14 @@ def export_episode(episode: str | Path, bag: str | Path) -> Path:
                 else:
                     moving = transform(t, ros.WORLD_FRAME, ros.CAMERA_FRAME, cam_p, cam_q)
                 put("/tf", t, T["tf2_msgs/msg/TFMessage"](transforms=[moving]))
-                depth_mm = np.round(depth_m.astype(np.float64) * 1000.0).astype(np.uint16)
+                depth = np.where(depth_m > 0, depth_m, np.nan).astype("<f4")  # REP 118: NaN where no data
                 h, w = rgb.shape[:2]
                 put(ros.COLOUR_TOPIC, t, T["sensor_msgs/msg/Image"](
                     header=header(t, ros.CAMERA_FRAME), height=h, width=w, encoding="rgb8", is_bigendian=0,
                     step=3 * w, data=np.ascontiguousarray(rgb).ravel()))
                 put(ros.DEPTH_TOPIC, t, T["sensor_msgs/msg/Image"](
-                    header=header(t, ros.CAMERA_FRAME), height=h, width=w, encoding="16UC1", is_bigendian=0,
-                    step=2 * w, data=depth_mm.view(np.uint8).ravel()))
+                    header=header(t, ros.CAMERA_FRAME), height=h, width=w, encoding="32FC1", is_bigendian=0,
+                    step=4 * w, data=depth.view(np.uint8).ravel()))
                 put(ros.CAMERA_INFO_TOPIC, t, T["sensor_msgs/msg/CameraInfo"](
                     header=header(t, ros.CAMERA_FRAME), **info))
             for topic, name in [(ros.CAMERA_POSE_TOPIC, "groundtruth.txt"), (ros.BASE_POSE_TOPIC, "base_groundtruth.txt"),
