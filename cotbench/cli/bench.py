@@ -244,6 +244,45 @@ def bench_generate() -> dict[str, Any]:
             "dataset_mb": round(size / 1e6, 1), "workers": os.cpu_count()}
 
 
+ROSBAG_RECIPE = """[dataset]
+name = "bench-rosbag"
+seed = 0
+[recording]
+rate_hz = 4.0
+[[walk]]
+terrain = "grass"
+distance_m = 0.3
+"""  # VGA (the Xtion's default): one short walk, rendered, then exported and imported
+
+
+def bench_rosbag() -> dict[str, Any]:
+    """``export-rosbag`` and ``import-rosbag`` of a VGA walk scan (rgb8 + 32FC1 depth, tf,
+    62 Hz battery): frames per wall second, the local cores encoding the PNGs."""
+    import tempfile
+    from pathlib import Path
+
+    from cotbench.data.generate import generate
+    from cotbench.data.recipe import load_recipe
+    from cotbench.data.ros.bags import import_bag
+    from cotbench.data.ros.export import export_episode
+
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        (root / "recipe.toml").write_text(ROSBAG_RECIPE)
+        generate(load_recipe(root / "recipe.toml"), root / "sim", progress=False)
+        start = time.perf_counter()
+        export_episode(root / "sim" / "walk-grass-0", root / "bag")
+        exported = time.perf_counter() - start
+        start = time.perf_counter()
+        summary = import_bag(root / "bag", root / "imported", progress=False)
+        imported = time.perf_counter() - start
+        frames = summary["written"]
+        size = sum(f.stat().st_size for f in (root / "bag").rglob("*") if f.is_file())
+    return {"frames": frames, "resolution": "640x480", "bag_mb": round(size / 1e6, 1),
+            "export_frames_per_s": round(frames / exported, 1), "import_frames_per_s": round(frames / imported, 1),
+            "import_threads": os.cpu_count()}
+
+
 CAMERA_HEIGHT_M = 0.172  # the Xtion above the ground in the home stance (sim/assets/hexapod/README.md)
 CAMERA_PITCH_DEG = 25.0  # and its downward pitch (the rgbd camera's xyaxes in hexapod.xml)
 WALK_FRAME_STEP_M = 0.01  # the camera's advance between frames of a walk scan (0.017 m/s at 2 Hz)
@@ -393,6 +432,7 @@ SECTIONS: dict[str, Callable[[], dict[str, Any]]] = {
     "generate": bench_generate,
     "features": bench_features,
     "dask": bench_dask,
+    "rosbag": bench_rosbag,
 }
 
 
