@@ -91,10 +91,11 @@ class WalkScan:
         self.recording = recording
         self._noise_rng = self.walk.seeds.rng("sensor")
         self._localization = DriftingLocalization(recording.drift, self.walk.seeds.rng("localization"))
+        self._sent = 0  # power samples already handed out with a frame
 
     def __iter__(self) -> Iterator[Frame]:
         r = self.walk.robot
-        period, next_frame, sent = 1.0 / self.recording.rate_hz, 0.0, 0
+        period, next_frame = 1.0 / self.recording.rate_hz, 0.0
         log = self.walk.plant.power.log
         with RGBDCamera(r.model, "rgbd", self.recording.camera, self.recording.depth_noise) as camera:
             for tick in self.walk:
@@ -109,10 +110,16 @@ class WalkScan:
                 cam_p, cam_q = camera_pose(r.model, r.data, "rgbd")
                 base_q = _xyzw(tick.quat_wxyz)
                 est_p, est_q = self._localization.estimate(tick.position_m, base_q)
-                power = tuple(np.asarray(a[sent:]) for a in (log.t, log.voltage_v, log.current_a))
-                sent = len(log.t)
+                power = self.power_after_last_frame()
+                self._sent = len(log.t)
                 yield Frame(tick.time_s, rgb, depth, cam_p, cam_q, tick.position_m, base_q, est_p, est_q,
                             tick.joint_angles_rad, power)
+
+    def power_after_last_frame(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The power samples (t, V, I) taken since the last frame: after iterating, those
+        to the walk's end (a walk shorter than one frame period: all of them)."""
+        log = self.walk.plant.power.log
+        return tuple(np.asarray(a[self._sent:]) for a in (log.t, log.voltage_v, log.current_a))
 
 
 class AerialScan:

@@ -88,8 +88,7 @@ class EpisodeWriter:
                         ("trajectory.txt", frame.base_estimate_position_m, frame.base_estimate_quat_xyzw),
                         ("base_groundtruth.txt", frame.base_position_m, frame.base_quat_xyzw)]:
             self._files[n].write(ts + " " + " ".join(f"{v:.6f}" for v in (*p, *q)) + "\n")
-        for row in zip(*frame.power):
-            self._power.writerow([stamp(row[0]), f"{row[1]:.4f}", f"{row[2]:.4f}"])
+        self.write_power(frame.power)
         if frame.joint_angles_rad is not None:
             if not self._joints_header:
                 from sim.kinematics import JOINT_NAMES
@@ -98,6 +97,11 @@ class EpisodeWriter:
                 self._joints_header = True
             self._joints.writerow([ts, *(f"{a:.5f}" for a in frame.joint_angles_rad)])
         self.frames += 1
+
+    def write_power(self, samples: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+        """Battery-line samples (t s, V, A), appended to ``power.csv``."""
+        for row in zip(*samples):
+            self._power.writerow([stamp(row[0]), f"{row[1]:.4f}", f"{row[2]:.4f}"])
 
     def finish(self, meta: dict[str, Any], labels_from: Any = None) -> Path:
         """Write ``meta.json`` (and the label map of the layout ``labels_from``) and move

@@ -76,6 +76,7 @@ def run_episode(job: EpisodeJob, out: str) -> dict[str, Any]:
             scan = WalkScan(config, recording)
             for frame in scan:
                 writer.write(frame)
+            writer.write_power(scan.power_after_last_frame())  # the whole log, to the walk's end
             layout, record, status = scan.walk.layout, scan.walk.terrain_record, scan.walk.status
             extra = {"robot": {"mass_kg": scan.walk.robot.mass_kg, "servo": asdict(AX12A())},
                      "walk": {"gait": job.gait, "distance_m": scan.walk.distance_m,

@@ -140,10 +140,10 @@ class HexapodTask:
         """Advance one control step; return the state, the reward terms and whether the
         torso tipped over. ``off_terrain`` says when it has left the terrain."""
         c, r = self.config, self.robot
-        before = r.torso_position_m.copy()
+        before, energy_before = r.torso_position_m.copy(), self.plant.energy_j()
         self.plant.advance(self.goals(action), c.frame_skip)
         self._velocity = (r.torso_position_m - before) / self.control_dt_s
-        power = self.power_w
+        power = (self.plant.energy_j() - energy_before) / self.control_dt_s  # the step's mean, as episode_energy_j
         v = float(self._velocity[0])
         weight = r.mass_kg * G_M_S2
         terms = {
@@ -177,7 +177,8 @@ class HexapodTask:
     # ------------------------------------------------------------------ observations
 
     @property
-    def power_w(self) -> float:
+    def sensed_power_w(self) -> float:
+        """The current sensor's last reading times the bus voltage, W: what the robot senses."""
         return self.plant.power.last_power_w
 
     def state(self) -> np.ndarray:
@@ -188,5 +189,5 @@ class HexapodTask:
             r.imu_quat_wxyz(),
             r.imu_gyro_rad_s(),
             self._velocity,  # from the localization: pose difference over the last step
-            [self.power_w],
+            [self.sensed_power_w],
         ])

@@ -48,7 +48,10 @@ class HexapodTerrainEnv(gym.Env):
     ``forward = forward_reward_weight * x_velocity`` (m/s),
     ``energy = -energy_cost_weight * power_w / (m g)`` (m/s: power per weight, so that
     forward - energy/v is the CoT trade-off) and ``healthy = healthy_reward`` per step.
-    ``info`` holds every term and ``x_position``, ``x_velocity``, ``power_w``, ``cot``
+    ``power_w`` is the battery's mean power over the step (W: its energy over the step's
+    time, the integral ``episode_energy_j`` sums), not the sensor's last 62 Hz reading
+    that the observation holds. ``info`` holds every term and ``x_position``,
+    ``x_velocity``, ``power_w``, ``cot``
     (``P / (m g |v|)``, speed floored at 1 mm/s), ``terrain``, ``difficulty``, and the
     episode so far:
     ``episode_energy_j``, ``episode_distance_m``, ``episode_cot`` (``E / (m g d)``) and the

@@ -78,6 +78,7 @@ class Physics(mujoco.Physics):
         self.goal_rad = robot.home_joint_angles_rad
         self.start_x_m = float(robot.torso_position_m[0])
         self._velocity = np.zeros(3)
+        self._step_power_w = 0.0
 
     def set_goals(self, goal_rad: np.ndarray) -> None:
         """Servo goals (18,) rad; a wrong shape or a non-finite goal raises ``ValueError``."""
@@ -87,10 +88,12 @@ class Physics(mujoco.Physics):
         self.goal_rad = goal
 
     def step(self, nstep: int = 1) -> None:
-        before = self.robot.torso_position_m.copy()
+        before, energy_before = self.robot.torso_position_m.copy(), self.plant.energy_j()
         with self.check_invalid_state():  # as dm_control's own step: a diverged state raises PhysicsError
             self.plant.advance(self.goal_rad, nstep)
-        self._velocity = (self.robot.torso_position_m - before) / (nstep * self.robot.timestep_s)
+        dt = nstep * self.robot.timestep_s
+        self._velocity = (self.robot.torso_position_m - before) / dt
+        self._step_power_w = (self.plant.energy_j() - energy_before) / dt
 
     # named accessors
     def torso_upright(self) -> float:
@@ -137,9 +140,14 @@ class Physics(mujoco.Physics):
         """Cost of Transport over the episode so far, E / (m g d) (inf before any progress)."""
         return cost_of_transport(self.energy(), self.robot.mass_kg, self.distance())
 
+    def step_power(self) -> float:
+        """The battery's mean power over the last control step, W (its energy over the step)."""
+        return self._step_power_w
+
     def step_cot(self) -> float:
-        """Cost of Transport over the last control step, P / (m g v) (inf without progress)."""
-        return cost_of_transport(self.battery_power(), self.robot.mass_kg, self.forward_velocity())
+        """Cost of Transport over the last control step, P / (m g v) with the step's mean
+        power (inf without progress)."""
+        return cost_of_transport(self.step_power(), self.robot.mass_kg, self.forward_velocity())
 
     def height_scan(self, scan: HeightScan) -> np.ndarray:
         r = self.robot

@@ -360,3 +360,17 @@ def test_features_refuses_damaged_data_with_validate_s_words(dataset, tmp_path):
     proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "validate", str(damaged)], capture_output=True,
                           text=True)
     assert proc.returncode == 1 and "camera.cx" in proc.stderr and "WARN" not in proc.stderr
+
+
+def test_the_power_log_is_written_to_the_walks_end(tmp_path):
+    """Every 62 Hz sample of the walk, also those after its last frame: a walk shorter
+    than one frame period (one frame, at its start) still has its whole log."""
+    recipe = tmp_path / "short.toml"
+    recipe.write_text('[dataset]\nname = "short"\nseed = 0\n[recording]\nrate_hz = 0.05\nwidth_px = 80\n'
+                      'height_px = 60\n[[walk]]\nterrain = "flat"\ndistance_m = 0.04\n')
+    generate(load_recipe(recipe), tmp_path / "out", workers=1, progress=False)
+    episode = tmp_path / "out" / "walk-flat-0"
+    assert json.loads((episode / "meta.json").read_text())["frames"] == 1
+    t = np.loadtxt(episode / "power.csv", delimiter=",", skiprows=1, ndmin=2)[:, 0]
+    assert t[-1] > 1.0  # the walk lasted seconds after its one frame
+    assert np.allclose(np.diff(t), 1 / 62, atol=1e-3)  # no sample missing

@@ -50,11 +50,14 @@ def test_the_last_info_carries_the_episodes_energy_and_cot():
     env = gym.wrappers.RecordEpisodeStatistics(gym.make("HexapodTerrain-v0", terrains=("flat",), action_type="gait",
                                                         max_episode_steps=150))
     env.reset(seed=0)
-    truncated = False
+    truncated, powers = False, []
     while not truncated:
         _, _, _, truncated, info = env.step(np.array([0.0, 0.0, -0.5], np.float32))
+        powers.append(info["power_w"])
     budget = sum(info[f"energy_{term}_j"] for term in ("electronics", "standby", "holding", "motion", "ground"))
     assert info["episode"]["l"] == 150 and info["episode_energy_j"] == pytest.approx(budget)
+    # the steps' power is their mean from the same integral: it sums to the episode's energy
+    assert sum(powers) * env.unwrapped.task.control_dt_s == pytest.approx(info["episode_energy_j"], rel=1e-9)
     assert info["episode_distance_m"] > 0.02  # the tripod walked
     weight_n = env.unwrapped.task.robot.mass_kg * 9.81
     assert info["episode_cot"] == pytest.approx(info["episode_energy_j"] / (weight_n * info["episode_distance_m"]))

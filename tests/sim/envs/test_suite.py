@@ -38,9 +38,13 @@ def test_named_observations_and_physics_accessors():
     scan = step.observation["height_scan"]
     assert scan.shape == (11, 11) and np.allclose(scan, -env.physics.robot.torso_position_m[2], atol=2e-3)  # flat pad
     home = env.physics.robot.home_joint_angles_rad
+    energy, steps = env.physics.energy(), []
     for _ in range(25):  # half a second holding the home stance
         step = env.step(home)
+        steps.append(env.physics.step_power())
     physics = env.physics
+    dt = env.control_timestep()
+    assert sum(steps) * dt == pytest.approx(physics.energy() - energy, rel=1e-9)  # the steps' mean power
     assert physics.torso_upright() > 0.99 and physics.battery_power() > 5.0
     assert physics.energy() > 0 and abs(physics.distance()) < 0.01
     assert step.reward < 0.2  # standing still earns (almost) nothing
