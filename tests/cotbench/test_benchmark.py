@@ -198,6 +198,7 @@ def _results(folder):  # every column but the wall time
 SMALL = {"learners": ("igmn", "mean"), "feature_names": ("Lab-M", "RGB-M Shape"), "progress": False, "workers": 2}
 
 
+@pytest.mark.stress  # half a minute; the cache keys' seed is also covered by the interrupted-benchmark test
 def test_a_rerun_with_another_seed_gives_what_a_fresh_folder_gives(reproduced, tmp_path):
     import shutil
 

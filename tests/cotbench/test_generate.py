@@ -218,7 +218,7 @@ def test_another_seed_into_the_same_folder_is_refused_and_overwrite_replaces(dat
     assert all(json.loads((out / n / "meta.json").read_text())["seed"] == s["seed"] for n, s in seeds.items())
 
 
-@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM,
+@pytest.mark.parametrize("sig", [pytest.param(signal.SIGKILL, marks=pytest.mark.stress), signal.SIGTERM,
                                  pytest.param(signal.SIGINT, marks=pytest.mark.stress)])  # SIGINT: as SIGTERM
 def test_a_killed_generate_takes_its_workers_and_the_rerun_matches_a_clean_run(tiny_recipe, dataset, tmp_path, sig):
     out = tmp_path / "out"

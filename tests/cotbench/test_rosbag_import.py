@@ -79,6 +79,7 @@ def test_an_exported_walk_imports_back_with_no_flags(sim, round_trip):
         assert meta["robot"]["mass_kg"] == json.loads((a / "meta.json").read_text())["robot"]["mass_kg"]
 
 
+@pytest.mark.stress  # 50 s: the files it reads are the originals' byte for byte (the test above)
 def test_walk_to_walk_on_the_imported_walks_gives_the_originals_table(sim, round_trip, tmp_path):
     original = run(sim, "walk-to-walk", tmp_path / "a", **BENCH)
     imported = run(round_trip, "walk-to-walk", tmp_path / "b", **BENCH)
