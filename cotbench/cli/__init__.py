@@ -494,22 +494,31 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)  # Ctrl-C, and what a job runner or `timeout` sends
+
+
 def _interrupt(signum: int, frame: Any) -> None:
+    """Stop the run; a second Ctrl-C or SIGTERM while it stops its workers changes nothing
+    (it would cut the clean-up short with a traceback or another exit code)."""
+    for stop in STOP_SIGNALS:
+        signal.signal(stop, signal.SIG_IGN)
     raise KeyboardInterrupt
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    previous = signal.signal(signal.SIGTERM, _interrupt)  # SIGTERM stops a run as Ctrl-C does
+    previous = {stop: signal.signal(stop, _interrupt) for stop in STOP_SIGNALS}
     try:
         return args.func(args, args.parser)  # errors are reported by the subcommand's own parser
     except KeyboardInterrupt:
         print(f"cotbench {args.command}: interrupted (workers stopped); run the same command again to resume",
               file=sys.stderr)
+        previous.clear()  # stop signals stay ignored while the interpreter ends (its pools' threads join)
         return 130
     except BrokenPipeError:  # the reader of our output went away (| head): nothing more to say
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for stop, handler in previous.items():
+            signal.signal(stop, handler)

@@ -230,6 +230,12 @@ def test_a_killed_generate_takes_its_workers_and_the_rerun_matches_a_clean_run(t
     workers = _children(proc.pid)
     assert workers, "the run should have started its workers"
     os.kill(proc.pid, sig)  # the main process only, not its group
+    if sig != signal.SIGKILL:  # and again while it stops its workers: still one line, exit 130
+        time.sleep(0.02)
+        try:
+            os.kill(proc.pid, sig)
+        except ProcessLookupError:
+            pass
     proc.wait(timeout=30)
     if sig != signal.SIGKILL:  # SIGINT or SIGTERM to the main process alone: one line, exit 130
         message = proc.stderr.read()

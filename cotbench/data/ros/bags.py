@@ -324,6 +324,21 @@ def _read_bag(bag: Path, reader, conns: dict[str, Any], tmp: Path, undistort: _U
     return read
 
 
+def _damaged() -> tuple[type[BaseException], ...]:
+    """The errors of a bag that cannot be read: rosbags' own, a message that does not
+    deserialise (struct, index, Unicode), a database that is not one."""
+    import sqlite3
+
+    from rosbags.highlevel import AnyReaderError
+    from rosbags.rosbag1 import ReaderError as Ros1Error
+    from rosbags.rosbag2 import ReaderError as Ros2Error
+    from rosbags.serde import SerdeError
+    from rosbags.typesys import TypesysError
+
+    return (AnyReaderError, Ros1Error, Ros2Error, SerdeError, TypesysError, sqlite3.DatabaseError, struct.error,
+            IndexError, KeyError, EOFError, UnicodeDecodeError, ValueError, cv2.error)
+
+
 def import_bag(bag: str | Path, dataset: str | Path, options: ImportOptions = ImportOptions(),
                progress: bool = True) -> dict[str, Any]:
     """Import one bag as a walk episode of ``dataset``; its summary. ``RosError`` (one
@@ -345,11 +360,7 @@ def import_bag(bag: str | Path, dataset: str | Path, options: ImportOptions = Im
             try:
                 with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as reader:
                     summary = _import(bag, dataset, reader, tmp, options, progress)
-            except ros.RosError:
-                raise
-            except Exception as exc:  # whatever a damaged or foreign file raises in rosbags, its deserialiser or OpenCV
-                if isinstance(exc, (KeyboardInterrupt, OSError)) and not isinstance(exc, FileNotFoundError):
-                    raise
+            except _damaged() as exc:  # what a damaged or foreign file raises in rosbags, its deserialiser or OpenCV
                 raise ros.RosError(f"{bag}: cannot be read as a ROS bag ({type(exc).__name__}: "
                                    f"{str(exc).splitlines()[0] if str(exc) else 'damaged'})") from None
         except BaseException:
