@@ -31,6 +31,7 @@ from tests.recipes import PAIRING_RECORDING  # noqa: E402
 
 RECIPE = '[dataset]\nname = "bags"\nseed = 5\n' + PAIRING_RECORDING + \
     '[[walk]]\nterrain = "flat"\ndistance_m = 1.2\nrepeats = 2\n'
+T_FLOAT = get_typestore(Stores.ROS2_HUMBLE).types["std_msgs/msg/Float64"]
 BENCH = {"learners": ["igmn"], "features": ["Lab-M"], "progress": False, "workers": 1}
 
 
@@ -330,7 +331,7 @@ def test_bad_bags_end_in_one_line_naming_what_is_missing(foreign, sim, tmp_path)
     _one_line(_cli(str(bag), "--out", str(out), *flags, "--power-topic", "/robot/odom"), "not a power topic")
     _one_line(_cli(str(bag), "--out", str(out), *flags, "--world-frame", "earth"), "tf", "earth")
     _one_line(_cli(str(bag), "--out", str(out), *flags, "--base-pose-topic", "/nothing"), "no topic /nothing")
-    _one_line(_cli(str(bag), "--out", str(out), *flags, "--max-dt", "0.001"), "no colour frame has a depth frame")
+    _one_line(_cli(str(bag), "--out", str(out), *flags, "--max-dt", "0.001"), "a walk needs 2")
     export_episode(sim / "walk-flat-0", tmp_path / "sim.bag2")
     _one_line(_cli(str(tmp_path / "sim.bag2"), "--out", str(out), "--power-topic", "/joint_states"),
               "not a power topic")
@@ -361,6 +362,36 @@ def _rewrite(source: Path, target: Path, drop: tuple[str, ...] = (), frame_of: d
                 raw = ts.serialize_cdr(msg, conn.msgtype)
             writer.write(conns[conn.id], t, raw)
     return target
+
+
+def test_a_power_topic_in_watts_and_a_lower_frame_rate(sim, tmp_path):
+    """A Float64 power topic (W, stamped when recorded) in place of BatteryState, and
+    --rate-hz keeping at most that many frames a second."""
+    from rosbags.rosbag2 import Reader
+
+    export = export_episode(sim / "walk-flat-0", tmp_path / "sim")
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    with Reader(export) as reader, Writer2(tmp_path / "watts", version=9) as writer:
+        conns = {c.id: writer.add_connection(c.topic, c.msgtype, typestore=ts) for c in reader.connections
+                 if c.topic != "/battery"}
+        power = writer.add_connection("/power", "std_msgs/msg/Float64", typestore=ts)
+        for conn, t, raw in reader.messages():
+            if conn.topic == "/battery":
+                msg = ts.deserialize_cdr(raw, conn.msgtype)
+                watts = T_FLOAT(data=float(msg.voltage) * -float(msg.current))
+                writer.write(power, t, ts.serialize_cdr(watts, watts.__msgtype__))
+            else:
+                writer.write(conns[conn.id], t, raw)
+    summary = import_bag(tmp_path / "watts", tmp_path / "ds", ImportOptions(power_topic="/power", rate_hz=0.5),
+                         progress=False)
+    episode = tmp_path / "ds" / "walk-flat-0"
+    assert validate(tmp_path / "ds") == []
+    assert (episode / "power.csv").read_text().splitlines()[0] == "t,power_w"
+    t, watts = Episode.open(episode).power()
+    t0, watts0 = Episode.open(sim / "walk-flat-0").power()
+    assert np.allclose(t, t0, atol=1e-6) and np.allclose(watts, watts0, atol=1e-3)
+    frames = read_tum_list(episode / "rgb.txt")
+    assert summary["dropped"]["thinned"] > 0 and np.diff([t for t, _ in frames]).min() >= 2.0 - 1e-6
 
 
 def test_bags_without_frames_power_or_a_tf_chain_and_unregistered_depth_are_refused(sim, tmp_path):

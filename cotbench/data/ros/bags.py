@@ -40,7 +40,8 @@ import os
 import shutil
 import struct
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -238,9 +239,9 @@ def _episode_message(reader, connections) -> dict[str, Any]:
     conn = next((c for c in connections if c.topic == ros.EPISODE_TOPIC and c.msgtype == "std_msgs/msg/String"), None)
     if conn is None:
         return {}
-    for _, _, raw in reader.messages(connections=[conn]):
+    for _, _, msg in reader.messages(connections=[conn]):
         try:
-            value = json.loads(reader.deserialize(raw, conn.msgtype).data)
+            value = json.loads(msg.data)
         except ValueError:
             return {}
         return value if isinstance(value, dict) else {}
@@ -283,9 +284,8 @@ def _read_bag(bag: Path, reader, conns: dict[str, Any], tmp: Path, undistort: _U
 
         total = sum(c.msgcount for c in wanted + tf_conns)
         with tqdm(total=total, desc=f"import {bag.name}", unit="msg", disable=not progress, leave=False) as bar:
-            for conn, bag_ns, raw in reader.messages(connections=wanted + tf_conns):
+            for conn, bag_ns, msg in reader.messages(connections=wanted + tf_conns):
                 bar.update()
-                msg = reader.deserialize(raw, conn.msgtype)
                 if conn in tf_conns:
                     for tr in msg.transforms:
                         p, q = tr.transform.translation, tr.transform.rotation
@@ -324,9 +324,11 @@ def _read_bag(bag: Path, reader, conns: dict[str, Any], tmp: Path, undistort: _U
     return read
 
 
-def _damaged() -> tuple[type[BaseException], ...]:
-    """The errors of a bag that cannot be read: rosbags' own, a message that does not
-    deserialise (struct, index, Unicode), a database that is not one."""
+@contextmanager
+def _reading(bag: Path) -> Iterator[None]:
+    """Reading the bag itself (opening it, its messages, deserialising one): what a damaged
+    or foreign file raises there (rosbags' errors, a message that does not deserialise, a
+    database that is not one) is one line naming the bag."""
     import sqlite3
 
     from rosbags.highlevel import AnyReaderError
@@ -335,8 +337,26 @@ def _damaged() -> tuple[type[BaseException], ...]:
     from rosbags.serde import SerdeError
     from rosbags.typesys import TypesysError
 
-    return (AnyReaderError, Ros1Error, Ros2Error, SerdeError, TypesysError, sqlite3.DatabaseError, struct.error,
-            IndexError, KeyError, EOFError, UnicodeDecodeError, ValueError, cv2.error)
+    try:
+        yield
+    except (AnyReaderError, Ros1Error, Ros2Error, SerdeError, TypesysError, sqlite3.DatabaseError, struct.error,
+            IndexError, KeyError, EOFError, UnicodeDecodeError, ValueError) as exc:
+        raise ros.RosError(f"{bag}: cannot be read as a ROS bag ({type(exc).__name__}: "
+                           f"{str(exc).splitlines()[0] if str(exc) else 'damaged'})") from None
+
+
+class _Reader:
+    """An open ``AnyReader`` whose reading errors are :func:`_reading`'s one line."""
+
+    def __init__(self, bag: Path, reader) -> None:
+        self.bag, self._reader = bag, reader
+        self.connections = reader.connections
+
+    def messages(self, connections):
+        """(connection, bag time ns, message) in time order, deserialised."""
+        with _reading(self.bag):
+            for conn, bag_ns, raw in self._reader.messages(connections=connections):
+                yield conn, bag_ns, self._reader.deserialize(raw, conn.msgtype)
 
 
 def import_bag(bag: str | Path, dataset: str | Path, options: ImportOptions = ImportOptions(),
@@ -357,12 +377,13 @@ def import_bag(bag: str | Path, dataset: str | Path, options: ImportOptions = Im
         try:
             (tmp / "rgb").mkdir()
             (tmp / "depth").mkdir()
+            with _reading(bag):
+                opened = AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_HUMBLE))
+                opened.open()
             try:
-                with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as reader:
-                    summary = _import(bag, dataset, reader, tmp, options, progress)
-            except _damaged() as exc:  # what a damaged or foreign file raises in rosbags, its deserialiser or OpenCV
-                raise ros.RosError(f"{bag}: cannot be read as a ROS bag ({type(exc).__name__}: "
-                                   f"{str(exc).splitlines()[0] if str(exc) else 'damaged'})") from None
+                summary = _import(bag, dataset, _Reader(bag, opened), tmp, options, progress)
+            finally:
+                opened.close()
         except BaseException:
             shutil.rmtree(dataset if made else tmp, ignore_errors=True)
             raise
@@ -383,7 +404,7 @@ def _import(bag: Path, dataset: Path, reader, tmp: Path, options: ImportOptions,
         conns["base"] = base_conn
     info_conn = _pick(bag, connections, options.camera_info_topic, ros.CAMERA_INFO_TOPICS,
                       ("sensor_msgs/msg/CameraInfo",), "camera info", "--camera-info-topic")
-    info = reader.deserialize(next(iter(reader.messages(connections=[info_conn])))[2], info_conn.msgtype)
+    info = next(iter(reader.messages(connections=[info_conn])))[2]
     try:
         undistort = _Undistort(info)
     except ValueError as exc:
@@ -433,18 +454,19 @@ def _import(bag: Path, dataset: Path, reader, tmp: Path, options: ImportOptions,
         slot = np.floor((colour_t - colour_t[keep][0]) * options.rate_hz)
         first = np.zeros_like(keep)
         kept = np.flatnonzero(keep)
-        _, index = np.unique(slot[kept], return_index=True)
-        first[kept[index]] = True
+        _, firsts = np.unique(slot[kept], return_index=True)
+        first[kept[firsts]] = True
         thinned, keep = int(keep.sum() - first.sum()), first
     else:
         thinned = 0
     dropped = {"without_depth": int((partner < 0).sum()),
                "without_pose": int(((partner >= 0) & ~(camera.valid & base.valid)).sum()),
                "duplicate_stamps": read.duplicates, "thinned": thinned}
-    if not keep.any():
-        raise _fail(bag, f"no colour frame has a depth frame within {options.max_dt_s} s and a pose "
-                         f"({len(colour_t)} colour, {len(depth_t)} depth frames; dropped: "
-                         f"{dropped['without_depth']} without depth, {dropped['without_pose']} without a pose)", None)
+    if keep.sum() < 2:  # a walk's speed, and so its CoT, needs two poses
+        raise _fail(bag, f"{int(keep.sum())} colour frame(s) with a depth frame within {options.max_dt_s} s and a "
+                         f"pose, a walk needs 2 ({len(colour_t)} colour, {len(depth_t)} depth frames; dropped: "
+                         f"{dropped['without_depth']} without depth, {dropped['without_pose']} without a pose, "
+                         f"{dropped['duplicate_stamps']} duplicate stamps)", None)
     power = sorted(read.power)
     power = [p for k, p in enumerate(power) if k == 0 or p[0] > power[k - 1][0]]
     if len(power) < 2:
