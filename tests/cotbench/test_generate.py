@@ -379,4 +379,4 @@ def test_the_power_log_is_written_to_the_walks_end(tmp_path):
     assert json.loads((episode / "meta.json").read_text())["frames"] == 1
     t = np.loadtxt(episode / "power.csv", delimiter=",", skiprows=1, ndmin=2)[:, 0]
     assert t[-1] > 1.0  # the walk lasted seconds after its one frame
-    assert np.allclose(np.diff(t), 1 / 62, atol=1e-3)  # no sample missing
+    assert np.diff(t).max() <= 1 / 62 + 0.002 + 1e-9  # no sample missing: one each 62 Hz period, on a 2 ms step
