@@ -542,7 +542,10 @@ def _write_lists(tmp: Path, name: str, colour_t: np.ndarray, depth_t: np.ndarray
 
 
 def _index(dataset: Path, name: str) -> dict[str, Any]:
-    """The dataset's index (a new one where it has none), refused where ``name`` is taken."""
+    """The dataset's index (a new one where it has none), refused where ``name`` is taken
+    or is no plain folder name."""
+    if not name or "/" in name or "\\" in name or name.startswith("."):
+        raise ros.RosError(f"episode name {name!r}: expected a plain folder name (no '/', not starting with '.')")
     index_path = dataset / "dataset.json"
     try:
         index = json.loads(index_path.read_text()) if index_path.exists() else None
