@@ -44,6 +44,21 @@ def stamp(t: float) -> str:
     return f"{t:.6f}"
 
 
+def tum_header(what: str, name: str, column: str) -> str:
+    """The comment lines that open a TUM list (``rgb.txt``, ``groundtruth.txt``, ...)."""
+    return _TUM_HEADER.format(what=what, name=name, column=column)
+
+
+def pose_line(t: float, position, quat_xyzw) -> str:
+    """One line of a TUM trajectory: ``timestamp tx ty tz qx qy qz qw``, 1 um / 1e-6."""
+    return stamp(t) + " " + " ".join(f"{v:.6f}" for v in (*position, *quat_xyzw)) + "\n"
+
+
+def power_row(t: float, voltage_v: float, current_a: float) -> list[str]:
+    """One row of ``power.csv`` (``t,voltage_v,current_a``)."""
+    return [stamp(t), f"{voltage_v:.4f}", f"{current_a:.4f}"]
+
+
 PARTIAL = ".partial-"  # in the hidden folder name of an episode being written
 
 
@@ -69,7 +84,7 @@ class EpisodeWriter:
                                 ("groundtruth.txt", "ground truth camera trajectory", "tx ty tz qx qy qz qw"),
                                 ("trajectory.txt", "estimated base trajectory (SLAM-like)", "tx ty tz qx qy qz qw"),
                                 ("base_groundtruth.txt", "ground truth base trajectory", "tx ty tz qx qy qz qw")]:
-            self._files[n].write(_TUM_HEADER.format(what=what, name=name, column=column))
+            self._files[n].write(tum_header(what, name, column))
         self._power = csv.writer(self._files["power.csv"])
         self._power.writerow(["t", "voltage_v", "current_a"])
         self._joints = csv.writer(self._files["joints.csv"])
@@ -87,7 +102,7 @@ class EpisodeWriter:
         for n, p, q in [("groundtruth.txt", frame.camera_position_m, frame.camera_quat_xyzw),
                         ("trajectory.txt", frame.base_estimate_position_m, frame.base_estimate_quat_xyzw),
                         ("base_groundtruth.txt", frame.base_position_m, frame.base_quat_xyzw)]:
-            self._files[n].write(ts + " " + " ".join(f"{v:.6f}" for v in (*p, *q)) + "\n")
+            self._files[n].write(pose_line(frame.time_s, p, q))
         self.write_power(frame.power)
         if frame.joint_angles_rad is not None:
             if not self._joints_header:
@@ -101,7 +116,7 @@ class EpisodeWriter:
     def write_power(self, samples: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
         """Battery-line samples (t s, V, A), appended to ``power.csv``."""
         for row in zip(*samples):
-            self._power.writerow([stamp(row[0]), f"{row[1]:.4f}", f"{row[2]:.4f}"])
+            self._power.writerow(power_row(*row))
 
     def finish(self, meta: dict[str, Any], labels_from: Any = None) -> Path:
         """Write ``meta.json`` (and the label map of the layout ``labels_from``) and move

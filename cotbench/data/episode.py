@@ -27,6 +27,17 @@ from cotbench.data.dataset import (DEPTH_SCALE, DatasetError, associate, check_e
 HASH_CHUNK_BYTES = 1 << 20  # files are hashed a MiB at a time: a large file costs no memory
 
 
+def hash_files(digest: Any, root: Path, relatives: list[str]) -> str:
+    """``digest`` (a hashlib object) over each file's relative name and bytes, read a
+    chunk at a time; its hex digest."""
+    for relative in relatives:
+        digest.update(relative.encode() + b"\0")
+        with open(root / relative, "rb") as f:
+            while chunk := f.read(HASH_CHUNK_BYTES):
+                digest.update(chunk)
+    return digest.hexdigest()
+
+
 def _signature(root: Path) -> tuple[tuple[str, int, int], ...]:
     """Every file's relative path, size and modification time (ns)."""
     files = sorted(p for p in root.rglob("*") if p.is_file())
@@ -74,13 +85,7 @@ class Episode:
     @cached_property
     def sha1(self) -> str:
         """Hash of the content: every file's relative path and bytes."""
-        digest = hashlib.sha1()
-        for relative, _, _ in self.signature:
-            digest.update(relative.encode() + b"\0")
-            with open(self.path / relative, "rb") as f:
-                while chunk := f.read(HASH_CHUNK_BYTES):
-                    digest.update(chunk)
-        return digest.hexdigest()
+        return hash_files(hashlib.sha1(), self.path, [relative for relative, _, _ in self.signature])
 
     def frames(self) -> Iterator[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
         """(t, rgb uint8 HxWx3, depth m float32, camera position, camera quaternion xyzw) per

@@ -52,8 +52,9 @@ import numpy as np
 from tqdm import tqdm
 
 from cotbench.data import ros
-from cotbench.data.dataset import DEPTH_SCALE, FORMAT, PARTIAL, POWER_HEADERS, UNITS, match_times, stamp
-from cotbench.data.episode import HASH_CHUNK_BYTES
+from cotbench.data.dataset import (DEPTH_SCALE, FORMAT, PARTIAL, POWER_HEADERS, UNITS, match_times, pose_line,
+                                   power_row, stamp, tum_header)
+from cotbench.data.episode import hash_files
 from cotbench.data.ros.tf import Poses, TfError, TfTree, interpolate
 from cotbench.locks import output_lock
 from cotbench.versions import software
@@ -224,14 +225,9 @@ def _pose(msg) -> tuple[np.ndarray, np.ndarray]:
 
 def bag_sha256(bag: Path) -> str:
     """Hash of a bag: its file, or every file of a ROS 2 bag's folder (names and bytes)."""
-    digest = hashlib.sha256()
-    files = sorted(p for p in bag.rglob("*") if p.is_file()) if bag.is_dir() else [bag]
-    for path in files:
-        digest.update(str(path.relative_to(bag) if bag.is_dir() else path.name).encode() + b"\0")
-        with open(path, "rb") as f:
-            while chunk := f.read(HASH_CHUNK_BYTES):
-                digest.update(chunk)
-    return digest.hexdigest()
+    if bag.is_file():
+        return hash_files(hashlib.sha256(), bag.parent, [bag.name])
+    return hash_files(hashlib.sha256(), bag, sorted(str(p.relative_to(bag)) for p in bag.rglob("*") if p.is_file()))
 
 
 def _episode_message(reader, connections) -> dict[str, Any]:
@@ -272,6 +268,9 @@ def _read_bag(bag: Path, reader, conns: dict[str, Any], tmp: Path, undistort: _U
     threads: OpenCV releases the GIL), the rest gathered."""
     read = _Read()
     wanted = list({id(c): c for c in conns.values() if c is not None}.values())
+    roles: dict[int, list[str]] = {}  # what each connection serves (one topic may serve two roles)
+    for role, conn in conns.items():
+        roles.setdefault(id(conn), []).append(role)
     tf_conns = [c for c in reader.connections if c.topic in ("/tf", "/tf_static") and c.msgtype in TF]
     seen: dict[str, set[str]] = {"colour": set(), "depth": set()}
     workers = os.cpu_count() or 1
@@ -292,7 +291,7 @@ def _read_bag(bag: Path, reader, conns: dict[str, Any], tmp: Path, undistort: _U
                         read.tf.add(tr.header.frame_id, tr.child_frame_id, ros.stamp_s(tr.header.stamp),
                                     [p.x, p.y, p.z], [q.x, q.y, q.z, q.w], static=conn.topic == "/tf_static")
                     continue
-                for role in [r for r, c in conns.items() if c is conn]:
+                for role in roles[id(conn)]:
                     if role in ("colour", "depth"):
                         t = ros.stamp_s(msg.header.stamp)
                         name = stamp(t)
@@ -518,26 +517,22 @@ def _storage(bag: Path) -> str:
 
 def _write_lists(tmp: Path, name: str, colour_t: np.ndarray, depth_t: np.ndarray, camera: Poses, base: Poses,
                  frames: np.ndarray, power: list[tuple[float, float, float]]) -> None:
-    header = "# {what}\n# file: '{name}'\n# timestamp {column}\n"
-    with open(tmp / "rgb.txt", "w") as f:
-        f.write(header.format(what="color images", name=name, column="filename"))
-        f.writelines(f"{stamp(t)} rgb/{stamp(t)}.png\n" for t in colour_t)
-    with open(tmp / "depth.txt", "w") as f:
-        f.write(header.format(what="depth maps", name=name, column="filename"))
-        f.writelines(f"{stamp(t)} depth/{stamp(t)}.png\n" for t in depth_t)
+    for file, folder, what, times in [("rgb.txt", "rgb", "color images", colour_t),
+                                      ("depth.txt", "depth", "depth maps", depth_t)]:
+        with open(tmp / file, "w") as f:
+            f.write(tum_header(what, name, "filename"))
+            f.writelines(f"{stamp(t)} {folder}/{stamp(t)}.png\n" for t in times)
     for file, what, poses in [("groundtruth.txt", "camera trajectory (the robot's localization, from the bag)", camera),
                               ("trajectory.txt", "base trajectory (the robot's localization, from the bag)", base)]:
-        p, q = poses.position_m[frames], poses.quat_xyzw[frames]
         with open(tmp / file, "w") as f:
-            f.write(header.format(what=what, name=name, column="tx ty tz qx qy qz qw"))
-            f.writelines(stamp(t) + " " + " ".join(f"{v:.6f}" for v in (*pk, *qk)) + "\n"
-                         for t, pk, qk in zip(colour_t, p, q))
+            f.write(tum_header(what, name, "tx ty tz qx qy qz qw"))
+            f.writelines(pose_line(t, pk, qk) for t, pk, qk in
+                         zip(colour_t, poses.position_m[frames], poses.quat_xyzw[frames]))
     with open(tmp / "power.csv", "w", newline="") as f:  # as the episode writer has it (csv: CRLF)
         battery = np.isfinite(power[0][1])
         writer = csv.writer(f)
         writer.writerow(POWER_HEADERS[0] if battery else POWER_HEADERS[1])
-        writer.writerows([stamp(t), f"{v:.4f}", f"{i:.4f}"] if battery else [stamp(t), f"{i:.4f}"]
-                         for t, v, i in power)
+        writer.writerows(power_row(t, v, i) if battery else [stamp(t), f"{i:.4f}"] for t, v, i in power)
     (tmp / "joints.csv").write_text("")
 
 
