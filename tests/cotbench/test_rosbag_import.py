@@ -49,8 +49,8 @@ def round_trip(sim, tmp_path_factory):
     """Each walk exported and imported back with no flags."""
     root = tmp_path_factory.mktemp("round")
     for name in episode_names(sim):
-        export_episode(sim / name, root / f"{name}.bag2")
-        import_bag(root / f"{name}.bag2", root / "imported", progress=False)
+        export_episode(sim / name, root / f"{name}.bag")  # a ROS 2 folder named *.bag, as the README's commands
+        import_bag(root / f"{name}.bag", root / "imported", progress=False)
     return root / "imported"
 
 

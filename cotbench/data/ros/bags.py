@@ -376,13 +376,18 @@ def import_bag(bag: str | Path, dataset: str | Path, options: ImportOptions = Im
         try:
             (tmp / "rgb").mkdir()
             (tmp / "depth").mkdir()
-            with _reading(bag):
-                opened = AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_HUMBLE))
-                opened.open()
-            try:
-                summary = _import(bag, dataset, _Reader(bag, opened), tmp, options, progress)
-            finally:
-                opened.close()
+            with tempfile.TemporaryDirectory() as alias:
+                source = bag
+                if bag.is_dir() and bag.suffix == ".bag":  # AnyReader takes any *.bag for ROS 1: a ROS 2 bag
+                    source = Path(alias) / "rosbag2"  # folder of that name is read through a link without it
+                    source.symlink_to(bag.resolve(), target_is_directory=True)
+                with _reading(bag):
+                    opened = AnyReader([source], default_typestore=get_typestore(Stores.ROS2_HUMBLE))
+                    opened.open()
+                try:
+                    summary = _import(bag, dataset, _Reader(bag, opened), tmp, options, progress)
+                finally:
+                    opened.close()
         except BaseException:
             shutil.rmtree(dataset if made else tmp, ignore_errors=True)
             raise
