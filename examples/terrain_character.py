@@ -2,10 +2,13 @@
 
     python examples/terrain_character.py --seeds 5 --workers 2
 
-Prints two Markdown tables: success rate, median CoT (median over runs of each run's
-median), CoT inter-quartile range (median over runs), mean speed, mean power, and the
-footing (sinkage per stance, stance slip, touch-down delay); then the energy budget
-(share of each term, mean over runs). ``--figure`` draws the budget per terrain.
+Prints three Markdown tables: success rate, median CoT (median over runs of each run's
+median), CoT inter-quartile range (median over runs), mean speed, mean power, the
+footing (sinkage per stance, stance slip, touch-down delay) and the loose sheet's
+largest displacement; the ratios the thesis' ordering rests on, each with a bootstrap
+95 % confidence interval over the seeds (scipy's BCa bootstrap, the terrains resampled
+independently, seeded); then the energy budget (share of each term, mean over runs).
+``--figure`` draws the budget per terrain.
 """
 
 from __future__ import annotations
@@ -16,6 +19,11 @@ import os
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
+
+# the ratios the thesis' ordering rests on: (numerator, denominator, per-run figure)
+RATIOS = (("black", "flat", "cot_median"), ("black", "flat", "mean_speed_mps"), ("black_rough", "blocks", "cot_median"),
+          ("black_rough", "flat", "cot_median"), ("blocks", "flat", "cot_median"), ("grass", "flat", "cot_median"),
+          ("grass_rough", "flat", "cot_median"))
 
 
 def _one(job: tuple[str, int, float]) -> dict:
@@ -44,8 +52,8 @@ def main() -> None:
         with open(args.json, "w") as f:
             json.dump(runs, f, indent=1)
     print("| terrain | success | median CoT | CoT IQR | mean speed (m/s) | mean power (W) | sinkage (mm) | "
-          "stance slip (mm) | touch-down delay (s) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "stance slip (mm) | touch-down delay (s) | sheet moved (mm, max) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for t in TERRAIN_TYPES:
         rs = [r for r in runs if r["terrain"] == t]
         ok = np.mean([r["status"] == "ok" for r in rs])
@@ -55,9 +63,17 @@ def main() -> None:
         power = np.mean([r["mean_power_w"] for r in rs])
         foot = {k: np.nanmean([np.nan if r["footing"][k] is None else r["footing"][k] for r in rs])
                 for k in ("sinkage_per_stance_mm", "stance_slip_mm", "touchdown_delay_s")}
+        peaks = [r["sheet_peak_mm"] for r in rs if r["sheet_peak_mm"] is not None]
+        sheet = f"{max(peaks):.1f}" if peaks else "-"
         print(f"| {t} | {ok:.0%} ({sum(r['status'] == 'ok' for r in rs)}/{len(rs)}) | {med:.1f} | {iqr:.1f} | "
               f"{speed:.4f} | {power:.1f} | {foot['sinkage_per_stance_mm']:.1f} | {foot['stance_slip_mm']:.1f} | "
-              f"{foot['touchdown_delay_s']:.3f} |")
+              f"{foot['touchdown_delay_s']:.3f} | {sheet} |")
+    print()
+    print("| ratio | figure | median ratio | bootstrap 95 % CI |")
+    print("|---|---|---|---|")
+    for top, bottom, figure in RATIOS:
+        ratio, (low, high) = _ratio_ci(runs, top, bottom, figure)
+        print(f"| {top} / {bottom} | {figure} | {ratio:.3f} | [{low:.3f}, {high:.3f}] |")
     shares = {t: {k: np.mean([r["energy_budget"][f"{k}_share"] for r in runs if r["terrain"] == t]) for k in TERMS}
               for t in TERRAIN_TYPES}
     print()
@@ -67,6 +83,22 @@ def main() -> None:
         print(f"| {t} | " + " | ".join(f"{100 * shares[t][k]:.1f} %" for k in TERMS) + " |")
     if args.figure:
         _draw_budget(shares, args.figure)
+
+
+def _ratio_ci(runs: list[dict], top: str, bottom: str, figure: str) -> tuple[float, tuple[float, float]]:
+    """The ratio of two terrains' medians over runs of ``figure``, and its bootstrap 95 % CI."""
+    from scipy.stats import bootstrap
+
+    def values(terrain: str) -> np.ndarray:
+        return np.array([r[figure] for r in runs if r["terrain"] == terrain and r[figure] is not None])
+
+    def ratio(a: np.ndarray, b: np.ndarray, axis: int = -1) -> np.ndarray:
+        return np.median(a, axis=axis) / np.median(b, axis=axis)
+
+    a, b = values(top), values(bottom)
+    ci = bootstrap((a, b), ratio, n_resamples=9999, method="BCa", rng=np.random.default_rng(0)
+                   ).confidence_interval
+    return float(ratio(a, b)), (float(ci.low), float(ci.high))
 
 
 def _draw_budget(shares: dict[str, dict[str, float]], path: str) -> None:

@@ -7,11 +7,13 @@ Per physics step, from the same quantities the power model uses (no extra physic
 - standby: every servo's quiescent current at the bus voltage;
 - holding: copper loss ``I^2 R`` of the servos turning slower than ``holding_speed``
   (a servo holding a load at zero speed turns all its power into heat);
-- ground: work the feet do on the soft layers (sinkage, its hysteresis, damping, slip);
+- ground: work the feet do on the soft layers (sinkage, its hysteresis, damping, slip,
+  a loose sheet's stretch), less the sheet's sliding;
+- sheet: work dissipated sliding the loose sheets (fabric) over their floors;
 - motion: the rest of the servos' draw (copper loss while moving, mechanical work,
-  gearbox loss), less the ground work that it supplied.
+  gearbox loss), less the ground and sheet work that it supplied.
 
-The five terms add up to the energy measured on the battery line (before the sensor's
+The six terms add up to the energy measured on the battery line (before the sensor's
 noise and quantisation).
 """
 
@@ -19,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-TERMS = ("electronics", "standby", "holding", "motion", "ground")
+TERMS = ("electronics", "standby", "holding", "motion", "ground", "sheet")
 G_M_S2 = 9.81  # standard gravity in every Cost of Transport, m/s^2
 
 
@@ -56,8 +58,9 @@ class EnergyBudget:
         self.holding_j += float(np.dot(still * motor_current_a * motor_current_a, self._resistance)) * dt_s
         self.servo_j += servo_current_a * bus_v * dt_s
 
-    def terms_j(self, ground_j: float) -> dict[str, float]:
-        """The five terms, J (``ground_j``: work done on the ground layer)."""
+    def terms_j(self, ground_j: float, sheet_j: float) -> dict[str, float]:
+        """The six terms, J (``ground_j``: all work done on the soft ground; ``sheet_j``: the
+        part of it dissipated sliding the sheets over their floors)."""
         motion = self.servo_j - self.standby_j - self.holding_j - ground_j
         return {"electronics": self.electronics_j, "standby": self.standby_j, "holding": self.holding_j,
-                "motion": motion, "ground": ground_j}
+                "motion": motion, "ground": ground_j - sheet_j, "sheet": sheet_j}

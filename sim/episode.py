@@ -38,7 +38,8 @@ class WalkConfig:
     that runs out of time or makes less than ``stuck_progress_m`` over ``stuck_window_s``
     ends ``stuck``; one whose torso tips more than ``fall_tilt_deg`` ends ``fallen``.
     ``deformable_ground=False`` leaves the soft layers out of the physics (the feet meet
-    the rigid floor and blocks beneath them): for comparisons and timing only.
+    the rigid floor and blocks beneath them) and ``sheet_mechanics=False`` pins the loose
+    sheets (fabric) to their floors: for comparisons and timing only.
     """
 
     terrain: str = "flat"
@@ -54,6 +55,7 @@ class WalkConfig:
     stuck_progress_m: float = 0.02
     fall_tilt_deg: float = 60.0
     deformable_ground: bool = True
+    sheet_mechanics: bool = True
     path: tuple[tuple[float, float], ...] | None = None
 
     def __post_init__(self) -> None:
@@ -134,6 +136,7 @@ class WalkLog:
     warnings: dict[str, int]
     energy_j: dict[str, float]  # battery energy by where it went (``sim.energy.TERMS``)
     footing: dict[str, float]  # sinkage, slip, touch-down delay (``sim.footing``)
+    sheet_peak_m: float | None = None  # the loose sheets' largest displacement during the walk, m (None: no sheet)
     path_progress_m: float = float("nan")  # distance along the path reached (path walks), m
 
     @property
@@ -163,11 +166,12 @@ class Walk:
         self.distance_m = config.distance_on(self.layout)
         yaw = config.initial_yaw_jitter_rad * self.seeds.rng("start").standard_normal()
         if self.route is None:
-            scene = robot_scene(self.layout, self.seeds.terrain, yaw, config.deformable_ground)
+            scene = robot_scene(self.layout, self.seeds.terrain, yaw, config.deformable_ground,
+                                sheet_mechanics=config.sheet_mechanics)
         else:
             start = tuple(self.route.waypoints_m[0])
             scene = robot_scene(self.layout, self.seeds.terrain, self.route.start_yaw_rad + yaw,
-                                config.deformable_ground, start)
+                                config.deformable_ground, start, config.sheet_mechanics)
         self.robot, self.ground = scene.robot, scene.ground
         self.terrain_record = {**scene.record, "episode_seeds": self.seeds.record()}
         self.plant = Plant(self.robot, self.seeds.rng("plant"), ground=self.ground)
@@ -175,6 +179,7 @@ class Walk:
         self.footing = FootingMonitor(self.robot, self.ground)
         self._detects_touchdown = isinstance(self.gait, AdaptiveGait)  # the footing's touch-down delays
         self.status = "running"
+        self.sheet_peak_m = 0.0  # the loose sheets' largest displacement so far, m
         self._substeps = max(1, round(1.0 / (config.control_hz * self.robot.timestep_s)))
 
     def __iter__(self) -> Iterator[Tick]:
@@ -185,6 +190,8 @@ class Walk:
         cos_fall = np.cos(np.deg2rad(c.fall_tilt_deg))
         time_limit_s = c.time_limit_s(self.distance_m)
         route = self.route
+        sheets = () if self.ground is None else self.ground.sheets
+        self.sheet_peak_m = 0.0
         while True:
             yield Tick(robot.time_s, robot.torso_position_m.copy(), robot.torso_quat_wxyz.copy(),
                        robot.joint_angles_rad.copy())
@@ -209,6 +216,8 @@ class Walk:
                 return
             obs = self.plant.sense(robot.torso_position_m[:2], robot.torso_yaw_rad())
             self.plant.advance(self.gait.step(obs, control_dt), self._substeps)
+            for sheet in sheets:
+                self.sheet_peak_m = max(self.sheet_peak_m, sheet.largest_m())
             if self._detects_touchdown:
                 self.footing.update(self.gait.swings, self.gait.swing_leg)
             else:
@@ -240,6 +249,7 @@ class Walk:
             warnings=self.robot.warnings(),
             energy_j=self.plant.energy_budget_j(),
             footing=self.footing.summary(),
+            sheet_peak_m=self.sheet_peak_m if self.ground is not None and self.ground.sheets else None,
             path_progress_m=self._path_progress_m(),
         )
 

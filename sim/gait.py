@@ -202,6 +202,7 @@ class AdaptiveGait(Gait):
             self._reflex_m = 0.0
             self._start_of_swing = self._start[self.swing_leg].copy()
         self._last_xy = self.feet_m[self.swing_leg, :2].copy()
+        self._last_world_xy: np.ndarray | None = None  # the swing foot over the ground at the last tick
 
     def plan(self, obs: Proprioception, dt_s: float) -> None:
         p, leg = self.params, self.swing_leg
@@ -218,14 +219,14 @@ class AdaptiveGait(Gait):
             target = neutral[:2] + [p.stride_m / 2.0, 0.0]
             self.feet_m[leg, :2] = start[:2] + a * (target - start[:2])
             measured = self.geometry.forward(obs.joint_angles_rad)[leg]
-            if self._held_back(measured[:2], dt_s) and self._reflex_m < p.max_reflex_lift_m:
+            if self._held_back(measured, obs, dt_s) and self._reflex_m < p.max_reflex_lift_m:
                 self._elevator_reflex(target)
             elif self._elapsed >= p.transfer_s:
                 self._begin(_Phase.LOWER)
         elif self._phase is _Phase.LOWER:
             self.feet_m[leg, 2] = start[2] - p.lower_speed_m_s * self._elapsed
             measured = self.geometry.forward(obs.joint_angles_rad)[leg]
-            if self._held_back(measured[:2], dt_s) and self._reflex_m < p.max_reflex_lift_m:  # against a face
+            if self._held_back(measured, obs, dt_s) and self._reflex_m < p.max_reflex_lift_m:  # against a face
                 self._elevator_reflex(self.feet_m[leg, :2].copy())
                 return
             threshold = p.firm_touchdown_error_m if self._firm else p.touchdown_error_m
@@ -256,13 +257,16 @@ class AdaptiveGait(Gait):
         self.feet_m[leg, 2] = self._swing_z(self._start_of_swing) + self._reflex_m
         self._begin(_Phase.TRANSFER)
 
-    def _held_back(self, measured: np.ndarray, dt_s: float) -> bool:
-        """The swing foot (servo-reported xy ``measured``) lags its target horizontally and
-        has stopped moving: an obstacle."""
+    def _held_back(self, measured: np.ndarray, obs: Proprioception, dt_s: float) -> bool:
+        """The swing foot (servo-reported, torso frame ``measured``) lags its target
+        horizontally and has stopped moving over the ground: an obstacle. Stopped is judged
+        in the world frame (localization and IMU): when the stance feet slide and the body
+        is pushed back, a foot held by a block face still moves in the torso frame."""
         p, leg = self.params, self.swing_leg
-        speed = np.linalg.norm(measured - self._last_xy) / dt_s if self._elapsed > dt_s else np.inf
-        self._last_xy = measured
-        lag = np.linalg.norm(self.feet_m[leg, :2] - measured)
+        world = _over_ground(measured, obs)
+        speed = np.inf if self._last_world_xy is None else np.linalg.norm(world - self._last_world_xy) / dt_s
+        self._last_xy, self._last_world_xy = measured[:2], world
+        lag = np.linalg.norm(self.feet_m[leg, :2] - measured[:2])
         return bool(lag > p.blocked_error_m and speed < p.stalled_speed_m_s)
 
     def _slipped(self, obs: Proprioception) -> bool:
@@ -277,9 +281,8 @@ class AdaptiveGait(Gait):
     def _body_move(self, obs: Proprioception) -> np.ndarray:
         """Foot targets after moving the torso forward, turning it, and levelling it."""
         p = self.params
-        roll, pitch, _ = euler_zyx(obs.imu_quat_wxyz)
-        roll, pitch = np.clip([roll, pitch], -p.max_level_rad, p.max_level_rad)
-        level = self.feet_m @ _rot_x(roll).T @ _rot_y(pitch).T  # gravity-aligned torso frame
+        roll, pitch = np.clip(euler_zyx(obs.imu_quat_wxyz)[:2], -p.max_level_rad, p.max_level_rad)
+        level = _levelled(self.feet_m, roll, pitch)
         level[:, 2] -= level[:, 2].mean() + self.stance.height_m
         turn, self._advances = self.heading.body_move(obs.base_xy_m, obs.base_yaw_rad, self.line)
         if self._advances:
@@ -302,6 +305,18 @@ def make_gait(name: str, geometry: LegGeometry) -> Gait:
     if name == "wave":
         return PeriodicGait(geometry, WAVE, name="wave")
     raise ValueError(f"unknown gait {name!r}; expected one of {', '.join(GAITS)}")
+
+
+def _levelled(points: np.ndarray, roll: float, pitch: float) -> np.ndarray:
+    """Torso-frame points in the gravity-aligned torso frame (the torso's roll and pitch undone)."""
+    return points @ _rot_x(roll).T @ _rot_y(pitch).T
+
+
+def _over_ground(foot_m: np.ndarray, obs: Proprioception) -> np.ndarray:
+    """Where a torso-frame foot position (3,) lies over the ground, world xy (2,) m, by the
+    IMU's roll and pitch and the localization's base position and heading."""
+    roll, pitch, _ = euler_zyx(obs.imu_quat_wxyz)
+    return obs.base_xy_m + _rotate_z(_levelled(foot_m[None], roll, pitch), obs.base_yaw_rad)[0, :2]
 
 
 def _smoothstep(a: np.ndarray | float) -> np.ndarray | float:

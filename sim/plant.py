@@ -45,7 +45,9 @@ class Plant:
 
     def energy_budget_j(self) -> dict[str, float]:
         """Battery energy so far by where it went, J (``sim.energy.TERMS``)."""
-        return self.energy.terms_j(0.0 if self.ground is None else self.ground.work_j)
+        ground = self.ground
+        return self.energy.terms_j(0.0, 0.0) if ground is None else self.energy.terms_j(ground.work_j,
+                                                                                        ground.sheet_work_j)
 
     def energy_j(self) -> float:
         """Battery energy so far, J (the budget's terms together)."""
@@ -64,6 +66,8 @@ class Plant:
             if ground is not None:
                 ground.apply(data, dt)
             mujoco.mj_step2(model, data)
+            if ground is not None:
+                ground.after_step(data)
             current = servos.bus_current_a()
             power.step(data.time, dt, current)
             energy.step(dt, bus_v, current, servos.motor_current_a, qd)

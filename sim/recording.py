@@ -77,6 +77,15 @@ class Frame:
     base_estimate_quat_xyzw: np.ndarray
     joint_angles_rad: np.ndarray | None = None  # (18,) walk scans only
     power: tuple[np.ndarray, np.ndarray, np.ndarray] = field(default=(np.empty(0),) * 3)  # t, V, I since last
+    sheets: tuple[SheetState, ...] = ()  # the loose sheets' in-plane displacement (walk scans)
+
+
+@dataclass(frozen=True)
+class SheetState:
+    """A loose sheet's displacement field at a frame (``sim.terrain.sheet``)."""
+
+    bounds_m: tuple[float, float, float, float]  # x0, x1, y0, y1 of its node grid
+    u_m: np.ndarray  # (ny, nx, 2) displacement of each node from where the sheet was laid
 
 
 def _xyzw(q_wxyz: np.ndarray) -> np.ndarray:
@@ -112,8 +121,10 @@ class WalkScan:
                 est_p, est_q = self._localization.estimate(tick.position_m, base_q)
                 power = self.power_after_last_frame()
                 self._sent = len(log.t)
+                sheets = () if self.walk.ground is None else tuple(
+                    SheetState((*sheet.x_m, *sheet.y_m), sheet.field_m()) for sheet in self.walk.ground.sheets)
                 yield Frame(tick.time_s, rgb, depth, cam_p, cam_q, tick.position_m, base_q, est_p, est_q,
-                            tick.joint_angles_rad, power)
+                            tick.joint_angles_rad, power, sheets)
 
     def power_after_last_frame(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The power samples (t, V, I) taken since the last frame: after iterating, those

@@ -91,14 +91,16 @@ class RobotScene:
 
 
 def robot_scene(layout: Layout, terrain_seed: int | np.random.SeedSequence, yaw_rad: float = 0.0,
-                deformable_ground: bool = True, start_xy_m: tuple[float, float] = (START_X_M, 0.0)) -> RobotScene:
+                deformable_ground: bool = True, start_xy_m: tuple[float, float] = (START_X_M, 0.0),
+                sheet_mechanics: bool = True) -> RobotScene:
     """The arena of ``layout`` with the robot at ``start_xy_m`` (by default the start pad's
-    ``START_X_M`` on the centre line), heading ``yaw_rad``."""
+    ``START_X_M`` on the centre line), heading ``yaw_rad``; ``sheet_mechanics=False`` pins
+    the loose sheets to their floors (``DeformableGround``'s ``sheets``)."""
     spec, record, grids = build_arena(layout, terrain_seed)
     robot = Hexapod(compile_with_robot(spec))
     robot.reset_home(yaw_rad=yaw_rad, xy_m=start_xy_m)
     show_soil(robot.model, grids)
-    ground = DeformableGround(grids, robot.model, FOOT_GEOMS) if grids and deformable_ground else None
+    ground = DeformableGround(grids, robot.model, FOOT_GEOMS, sheet_mechanics) if grids and deformable_ground else None
     return RobotScene(robot, ground, record, layout)
 
 

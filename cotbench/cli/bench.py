@@ -20,11 +20,11 @@ from sim.episode import Walk, WalkConfig
 PHYSICS_SIM_S = 20.0  # simulated seconds per measured walk
 
 
-def _walk_rtf(terrain: str, gait: str, max_time_s: float | None = None, deformable_ground: bool = True
-              ) -> dict[str, float]:
+def _walk_rtf(terrain: str, gait: str, max_time_s: float | None = None, deformable_ground: bool = True,
+              sheet_mechanics: bool = True) -> dict[str, float]:
     """A 3 m walk onto and over ``terrain`` (or its first ``max_time_s`` simulated seconds)."""
     walk = Walk(WalkConfig(terrain=terrain, gait=gait, distance_m=3.0, max_time_s=max_time_s,
-                           deformable_ground=deformable_ground))
+                           deformable_ground=deformable_ground, sheet_mechanics=sheet_mechanics))
     start = time.perf_counter()
     for _ in walk:
         pass
@@ -63,12 +63,16 @@ def bench_physics() -> dict[str, Any]:
     }
     for terrain in ("blocks", "black_rough"):  # whole 3 m walks: mostly on the terrain
         out[f"walk_{terrain}_adaptive_rtf"] = round(_walk_rtf(terrain, "adaptive")["rtf"], 1)
-    # the same black_rough walk time-limited, with and without the deformable layer
+    # the same black_rough walk time-limited, with and without the deformable layer, and with
+    # the loose sheet pinned to its floor (no in-plane solve)
     soft = _walk_rtf("black_rough", "adaptive", 3 * PHYSICS_SIM_S)["rtf"]
     rigid = _walk_rtf("black_rough", "adaptive", 3 * PHYSICS_SIM_S, deformable_ground=False)["rtf"]
+    pinned = _walk_rtf("black_rough", "adaptive", 3 * PHYSICS_SIM_S, sheet_mechanics=False)["rtf"]
     out["walk_black_rough_first_60s_rtf"] = round(soft, 1)
     out["walk_black_rough_first_60s_rigid_rtf"] = round(rigid, 1)
+    out["walk_black_rough_first_60s_sheet_pinned_rtf"] = round(pinned, 1)
     out["deformable_over_rigid"] = round(soft / rigid, 3)
+    out["sheet_over_pinned"] = round(soft / pinned, 3)
     return out
 
 

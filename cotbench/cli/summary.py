@@ -48,6 +48,7 @@ def walk_summary(log: WalkLog) -> dict[str, Any]:
         "mujoco_warnings": log.warnings,
         "energy_budget": _budget(log.energy_j),
         "footing": {k: (None if isinstance(v, float) and np.isnan(v) else round(v, 4)) for k, v in log.footing.items()},
+        "sheet_peak_mm": None if log.sheet_peak_m is None else round(1e3 * log.sheet_peak_m, 3),
     }
 
 

@@ -4,7 +4,8 @@ An episode is written into a hidden ``.<name>.partial`` folder beside its final 
 and renamed when complete, so an interrupted generation never leaves a half episode that
 looks whole. Layout per episode is TUM RGB-D's (``rgb/``, ``depth/``, ``rgb.txt``,
 ``depth.txt``, ``groundtruth.txt``) plus ``trajectory.txt``, ``power.csv``,
-``joints.csv``, ``meta.json`` and the terrain label map.
+``joints.csv``, ``meta.json``, the terrain label map and, on a loose sheet,
+``sheet.npz`` (its displacement per frame).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import json
 import os
 import shutil
 import tempfile
+import zipfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -89,6 +91,8 @@ class EpisodeWriter:
         self._power.writerow(["t", "voltage_v", "current_a"])
         self._joints = csv.writer(self._files["joints.csv"])
         self._joints_header = False
+        self._sheets: list[tuple] = []  # per frame: the loose sheets' states
+        self._times: list[float] = []
         self.frames = 0
 
     def write(self, frame: Frame) -> None:
@@ -111,6 +115,8 @@ class EpisodeWriter:
                 self._joints.writerow(["t", *(f"{j}_rad" for j in JOINT_NAMES)])
                 self._joints_header = True
             self._joints.writerow([ts, *(f"{a:.5f}" for a in frame.joint_angles_rad)])
+        self._times.append(float(ts))
+        self._sheets.append(frame.sheets)
         self.frames += 1
 
     def write_power(self, samples: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
@@ -127,6 +133,12 @@ class EpisodeWriter:
             from sim.terrain.layout import write_label_map
 
             write_label_map(labels_from, self.tmp / "terrain_labels.png")
+        if self._sheets and self._sheets[0]:
+            arrays = {"t": np.array(self._times)}
+            for k, first in enumerate(self._sheets[0]):
+                arrays[f"sheet_{k}_bounds_m"] = np.array(first.bounds_m)
+                arrays[f"sheet_{k}_u_m"] = np.stack([states[k].u_m for states in self._sheets]).astype(np.float32)
+            write_npz(self.tmp / "sheet.npz", arrays)
         (self.tmp / "meta.json").write_text(json.dumps({**meta, "frames": self.frames}, indent=1))
         final = self.root / self.name
         if final.exists():
@@ -138,6 +150,17 @@ class EpisodeWriter:
         for f in self._files.values():
             f.close()
         shutil.rmtree(self.tmp, ignore_errors=True)
+
+
+def write_npz(path: Path, arrays: dict[str, np.ndarray]) -> None:
+    """A compressed ``.npz`` (``np.load`` reads it) whose bytes depend on the arrays alone:
+    numpy's own ``savez`` stamps each member with the time of writing."""
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as archive:
+        for name, array in arrays.items():
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            with archive.open(info, "w") as member:
+                np.lib.format.write_array(member, np.ascontiguousarray(array), allow_pickle=False)
 
 
 # --------------------------------------------------------------------------- reading
@@ -293,6 +316,29 @@ def _power_problems(path: Path, walk: bool) -> list[str]:
     return _times_problems(path, values)
 
 
+def _sheet_problems(path: Path, frames: int | None) -> list[str]:
+    """``sheet.npz`` (where a loose sheet lies): per sheet its node grid's bounds and a
+    finite displacement field per frame, at the frames' stamps."""
+    if not path.exists():
+        return []
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            arrays = {name: archive[name] for name in archive.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        return [f"{path}: not a readable .npz ({exc})"]
+    t = arrays.pop("t", None)
+    if t is None or t.ndim != 1 or (frames is not None and len(t) != frames):
+        return [f"{path}: key 't': expected the {frames} frames' stamps"]
+    sheets = sorted({name.rsplit("_", 2)[0] for name in arrays})
+    for sheet in sheets:
+        bounds, u = arrays.get(f"{sheet}_bounds_m"), arrays.get(f"{sheet}_u_m")
+        if bounds is None or bounds.shape != (4,) or not (bounds[0] < bounds[1] and bounds[2] < bounds[3]):
+            return [f"{path}: key '{sheet}_bounds_m': expected x0 x1 y0 y1 with x0 < x1, y0 < y1"]
+        if u is None or u.ndim != 4 or u.shape[0] != len(t) or u.shape[3] != 2 or not np.isfinite(u).all():
+            return [f"{path}: key '{sheet}_u_m': expected (frames, ny, nx, 2) finite metres for {len(t)} frames"]
+    return []
+
+
 def _association_problems(ep: Path, lists: dict[str, list]) -> list[str]:
     """Whether every colour frame has its depth frame and its pose, as the readers pair them."""
     rgb_t = np.array(sorted(t for t, _ in lists["rgb"]))
@@ -360,6 +406,7 @@ def check_episode(ep: Path, images: bool = True) -> list[str]:
     if "rgb" in lists and "depth" in lists and not problems:  # the readers' own pairing (TUM's rule)
         problems += _association_problems(ep, lists)
     problems += _power_problems(ep / "power.csv", meta["kind"] == "walk")
+    problems += _sheet_problems(ep / "sheet.npz", n_frames if "rgb" in lists else None)
     if recorded(meta) and not (ep / "terrain_labels.png").exists():  # a robot's walk has no label map
         return problems
     try:

@@ -24,6 +24,7 @@ import numpy as np
 
 from sim.terrain.geometry import block_field, cover_surface_m, fabric_folds, layer_surface_m
 from sim.terrain.ground import SHOWN_BASE_M, Soil, SoilGrid
+from sim.terrain.sheet import Sheet, SheetMechanics
 from sim.terrain.layout import Course, Layout, Patch
 from sim.terrain.lighting import Lighting
 from sim.terrain.spec import Look, spec_for
@@ -35,6 +36,7 @@ _WALL_THICKNESS_M = 0.02
 _TILE_DEPTH_M = 0.02  # floor tiles: boxes from z = -depth up to the floor level 0
 _SURROUND_M = 3.0  # PVC tiles this wide around the layout
 SOIL_CELL_M = 0.004  # deformable-ground grid spacing (at most), m
+SHEET_CELL_M = 0.04  # a loose sheet's in-plane grid spacing (at most), m: a few foot diameters
 _HIDDEN_GROUP = 3  # collision-only geoms (floor tiles): not rendered by default
 
 
@@ -54,12 +56,14 @@ def _material(spec: mujoco.MjSpec, name: str, look: Look, rng: np.random.Generat
     return name
 
 
-def _contact(geom: mujoco.MjsGeom, contact: dict[str, Any]) -> None:
+def _contact(geom: mujoco.MjsGeom, contact: dict[str, Any], under_sheet: bool = False) -> None:
+    """Set a terrain geom's contact; ``under_sheet``: a loose sheet lies on it, which slides
+    over it (``sim.terrain.sheet``), so the rigid contact carries the normal load only."""
     geom.friction = [contact["friction"], 0.005, 0.0001]
     geom.solref = contact["solref"]
     geom.solimp = contact["solimp"]
     geom.priority = 1  # the terrain's friction and softness, not the foot's, set the contact
-    geom.condim = 3
+    geom.condim = 1 if under_sheet else 3
     geom.contype = 1
     geom.conaffinity = 1
 
@@ -80,10 +84,11 @@ class _Builder:
         self._n += 1
         return f"{prefix}{self._n}"
 
-    def box(self, centre, half_size, contact: dict, material: str = "", group: int = 0) -> None:
+    def box(self, centre, half_size, contact: dict, material: str = "", group: int = 0,
+            under_sheet: bool = False) -> None:
         g = self.spec.worldbody.add_geom(name=self.name("box"), type=mujoco.mjtGeom.mjGEOM_BOX, pos=centre,
                                          size=half_size, material=material, group=group)
-        _contact(g, contact)
+        _contact(g, contact, under_sheet)
 
     def soil_surface(self, grid: SoilGrid, material: str) -> None:
         """A visual-only height field over ``grid`` (filled after compiling: :func:`show_soil`)."""
@@ -98,16 +103,23 @@ class _Builder:
         geom.hfieldname = hfield.name
         grid.hfield = name
 
-    def prism(self, vertices: np.ndarray, contact: dict, material: str, prefix: str) -> None:
+    def prism(self, vertices: np.ndarray, contact: dict, material: str, prefix: str, under_sheet: bool) -> None:
         mesh = self.spec.add_mesh(name=self.name(f"{prefix}_mesh"), uservert=vertices.ravel().tolist())
         g = self.spec.worldbody.add_geom(name=self.name(prefix), type=mujoco.mjtGeom.mjGEOM_MESH, meshname=mesh.name,
                                          material=material)
-        _contact(g, contact)
+        _contact(g, contact, under_sheet)
 
 
-def _sheet_m(drawn_layer: dict[str, Any]) -> float | None:
-    """A drawn layer's or cover's sheet thickness if it is a loose sheet (``SoilGrid``)."""
-    return drawn_layer["thickness_m"] if drawn_layer["loose"] else None
+def _soil_grid(patch: Patch, drawn_layer: dict[str, Any], floor: dict[str, Any], surface, base) -> SoilGrid:
+    """The deformable ground of a drawn layer or cover lying on a floor of contact ``floor``;
+    a loose sheet (``SoilGrid``'s ``sheet_m``) slides over that floor with its friction."""
+    soil = Soil(**drawn_layer["soil"])
+    if not drawn_layer["loose"]:
+        return SoilGrid(patch.x_m, patch.y_m, SOIL_CELL_M, surface, base, soil)
+    sheet = Sheet(patch.x_m, patch.y_m, SHEET_CELL_M, SheetMechanics(floor_friction=floor["friction"],
+                                                                       **drawn_layer["sheet"]))
+    return SoilGrid(patch.x_m, patch.y_m, SOIL_CELL_M, surface, base, soil, sheet_m=drawn_layer["thickness_m"],
+                    sheet=sheet)
 
 
 def _add_patch(b: _Builder, patch: Patch, rng: np.random.Generator, floor_contact: dict, tiled: bool
@@ -120,27 +132,27 @@ def _add_patch(b: _Builder, patch: Patch, rng: np.random.Generator, floor_contac
     cx, cy, hx, hy = (x0 + x1) / 2, (y0 + y1) / 2, (x1 - x0) / 2, (y1 - y0) / 2
     if tiled:
         tile = drawn["layer"]["underside"] if ts.layer is not None else floor_contact
-        b.box([cx, cy, -_TILE_DEPTH_M / 2], [hx, hy, _TILE_DEPTH_M / 2], tile, group=_HIDDEN_GROUP)
+        b.box([cx, cy, -_TILE_DEPTH_M / 2], [hx, hy, _TILE_DEPTH_M / 2], tile, group=_HIDDEN_GROUP,
+              under_sheet=ts.layer is not None and ts.layer.sheet is not None)
     grid = None
     if ts.layer is not None:
         lay = drawn["layer"]
         folds = fabric_folds(patch.x_m, patch.y_m, lay, rng)
         lay["folds"] = len(folds)
-        grid = SoilGrid(patch.x_m, patch.y_m, SOIL_CELL_M,
-                        lambda x, y: layer_surface_m(lay["thickness_m"], folds, x, y),
-                        lambda x, y: np.zeros_like(x), Soil(**lay["soil"]), sheet_m=_sheet_m(lay))
+        grid = _soil_grid(patch, lay, lay["underside"], lambda x, y: layer_surface_m(lay["thickness_m"], folds, x, y),
+                          lambda x, y: np.zeros_like(x))
         b.soil_surface(grid, b.material(ts.layer.look, cube=False))
     if ts.blocks is not None:
         field = block_field(patch.x_m, patch.y_m, drawn["blocks"], rng)
         wood = b.material(ts.blocks.look, cube=True)
+        covered_by_sheet = ts.cover is not None and ts.cover.sheet is not None
         for verts in field.prisms():
-            b.prism(verts, drawn["blocks"]["contact"], wood, "block")
+            b.prism(verts, drawn["blocks"]["contact"], wood, "block", covered_by_sheet)
         drawn["blocks"]["heights_m"] = np.round(field.heights_m, 4).tolist()
         if ts.cover is not None:
             cov = drawn["cover"]
-            grid = SoilGrid(patch.x_m, patch.y_m, SOIL_CELL_M,
-                            lambda x, y: cover_surface_m(field, cov["thickness_m"], x, y),
-                            field.top_m, Soil(**cov["soil"]), sheet_m=_sheet_m(cov))
+            grid = _soil_grid(patch, cov, drawn["blocks"]["contact"],
+                              lambda x, y: cover_surface_m(field, cov["thickness_m"], x, y), field.top_m)
             b.soil_surface(grid, b.material(ts.cover.look, cube=False))
     return drawn, grid
 
@@ -215,5 +227,6 @@ def build_arena(layout: Layout, seed: int | np.random.SeedSequence, lighting: Li
         "lighting": light,
         "terrain_geoms": len(spec.geoms) - n_before,
         "soil_cell_m": SOIL_CELL_M,
+        "sheet_cell_m": SHEET_CELL_M,
     }
     return spec, record, grids

@@ -27,6 +27,14 @@ reaches into a grid loads the cells under it:
   displacement springs back (blades and weave recover); past it the foot slips at 98 %
   of the strength, and that slip is recorded.
 
+A loose sheet (fabric) also moves in its plane (:mod:`sim.terrain.sheet`): the stance
+foot's shear displacement ``j`` is counted against the sheet beneath it, the foot's shear
+force pulls the sheet, and the sheet slides and stretches over its floor. The floor or
+block beneath a sheet is frictionless in MuJoCo (``condim`` 1): whatever it carries of a
+foot's load is passed down through the sheet, so it adds ``tan phi`` times that load to
+the foot's grip on the sheet and ``mu_sf`` times it to the sheet's grip on the floor
+(read after each step, :meth:`DeformableGround.after_step`, and used in the next).
+
 Normal pressure acts vertically (cell normals are not resolved: block-top slopes under
 covers are at most 12 deg); only the probes touch the soil (other robot geoms meet the
 rigid terrain only). All state is numpy arrays; nothing here is random. The per-step
@@ -44,8 +52,13 @@ import numba
 import numpy as np
 from numba.typed import List as TypedList
 
+from sim.terrain.sheet import Sheet, sweep, window_around
+from sim.terrain.sheet import _node as _sheet_node
+
 SHOWN_BASE_M = 1e-3  # the height field showing a grid reaches this far below z = 0, m
 _SLIP_JANOSI = 4.0  # elastic shear range, in Janosi moduli: 1 - exp(-4) = 98 % of the strength
+_SHEET_REST_M = 1e-7  # a sheet no foot stands on whose last sweep moved no node this far is at rest, m
+_SHEET_MARGIN_M = 0.3  # a sheet is relaxed this far around the feet on it, m
 
 
 @dataclass(frozen=True)
@@ -99,11 +112,17 @@ class SoilGrid:
         where its surface stands higher than that over the base, the air beneath gives way
         freely (no pressure) until the sheet lies on the base. None: the layer fills down
         to its base (turf: its backing carries the spans).
+    sheet : the loose sheet's in-plane state (it slides and stretches over its floor); None:
+        it stays where it lies. Only with ``sheet_m``.
     """
 
     def __init__(self, x_m: tuple[float, float], y_m: tuple[float, float], cell_m: float, surface: HeightFn,
-                 base: HeightFn, soil: Soil, reach_m: float = 0.05, sheet_m: float | None = None) -> None:
+                 base: HeightFn, soil: Soil, reach_m: float = 0.05, sheet_m: float | None = None,
+                 sheet: Sheet | None = None) -> None:
+        if sheet is not None and sheet_m is None:
+            raise ValueError("only a loose sheet (sheet_m) slides over its floor")
         self.x_m, self.y_m, self.soil, self.reach_m = tuple(x_m), tuple(y_m), soil, reach_m
+        self.loose, self.sheet = sheet_m is not None, sheet
         self.nx = int(np.ceil((x_m[1] - x_m[0]) / cell_m)) + 1
         self.ny = int(np.ceil((y_m[1] - y_m[0]) / cell_m)) + 1
         self.dx = (x_m[1] - x_m[0]) / (self.nx - 1)
@@ -141,9 +160,11 @@ class SoilGrid:
         return self.z0_m - self.plastic_m
 
     def reset(self) -> None:
-        """Untrodden again: no yield or plastic sinkage anywhere."""
+        """Untrodden again: no yield or plastic sinkage anywhere, a sheet back where it was laid."""
         self.yield_m[:] = 0.0
         self.plastic_m[:] = 0.0
+        if self.sheet is not None:
+            self.sheet.reset()
         self.trodden = True  # the height field still shows the old prints
 
     @property
@@ -200,19 +221,23 @@ class DeformableGround:
 
     Call :meth:`apply` once per physics step, between ``mj_step1`` and ``mj_step2`` (so
     that it sees the present step's positions: forces from the last step's would lag by
-    one step, and a lagging stiff soil pumps energy into the robot). It sets the probes'
-    bodies' ``xfrc_applied`` from the soil's response every step (those bodies' applied
-    wrenches are the soil's alone) and accumulates the work done on the ground and the
-    stance slip.
+    one step, and a lagging stiff soil pumps energy into the robot), and :meth:`after_step`
+    after ``mj_step2`` where a loose sheet lies (it reads what the rigid floor beneath the
+    sheet carried). It sets the probes' bodies' ``xfrc_applied`` from the soil's response
+    every step (those bodies' applied wrenches are the soil's alone) and accumulates the
+    work done on the ground, the work of sliding the sheets and the stance slip.
 
     Parameters
     ----------
     grids : the soft patches.
     model : the compiled scene.
     probe_geoms : names of the geoms that touch the soil (all of one shape and size).
+    sheets : solve the loose sheets' in-plane mechanics; False pins every sheet to its floor
+        (the foot's grip on the sheet alone: for comparisons and timing).
     """
 
-    def __init__(self, grids: Sequence[SoilGrid], model: mujoco.MjModel, probe_geoms: Sequence[str]) -> None:
+    def __init__(self, grids: Sequence[SoilGrid], model: mujoco.MjModel, probe_geoms: Sequence[str],
+                 sheets: bool = True) -> None:
         self.grids = tuple(grids)
         if not self.grids:
             raise ValueError("a deformable ground needs at least one soil grid")
@@ -231,41 +256,97 @@ class DeformableGround:
             self._marks.append(grid._trodden)
         self._geometry = np.array([grid.geometry for grid in self.grids]).reshape(-1, 10)
         self._soils = np.array([grid.soil.row() for grid in self.grids]).reshape(-1, 8)
+        # loose sheets: which grids pass a rigid load down through a sheet, and the sheets solved
+        self._loose = np.array([grid.loose for grid in self.grids], dtype=np.bool_)
+        self.sheets = tuple(grid.sheet for grid in self.grids if sheets and grid.sheet is not None)
+        self._sheet_of = np.full(len(self.grids), -1, dtype=np.int64)
+        self._sheet_state = [TypedList.empty_list(numba.float64[:, ::1]) for _ in range(6)]
+        self._sheet_geometry = np.zeros((len(self.sheets), 11))
+        self._sheet_window = np.zeros((len(self.sheets), 4), dtype=np.int64)  # the nodes last relaxed
+        self._steps = np.zeros(1, dtype=np.int64)  # physics steps so far: the passes' direction alternates
+        self._sheet_work, self._sheet_moved = TypedList.empty_list(numba.float64[::1]), TypedList.empty_list(numba.float64[::1])
+        for index, sheet in enumerate(self.sheets):
+            self._sheet_of[next(g for g, grid in enumerate(self.grids) if grid.sheet is sheet)] = index
+            size = sheet.nx * sheet.ny
+            # u, anchor, per node: the feet's load (as a column), shear force, tangent (column), the step's start
+            for store, array in zip(self._sheet_state, (sheet.u_m, sheet.anchor_m, np.zeros((size, 1)),
+                                                        np.zeros((size, 2)), np.zeros((size, 1)), np.zeros((size, 2)))):
+                store.append(array)
+            self._sheet_geometry[index] = sheet.geometry
+            self._sheet_work.append(sheet.work_j)
+            self._sheet_moved.append(sheet.moved)
+        self._floor_geoms = (model.geom_condim == 1) & (model.geom_bodyid == 0)  # beneath a loose sheet
         # the probes' state between steps: body poses (the contact points' motion), contact
-        # radius b, touching, shear displacement j off where each stance began
+        # radius b, touching, shear displacement j off where each stance began (against the
+        # sheet beneath, on a loose sheet), the rigid load carried beneath a sheet last step
         self._pose = np.empty((n, 12))  # per probe body: position (3), rotation matrix (9); NaN: not seen
         self._b_m = np.empty(n)
         self._touching = np.empty(n, dtype=np.bool_)
         self._shear_m = np.empty((n, 2))
         self._work_j = np.empty(1)
+        self.rigid_load_n = np.empty(n)  # last step's load on the rigid floor beneath a sheet, per probe
         self.force_n = np.empty((n, 3))  # last force on each probe
         self.sinkage_m = np.empty(n)  # last deepest sinkage under each probe, m
         self.slip_m = np.empty(n)  # shear slip accumulated by each probe
         self.reset(grids=False)
 
     def reset(self, grids: bool = True) -> None:
-        """No probe touching, nothing done on the ground yet; with ``grids`` the soil untrodden too."""
+        """No probe touching, nothing done on the ground yet; with ``grids`` the soil untrodden
+        (and the sheets back where they were laid) too."""
         self._pose[:] = np.nan
         self._b_m[:] = self.probe.radius_m / 2
         self._touching[:] = False
-        for state in (self._shear_m, self._work_j, self.force_n, self.sinkage_m, self.slip_m):
-            state[:] = 0.0
+        for state in (self._shear_m, self._work_j, self.rigid_load_n, self.force_n, self.sinkage_m, self.slip_m,
+                      self._steps):
+            state[:] = 0
+        for sheet in self.sheets:
+            sheet.work_j[:] = 0.0
         for grid in self.grids if grids else ():
             grid.reset()
 
     @property
     def work_j(self) -> float:
-        """Work done on the ground by the probes so far, J."""
+        """Work done on the ground by the probes so far, J (the sheets' sliding included)."""
         return float(self._work_j[0])
 
+    @property
+    def sheet_work_j(self) -> float:
+        """Work dissipated sliding the loose sheets over their floors so far, J (part of :attr:`work_j`)."""
+        return float(sum(sheet.work_j[0] for sheet in self.sheets))
+
     def apply(self, data: mujoco.MjData, dt_s: float) -> None:
-        """Soil forces on the probes for the coming step (writes ``data.xfrc_applied``)."""
+        """Soil forces on the probes for the coming step (writes ``data.xfrc_applied``), and
+        the sheets' response to them."""
         p = self.probe
         flat_half = -1.0 if p.half_height_m is None else p.half_height_m
-        _soil_step(self._cells, self._marks, self._geometry, self._soils, p.radius_m, flat_half, dt_s,
+        _soil_step(self._cells, self._marks, self._geometry, self._soils, self._loose, p.radius_m, flat_half, dt_s,
                    self.geom_ids, self.body_ids, data.geom_xpos, data.xpos, data.xmat, data.xipos,
                    data.xfrc_applied, self._pose, self._b_m, self._touching, self._shear_m, self._work_j,
-                   self.force_n, self.sinkage_m, self.slip_m)
+                   self.rigid_load_n, self.force_n, self.sinkage_m, self.slip_m, self._sheet_of,
+                   *self._sheet_state, self._sheet_geometry, self._sheet_work, self._sheet_moved,
+                   self._sheet_window, self._steps)
+
+    def after_step(self, data: mujoco.MjData) -> None:
+        """Read the normal load each probe put on the rigid floor beneath a loose sheet in
+        the step just solved (``mj_step2``); the next :meth:`apply` passes it through the sheet."""
+        if self._loose.any():
+            contacts = data.contact
+            _rigid_loads(self.geom_ids, self._floor_geoms, contacts.geom, contacts.efc_address, data.efc_force,
+                         self.rigid_load_n)
+
+
+@numba.njit(cache=True)
+def _rigid_loads(geom_ids, floor_geoms, pairs, efc_address, efc_force, rigid_load_n) -> None:
+    """Per probe, the normal force of its contacts with frictionless floors (condim 1: the
+    contact's one constraint row is its normal force)."""
+    rigid_load_n[:] = 0.0
+    for c in range(len(efc_address)):
+        if efc_address[c] < 0:
+            continue
+        g1, g2 = pairs[c, 0], pairs[c, 1]
+        for k in range(len(geom_ids)):
+            if (g1 == geom_ids[k] and floor_geoms[g2]) or (g2 == geom_ids[k] and floor_geoms[g1]):
+                rigid_load_n[k] += efc_force[efc_address[c]]
 
 
 @numba.njit(cache=True)
@@ -330,16 +411,23 @@ def _material_step(pose: np.ndarray, x: np.ndarray, r: np.ndarray, px: float, py
 
 
 @numba.njit(cache=True)
-def _soil_step(cells, marks, geometry, soils, radius, flat_half, dt, geom_ids, body_ids, geom_xpos, xpos, xmat,
-               xipos, xfrc_applied, pose, b_m, touching, shear_m, work_j, force_n, sinkage_m, slip_m) -> None:
-    """One physics step of soil on every probe: see :class:`DeformableGround`."""
+def _soil_step(cells, marks, geometry, soils, loose, radius, flat_half, dt, geom_ids, body_ids, geom_xpos, xpos,
+               xmat, xipos, xfrc_applied, pose, b_m, touching, shear_m, work_j, rigid_load_n, force_n, sinkage_m,
+               slip_m, sheet_of, sheet_u, sheet_anchor, sheet_load, sheet_force, sheet_tangent, sheet_start,
+               sheet_geometry, sheet_work, sheet_moved, sheet_window, steps) -> None:
+    """One physics step of soil on every probe, then of the loose sheets under them: see
+    :class:`DeformableGround`."""
     reach = radius if flat_half < 0.0 else flat_half
-    for k in range(len(geom_ids)):
+    n = len(geom_ids)
+    on_sheet = np.full(n, -1, dtype=np.int64)  # the sheet each probe stands on this step, and its node
+    on_node = np.zeros(n, dtype=np.int64)
+    for k in range(n):
         g_id, b_id = geom_ids[k], body_ids[k]
         # the probe's underside now, and how far that material point of the body moved since last step
         px, py, pz = geom_xpos[g_id, 0], geom_xpos[g_id, 1], geom_xpos[g_id, 2] - reach
         sx, sy, sz = _material_step(pose[k], xpos[b_id], xmat[b_id], px, py, pz)
         normal = strength = area = janosi = deepest = 0.0
+        loose_g = -1
         for g in range(len(cells)):
             geo = geometry[g]
             if (pz >= geo[_TOP] or px <= geo[_LOX] - radius or px >= geo[_HIX] + radius
@@ -354,8 +442,15 @@ def _soil_step(cells, marks, geometry, soils, radius, flat_half, dt, geom_ids, b
             deepest = max(deepest, s)
             if trod:
                 marks[g][0] = True
+            if a_g > 0.0 and loose[g]:
+                loose_g = g
         fx = fy = 0.0
+        carried = normal  # the load this probe passes down into a sheet's floor
         if area > 0.0:
+            if loose_g >= 0:  # the rigid floor's share of the load presses the sheet too
+                carried += rigid_load_n[k]
+                strength += soils[loose_g, _TANPHI] * rigid_load_n[k]
+                janosi += soils[loose_g, _TANPHI] * rigid_load_n[k] * soils[loose_g, _JANOSI]
             b_m[k] = np.sqrt(area / np.pi)
             if touching[k]:  # shear displacement: the contact point's motion over the stance
                 shear_m[k, 0] += sx
@@ -363,6 +458,7 @@ def _soil_step(cells, marks, geometry, soils, radius, flat_half, dt, geom_ids, b
             else:
                 shear_m[k, 0] = shear_m[k, 1] = 0.0
             touching[k] = True
+            tangent = 0.0  # the shear force's slope against the foot's displacement, N/m
             if strength > 0.0:
                 janosi_m = janosi / strength
                 size = np.hypot(shear_m[k, 0], shear_m[k, 1])
@@ -372,8 +468,18 @@ def _soil_step(cells, marks, geometry, soils, radius, flat_half, dt, geom_ids, b
                     shear_m[k, 0] *= limit / size
                     shear_m[k, 1] *= limit / size
                     size = limit
+                else:
+                    tangent = strength / janosi_m * np.exp(-size / janosi_m)
                 magnitude = strength * -np.expm1(-size / janosi_m) / max(size, 1e-12)
                 fx, fy = -shear_m[k, 0] * magnitude, -shear_m[k, 1] * magnitude
+            if loose_g >= 0 and sheet_of[loose_g] >= 0:  # the foot's reaction pulls the sheet's nearest node
+                q = sheet_of[loose_g]
+                node = _sheet_node(sheet_geometry[q], px, py)
+                on_sheet[k], on_node[k] = q, node
+                sheet_load[q][node, 0] += carried
+                sheet_force[q][node, 0] -= fx
+                sheet_force[q][node, 1] -= fy
+                sheet_tangent[q][node, 0] += tangent
         else:
             touching[k] = False
         work_j[0] -= fx * sx + fy * sy + normal * sz
@@ -384,6 +490,24 @@ def _soil_step(cells, marks, geometry, soils, radius, flat_half, dt, geom_ids, b
         w = xfrc_applied[b_id]
         w[0], w[1], w[2] = fx, fy, normal
         w[3], w[4], w[5] = ay * normal - az * fy, az * fx - ax * normal, ax * fy - ay * fx
+    steps[0] += 1
+    for q in range(len(sheet_u)):
+        feet = on_node[on_sheet == q]
+        if len(feet) > 0:
+            window_around(sheet_geometry[q], feet, _SHEET_MARGIN_M, sheet_window[q])
+        elif sheet_moved[q][0] < _SHEET_REST_M:
+            continue
+        sheet_start[q][:] = sheet_u[q]
+        sweep(sheet_u[q], sheet_anchor[q], sheet_geometry[q], sheet_load[q][:, 0], sheet_force[q],
+              sheet_tangent[q][:, 0], sheet_start[q], sheet_work[q], sheet_moved[q], sheet_window[q],
+              steps[0] % 2 == 1)
+        for k in range(n):
+            if on_sheet[k] == q:  # the sheet moved under the foot: the foot's shear against it shrinks
+                node = on_node[k]
+                shear_m[k, 0] -= sheet_u[q][node, 0] - sheet_start[q][node, 0]
+                shear_m[k, 1] -= sheet_u[q][node, 1] - sheet_start[q][node, 1]
+                sheet_load[q][node, 0] = sheet_tangent[q][node, 0] = 0.0
+                sheet_force[q][node, 0] = sheet_force[q][node, 1] = 0.0
 
 
 def show_soil(model: mujoco.MjModel, grids: Sequence[SoilGrid]) -> list[int]:

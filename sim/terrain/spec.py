@@ -13,7 +13,8 @@ Physics per type (see ``sim/terrain/README.md`` for sources and the reasoning):
 - ``grass``  turf carpet on the floor: a firm deformable layer, high shear strength,
   shear-compliant blades.
 - ``black``  soft fabric on the floor: a thin deformable layer that sinks to the floor,
-  low shear strength (it slides), lying in random folds of loose sheet.
+  low shear strength, lying in random folds of loose sheet that slides and stretches
+  over the floor (:class:`SheetSpec`).
 - ``blocks`` 10 x 10 cm wooden blocks, random heights and top slopes, plateaus and
   rugged areas.
 - ``grass_rough`` blocks under turf resting on the highest block at each corner: it
@@ -95,6 +96,20 @@ class SoilSpec:
 
 
 @dataclass(frozen=True)
+class SheetSpec:
+    """A loose sheet's in-plane mechanics (``sim.terrain.sheet``); its friction on the
+    floor is the layer's underside friction."""
+
+    membrane_n_m: Range  # in-plane stiffness E t, N/m
+    areal_density_kg_m2: float
+    stick_m: float  # regularised stick range of the floor friction, m
+
+    def draw(self, rng: np.random.Generator) -> dict[str, float]:
+        return {"membrane_n_m": self.membrane_n_m.draw(rng), "areal_density_kg_m2": self.areal_density_kg_m2,
+                "stick_m": self.stick_m}
+
+
+@dataclass(frozen=True)
 class Look:
     """Appearance: base colour (linear RGB 0-1), procedural texture, opacity."""
 
@@ -114,7 +129,7 @@ class Layer:
     fold_count_per_m2: Range = Range(0.0, 0.0)  # random folds (fabric)
     fold_height_m: Range = Range(0.0, 0.0)  # fold ridge height above the layer
     fold_length_m: Range = Range(0.2, 0.6)
-    loose: bool = False  # a loose sheet (fabric): see SoilGrid's sheet_m
+    sheet: SheetSpec | None = None  # a loose sheet (fabric; see SoilGrid's sheet_m); None: it fills down to the floor
 
 
 @dataclass(frozen=True)
@@ -144,7 +159,7 @@ class Cover:
     soil: SoilSpec
     underside: Contact  # the cover's underside on the blocks: friction once it is compressed
     look: Look
-    loose: bool = False  # a loose sheet: see SoilGrid's sheet_m
+    sheet: SheetSpec | None = None  # a loose sheet (see SoilGrid's sheet_m); None: it carries what it spans
 
 
 @dataclass(frozen=True)
@@ -168,8 +183,10 @@ class TerrainSpec:
                 "fold_count_per_m2": lay.fold_count_per_m2.draw(rng),
                 "fold_height_m": [lay.fold_height_m.low, lay.fold_height_m.high],
                 "fold_length_m": [lay.fold_length_m.low, lay.fold_length_m.high],
-                "loose": lay.loose,
+                "loose": lay.sheet is not None,
             }
+            if lay.sheet is not None:
+                out["layer"]["sheet"] = lay.sheet.draw(rng)
         if self.blocks is not None:
             b = self.blocks
             contact = b.contact if self.cover is None else self.cover.underside
@@ -186,7 +203,9 @@ class TerrainSpec:
             }
         if self.cover is not None:
             c = self.cover
-            out["cover"] = {"thickness_m": c.thickness_m, "soil": c.soil.draw(rng), "loose": c.loose}
+            out["cover"] = {"thickness_m": c.thickness_m, "soil": c.soil.draw(rng), "loose": c.sheet is not None}
+            if c.sheet is not None:
+                out["cover"]["sheet"] = c.sheet.draw(rng)
         return out
 
     def as_dict(self) -> dict[str, Any]:
@@ -227,6 +246,7 @@ _TURF = SoilSpec(bekker_kphi=Range(3.5e7, 4.5e7), bekker_n=1.0, elastic_k_pa_m=5
                  cohesion_pa=1.0e3, friction_deg=Range(40.0, 44.0), janosi_m=0.006)
 _FABRIC = SoilSpec(bekker_kphi=Range(3.5e6, 4.5e6), bekker_n=1.0, elastic_k_pa_m=1.0e7, damping_pa_s_m=2.0e4,
                    cohesion_pa=0.0, friction_deg=Range(15.0, 19.0), janosi_m=0.002)
+_FABRIC_SHEET = SheetSpec(membrane_n_m=Range(800.0, 2500.0), areal_density_kg_m2=0.1, stick_m=5e-4)
 _TURF_ON_PVC = Contact(friction=Range(0.6, 0.7))  # latex turf backing on PVC
 _FABRIC_ON_PVC = Contact(friction=Range(0.3, 0.4))
 _FABRIC_ON_WOOD = Contact(friction=Range(0.3, 0.4))
@@ -246,7 +266,7 @@ SPECS: dict[str, TerrainSpec] = {
             _FABRIC_LOOK,
             fold_count_per_m2=Range(3.0, 6.0),
             fold_height_m=Range(0.008, 0.02),
-            loose=True,
+            sheet=_FABRIC_SHEET,
         ),
     ),
     "blocks": TerrainSpec("blocks", blocks=Blocks()),
@@ -254,7 +274,7 @@ SPECS: dict[str, TerrainSpec] = {
     "black_rough": TerrainSpec(
         "black_rough",
         blocks=Blocks(),
-        cover=Cover(0.006, _FABRIC, _FABRIC_ON_WOOD, _FABRIC_LOOK, loose=True),
+        cover=Cover(0.006, _FABRIC, _FABRIC_ON_WOOD, _FABRIC_LOOK, sheet=_FABRIC_SHEET),
     ),
 }
 

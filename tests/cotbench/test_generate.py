@@ -380,3 +380,23 @@ def test_the_power_log_is_written_to_the_walks_end(tmp_path):
     t = np.loadtxt(episode / "power.csv", delimiter=",", skiprows=1, ndmin=2)[:, 0]
     assert t[-1] > 1.0  # the walk lasted seconds after its one frame
     assert np.diff(t).max() <= 1 / 62 + 0.002 + 1e-9  # no sample missing: one each 62 Hz period, on a 2 ms step
+
+
+def test_a_walk_on_a_loose_sheet_records_its_displacement_per_frame(tmp_path):
+    recipe = tmp_path / "sheet.toml"
+    recipe.write_text('[dataset]\nname = "sheet"\nseed = 0\n' + RECORDING + '[[walk]]\nterrain = "black"\n'
+                      'distance_m = 0.15\n[[walk]]\nterrain = "flat"\ndistance_m = 0.05\n')
+    out = tmp_path / "out"
+    generate(load_recipe(recipe), out, workers=1, progress=False)
+    assert validate(out) == []
+    assert not (out / "walk-flat-0" / "sheet.npz").exists()  # no sheet, no file
+    ep = out / "walk-black-0"
+    rgb_t = [t for t, _ in read_tum_list(ep / "rgb.txt")]
+    with np.load(ep / "sheet.npz") as sheet:
+        assert np.array_equal(sheet["t"], rgb_t)
+        u = sheet["sheet_0_u_m"]
+        x0, x1, y0, y1 = sheet["sheet_0_bounds_m"]
+    assert u.shape[0] == len(rgb_t) and u.shape[3] == 2 and x0 < x1 and y0 < y1
+    assert np.abs(u[0]).max() < np.abs(u[-1]).max() < 0.02  # the feet moved it, by mm
+    (ep / "sheet.npz").write_bytes(b"PK\x03\x04 damaged")
+    assert any("sheet.npz" in p and "readable" in p for p in validate(out))

@@ -160,3 +160,34 @@ def test_a_walk_that_leaves_the_terrain_ends_off_terrain_not_ok():
 def test_an_unbounded_path_is_refused(path, word):
     with pytest.raises(ValueError, match=word):
         WalkConfig(path=path, distance_m=None)
+
+
+def test_elevator_reflex_fires_on_a_foot_stalled_over_the_ground_while_the_body_slides_back():
+    """At a fabric -> blocks boundary: the swing foot meets a block face and stays put over
+    the ground while the stance feet slide and push the body back. In the torso frame the
+    foot still moves (the old rule's stall never showed); over the ground it has stopped."""
+    from sim.gait import AdaptiveGait, _Phase
+    from sim.kinematics import LegGeometry
+    from sim.proprioception import Proprioception
+
+    geometry = LegGeometry.from_model(Hexapod.from_xml().model)
+    gait = AdaptiveGait(geometry)
+    p, dt, slide_m_s = gait.params, 0.02, 0.03  # the body slides back faster than a stalled foot moves
+    leg, base_x, held, torso_speeds = gait.swing_leg, 0.0, None, []
+    for k in range(100):
+        feet = gait.feet_m.copy()
+        if gait._phase is _Phase.TRANSFER and gait._reflex_m == 0.0:
+            base_x -= slide_m_s * dt
+            if held is None:  # the face stops the foot where it is now, over the ground
+                held = feet[leg, :2] + [base_x, 0.0]
+            before = gait._last_xy.copy()
+            feet[leg, :2] = held - [base_x, 0.0]
+            torso_speeds.append(np.linalg.norm(feet[leg, :2] - before) / dt)
+        obs = Proprioception(time_s=dt * k, joint_angles_rad=geometry.inverse(feet), servo_load=np.zeros(18),
+                             imu_quat_wxyz=np.array([1.0, 0, 0, 0]), imu_gyro_rad_s=np.zeros(3),
+                             base_xy_m=np.array([base_x, 0.0]), base_yaw_rad=0.0)
+        gait.step(obs, dt)
+        if gait._reflex_m > 0.0:
+            break
+    assert gait._reflex_m == p.reflex_lift_m and gait.swing_leg == leg  # it fired once, on the swing leg
+    assert min(torso_speeds[1:]) > p.stalled_speed_m_s  # the torso-frame rule saw a moving foot throughout

@@ -4,6 +4,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import sim.envs  # noqa: F401  registers the env
+from sim.energy import TERMS
 
 
 @pytest.mark.parametrize("kwargs", [{}, {"action_type": "gait"}, {"depth_observation": True}, {"height_scan": True}])
@@ -54,7 +55,7 @@ def test_the_last_info_carries_the_episodes_energy_and_cot():
     while not truncated:
         _, _, _, truncated, info = env.step(np.array([0.0, 0.0, -0.5], np.float32))
         powers.append(info["power_w"])
-    budget = sum(info[f"energy_{term}_j"] for term in ("electronics", "standby", "holding", "motion", "ground"))
+    budget = sum(info[f"energy_{term}_j"] for term in TERMS)
     assert info["episode"]["l"] == 150 and info["episode_energy_j"] == pytest.approx(budget)
     # the steps' power is their mean from the same integral: it sums to the episode's energy
     assert sum(powers) * env.unwrapped.task.control_dt_s == pytest.approx(info["episode_energy_j"], rel=1e-9)

@@ -1,9 +1,10 @@
 """The thesis track's character comes out of the physics (nothing sets a CoT per terrain).
 
-The default tests assert what the deformable ground gives (black_rough the costliest of
-the six, as in the thesis); the thesis' margins (issue 12's targets: black >= 1.15 x
-flat, black_rough >= 1.30 x flat) are checked by ``-m thesis_targets``, which the
-simulation does not reach yet (see the README's terrain table).
+The default tests assert what the deformable ground gives (turf costs what PVC costs,
+the blocks more); the thesis' ordering and margins (black_rough the costliest of the six,
+black >= 1.15 x flat, black_rough >= 1.30 x flat) are checked by ``-m thesis_targets``,
+which the simulation does not reach (see the README's terrain table: with the loose
+sheet sliding in its plane, black_rough / blocks is 0.99 over seeds 0-9).
 """
 
 import multiprocessing
@@ -47,7 +48,7 @@ def test_turf_costs_what_pvc_costs_and_rough_ground_costs_more(track):
     cot = {t: _median(track, t) for t in track}
     assert abs(cot["grass"] / cot["flat"] - 1) <= 0.10  # compliant blades: the stance legs do not lock
     assert abs(cot["grass_rough"] / cot["flat"] - 1) <= 0.15  # the turf carries the robot over the blocks
-    assert cot["blocks"] > cot["flat"] and cot["black_rough"] == max(cot.values())  # the loose fabric over blocks
+    assert cot["blocks"] > cot["flat"] and cot["black_rough"] > cot["flat"]  # rough ground costs more
     iqr = {t: _median(track, t, "cot_iqr") for t in track}
     assert iqr["blocks"] > iqr["flat"] and iqr["blocks"] > iqr["grass"]
 
@@ -70,4 +71,39 @@ def _median_footing(track, terrain):
 def test_fabric_costs_most_as_on_the_thesis_track(track):
     cot = {t: _median(track, t) for t in track}
     assert cot["black"] >= 1.15 * cot["flat"] and cot["black"] == max(cot[t] for t in ("flat", "grass", "black"))
-    assert cot["black_rough"] >= 1.30 * cot["flat"] and cot["black_rough"] == max(cot.values())
+    assert cot["black_rough"] >= 1.30 * cot["flat"] and cot["black_rough"] == max(cot.values())  # the costliest
+
+
+BOUNDARY_COURSE = """[course]
+width_m = 0.8
+end_strip_m = 0.0
+[[course.segment]]
+terrain = "black"
+length_m = 1.0
+[[course.segment]]
+terrain = "blocks"
+length_m = 1.0
+[[course.segment]]
+terrain = "black"
+length_m = 1.0
+"""
+
+
+def _course_walk(job):
+    from cotbench.cli.summary import walk_summary
+    from sim.episode import WalkConfig, walk
+
+    course, seed = job
+    return walk_summary(walk(WalkConfig(course=course, distance_m=None, seed=seed)))
+
+
+@pytest.mark.slow
+def test_no_walk_sticks_where_fabric_meets_blocks(tmp_path):
+    """Fabric straight onto blocks and back (no flat strip between): where the stance feet
+    slide on the sheet, the swing foot held by a block face is seen stalled over the ground,
+    and the elevator reflex lifts it over."""
+    course = tmp_path / "fabric-blocks-fabric.toml"
+    course.write_text(BOUNDARY_COURSE)
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        runs = list(pool.map(_course_walk, [(str(course), seed) for seed in range(5)]))
+    assert [r["status"] for r in runs] == ["ok"] * 5
