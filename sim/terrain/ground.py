@@ -46,14 +46,16 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mujoco
 import numba
 import numpy as np
 from numba.typed import List as TypedList
 
-from sim.terrain.sheet import Sheet, sweep, window_around
-from sim.terrain.sheet import _node as _sheet_node
+if TYPE_CHECKING:
+    from sim.terrain.sheet import Sheet
+
 
 SHOWN_BASE_M = 1e-3  # the height field showing a grid reaches this far below z = 0, m
 _SLIP_JANOSI = 4.0  # elastic shear range, in Janosi moduli: 1 - exp(-4) = 98 % of the strength
@@ -260,21 +262,19 @@ class DeformableGround:
         self._loose = np.array([grid.loose for grid in self.grids], dtype=np.bool_)
         self.sheets = tuple(grid.sheet for grid in self.grids if sheets and grid.sheet is not None)
         self._sheet_of = np.full(len(self.grids), -1, dtype=np.int64)
-        self._sheet_state = [TypedList.empty_list(numba.float64[:, ::1]) for _ in range(6)]
+        # every sheet's nodes packed into one array (rows from _sheet_rows[q]) for the kernel
+        sizes = [sheet.nx * sheet.ny for sheet in self.sheets]
+        self._sheet_rows = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+        self._sheet_nodes = np.zeros((int(self._sheet_rows[-1]), NODE_COLUMNS))
+        self._sheet_totals = np.zeros((len(self.sheets), 2))
         self._sheet_geometry = np.zeros((len(self.sheets), 11))
         self._sheet_window = np.zeros((len(self.sheets), 4), dtype=np.int64)  # the nodes last relaxed
         self._steps = np.zeros(1, dtype=np.int64)  # physics steps so far: the passes' direction alternates
-        self._sheet_work, self._sheet_moved = TypedList.empty_list(numba.float64[::1]), TypedList.empty_list(numba.float64[::1])
-        for index, sheet in enumerate(self.sheets):
-            self._sheet_of[next(g for g, grid in enumerate(self.grids) if grid.sheet is sheet)] = index
-            size = sheet.nx * sheet.ny
-            # u, anchor, per node: the feet's load (as a column), shear force, tangent (column), the step's start
-            for store, array in zip(self._sheet_state, (sheet.u_m, sheet.anchor_m, np.zeros((size, 1)),
-                                                        np.zeros((size, 2)), np.zeros((size, 1)), np.zeros((size, 2)))):
-                store.append(array)
-            self._sheet_geometry[index] = sheet.geometry
-            self._sheet_work.append(sheet.work_j)
-            self._sheet_moved.append(sheet.moved)
+        for q, sheet in enumerate(self.sheets):
+            self._sheet_of[next(g for g, grid in enumerate(self.grids) if grid.sheet is sheet)] = q
+            sheet.adopt(self._sheet_nodes[self._sheet_rows[q]:self._sheet_rows[q + 1]], self._sheet_totals[q])
+            self._sheet_geometry[q] = sheet.geometry
+        self._any_loose = bool(self._loose.any())
         self._floor_geoms = (model.geom_condim == 1) & (model.geom_bodyid == 0)  # beneath a loose sheet
         # the probes' state between steps: body poses (the contact points' motion), contact
         # radius b, touching, shear displacement j off where each stance began (against the
@@ -299,8 +299,7 @@ class DeformableGround:
         for state in (self._shear_m, self._work_j, self.rigid_load_n, self.force_n, self.sinkage_m, self.slip_m,
                       self._steps):
             state[:] = 0
-        for sheet in self.sheets:
-            sheet.work_j[:] = 0.0
+        self._sheet_totals[:, 0] = 0.0  # the sheets' sliding work
         for grid in self.grids if grids else ():
             grid.reset()
 
@@ -312,7 +311,7 @@ class DeformableGround:
     @property
     def sheet_work_j(self) -> float:
         """Work dissipated sliding the loose sheets over their floors so far, J (part of :attr:`work_j`)."""
-        return float(sum(sheet.work_j[0] for sheet in self.sheets))
+        return float(sum(sheet.work_j for sheet in self.sheets))
 
     def apply(self, data: mujoco.MjData, dt_s: float) -> None:
         """Soil forces on the probes for the coming step (writes ``data.xfrc_applied``), and
@@ -323,13 +322,13 @@ class DeformableGround:
                    self.geom_ids, self.body_ids, data.geom_xpos, data.xpos, data.xmat, data.xipos,
                    data.xfrc_applied, self._pose, self._b_m, self._touching, self._shear_m, self._work_j,
                    self.rigid_load_n, self.force_n, self.sinkage_m, self.slip_m, self._sheet_of,
-                   *self._sheet_state, self._sheet_geometry, self._sheet_work, self._sheet_moved,
+                   self._sheet_rows, self._sheet_nodes, self._sheet_totals, self._sheet_geometry,
                    self._sheet_window, self._steps)
 
     def after_step(self, data: mujoco.MjData) -> None:
         """Read the normal load each probe put on the rigid floor beneath a loose sheet in
         the step just solved (``mj_step2``); the next :meth:`apply` passes it through the sheet."""
-        if self._loose.any():
+        if self._any_loose:
             contacts = data.contact
             _rigid_loads(self.geom_ids, self._floor_geoms, contacts.geom, contacts.efc_address, data.efc_force,
                          self.rigid_load_n)
@@ -413,8 +412,7 @@ def _material_step(pose: np.ndarray, x: np.ndarray, r: np.ndarray, px: float, py
 @numba.njit(cache=True)
 def _soil_step(cells, marks, geometry, soils, loose, radius, flat_half, dt, geom_ids, body_ids, geom_xpos, xpos,
                xmat, xipos, xfrc_applied, pose, b_m, touching, shear_m, work_j, rigid_load_n, force_n, sinkage_m,
-               slip_m, sheet_of, sheet_u, sheet_anchor, sheet_load, sheet_force, sheet_tangent, sheet_start,
-               sheet_geometry, sheet_work, sheet_moved, sheet_window, steps) -> None:
+               slip_m, sheet_of, sheet_rows, sheet_nodes, sheet_totals, sheet_geometry, sheet_window, steps) -> None:
     """One physics step of soil on every probe, then of the loose sheets under them: see
     :class:`DeformableGround`."""
     reach = radius if flat_half < 0.0 else flat_half
@@ -474,12 +472,9 @@ def _soil_step(cells, marks, geometry, soils, loose, radius, flat_half, dt, geom
                 fx, fy = -shear_m[k, 0] * magnitude, -shear_m[k, 1] * magnitude
             if loose_g >= 0 and sheet_of[loose_g] >= 0:  # the foot's reaction pulls the sheet's nearest node
                 q = sheet_of[loose_g]
-                node = _sheet_node(sheet_geometry[q], px, py)
-                on_sheet[k], on_node[k] = q, node
-                sheet_load[q][node, 0] += carried
-                sheet_force[q][node, 0] -= fx
-                sheet_force[q][node, 1] -= fy
-                sheet_tangent[q][node, 0] += tangent
+                on_sheet[k] = q
+                on_node[k] = _load_sheet_node(sheet_nodes[sheet_rows[q]:sheet_rows[q + 1]], sheet_geometry[q], px, py,
+                                       carried, -fx, -fy, tangent)
         else:
             touching[k] = False
         work_j[0] -= fx * sx + fy * sy + normal * sz
@@ -491,23 +486,169 @@ def _soil_step(cells, marks, geometry, soils, loose, radius, flat_half, dt, geom
         w[0], w[1], w[2] = fx, fy, normal
         w[3], w[4], w[5] = ay * normal - az * fy, az * fx - ax * normal, ax * fy - ay * fx
     steps[0] += 1
-    for q in range(len(sheet_u)):
+    for q in range(len(sheet_geometry)):
+        nodes = sheet_nodes[sheet_rows[q]:sheet_rows[q + 1]]
         feet = on_node[on_sheet == q]
         if len(feet) > 0:
-            window_around(sheet_geometry[q], feet, _SHEET_MARGIN_M, sheet_window[q])
-        elif sheet_moved[q][0] < _SHEET_REST_M:
+            _sheet_window(sheet_geometry[q], feet, _SHEET_MARGIN_M, sheet_window[q])
+        elif sheet_totals[q, SHEET_MOVED] < _SHEET_REST_M:
             continue
-        sheet_start[q][:] = sheet_u[q]
-        sweep(sheet_u[q], sheet_anchor[q], sheet_geometry[q], sheet_load[q][:, 0], sheet_force[q],
-              sheet_tangent[q][:, 0], sheet_start[q], sheet_work[q], sheet_moved[q], sheet_window[q],
-              steps[0] % 2 == 1)
+        _begin_sheet_step(nodes)
+        sweep_sheet(nodes, sheet_geometry[q], sheet_totals[q], sheet_window[q], steps[0] % 2 == 1)
         for k in range(n):
             if on_sheet[k] == q:  # the sheet moved under the foot: the foot's shear against it shrinks
-                node = on_node[k]
-                shear_m[k, 0] -= sheet_u[q][node, 0] - sheet_start[q][node, 0]
-                shear_m[k, 1] -= sheet_u[q][node, 1] - sheet_start[q][node, 1]
-                sheet_load[q][node, 0] = sheet_tangent[q][node, 0] = 0.0
-                sheet_force[q][node, 0] = sheet_force[q][node, 1] = 0.0
+                mx, my = _unload_sheet_node(nodes, on_node[k])
+                shear_m[k, 0] -= mx
+                shear_m[k, 1] -= my
+
+
+# --------------------------------------------------------------------------- loose sheets
+
+
+# a loose sheet (sim.terrain.sheet): columns of its geometry row ...
+_SOX, _SOY, _SDX, _SDY, _SNX, _SNY, _K1, _K2, _MU, _OWN, _STICK = range(11)
+# ... of its node rows: displacement, floor anchor, the feet's shear force on it and the
+# field at the step's start (x, y each), the feet's normal load, their shear tangent ...
+(SHEET_UX, SHEET_UY, SHEET_AX, SHEET_AY, SHEET_FX, SHEET_FY, SHEET_SX, SHEET_SY, SHEET_LOAD,
+ SHEET_TANGENT) = range(10)
+NODE_COLUMNS = 10
+SHEET_WORK, SHEET_MOVED = range(2)  # ... and of its totals
+
+
+def sheet_geometry(x0_m: float, y0_m: float, dx_m: float, dy_m: float, nx: int, ny: int, k1_n_m: float,
+                   k2_n_m: float, floor_friction: float, own_weight_n: float, stick_m: float) -> np.ndarray:
+    """A sheet's geometry row as the kernel reads it: node grid origin and spacing (m),
+    its size, the lattice springs (N/m), the floor friction, a node's own weight (N), the
+    stick range (m)."""
+    return np.array([x0_m, y0_m, dx_m, dy_m, nx, ny, k1_n_m, k2_n_m, floor_friction, own_weight_n, stick_m])
+
+
+@numba.njit(cache=True)
+def sheet_node(geometry: np.ndarray, x: float, y: float) -> int:
+    """Index of the node nearest to (x, y) (clamped onto the sheet)."""
+    nx, ny = int(geometry[_SNX]), int(geometry[_SNY])
+    i = min(max(int(np.floor((x - geometry[_SOX]) / geometry[_SDX] + 0.5)), 0), nx - 1)
+    j = min(max(int(np.floor((y - geometry[_SOY]) / geometry[_SDY] + 0.5)), 0), ny - 1)
+    return j * nx + i
+
+
+@numba.njit(cache=True)
+def _relax_sheet_node(nodes: np.ndarray, geometry: np.ndarray, c: int, i: int, j: int) -> float:
+    """Gauss-Seidel update of node ``c`` = (i, j): membrane springs to its neighbours'
+    present displacements, the feet's force (linearised: ``force - tangent (u - start)``)
+    and the floor's bristle friction; returns the friction work of its slide (J)."""
+    u, anchor = nodes[:, SHEET_UX:SHEET_UY + 1], nodes[:, SHEET_AX:SHEET_AY + 1]
+    force_x, force_y, tangent = nodes[c, SHEET_FX], nodes[c, SHEET_FY], nodes[c, SHEET_TANGENT]
+    start_x, start_y, load_n = nodes[c, SHEET_SX], nodes[c, SHEET_SY], nodes[c, SHEET_LOAD]
+    nx, ny = int(geometry[_SNX]), int(geometry[_SNY])
+    k1, k2 = geometry[_K1], geometry[_K2]
+    axx, ayy, axy = tangent, tangent, 0.0  # the node's stiffness (2 x 2, symmetric; the feet's is isotropic) ...
+    bx, by = force_x + tangent * start_x, force_y + tangent * start_y  # ... and its load
+    # nearest neighbours along x and along y: each cell gives k1 / 2 to each of its four sides,
+    # so a side on the sheet's edge (one cell) has half an inner side's stiffness
+    kx = 0.5 * k1 * ((j > 0) + (j < ny - 1))
+    ky = 0.5 * k1 * ((i > 0) + (i < nx - 1))
+    for di in (-1, 1):
+        if 0 <= i + di < nx:
+            axx += kx
+            bx += kx * u[c + di, 0]
+        if 0 <= j + di < ny:
+            ayy += ky
+            by += ky * u[c + di * nx, 1]
+    for di in (-1, 1):  # diagonals: k2 e e^T with e = (di, dj) / sqrt(2)
+        for dj in (-1, 1):
+            if 0 <= i + di < nx and 0 <= j + dj < ny:
+                n = c + dj * nx + di
+                s = 0.5 * k2
+                along = u[n, 0] + di * dj * u[n, 1]
+                axx += s
+                ayy += s
+                axy += s * di * dj
+                bx += s * along
+                by += s * di * dj * along
+    mu_n, stick = geometry[_MU] * (load_n + geometry[_OWN]), geometry[_STICK]
+    kf = mu_n / stick  # sticking: a bristle of this stiffness to the anchor
+    ax, ay = anchor[c, 0], anchor[c, 1]
+    det = (axx + kf) * (ayy + kf) - axy * axy
+    tx = ((ayy + kf) * (bx + kf * ax) - axy * (by + kf * ay)) / det
+    ty = ((axx + kf) * (by + kf * ay) - axy * (bx + kf * ax)) / det
+    ex, ey = tx - ax, ty - ay
+    reach = np.hypot(ex, ey)
+    if reach <= stick:
+        u[c, 0], u[c, 1] = tx, ty
+        return 0.0
+    ex, ey = ex / reach, ey / reach  # sliding: the floor holds back with mu N, against the slide
+    bx, by = bx - mu_n * ex, by - mu_n * ey
+    det = axx * ayy - axy * axy
+    ux, uy = (ayy * bx - axy * by) / det, (axx * by - axy * bx) / det
+    nax, nay = ux - stick * ex, uy - stick * ey  # the anchor follows, a stick range behind
+    slide = np.hypot(nax - ax, nay - ay)
+    u[c, 0], u[c, 1] = ux, uy
+    anchor[c, 0], anchor[c, 1] = nax, nay
+    return mu_n * slide
+
+
+@numba.njit(cache=True)
+def sweep_sheet(nodes: np.ndarray, geometry: np.ndarray, totals: np.ndarray, window: np.ndarray, backward: bool) -> None:
+    """One Gauss-Seidel pass over the nodes in ``window`` (i0, i1, j0, j1, inclusive; the
+    rest hold where they are), backward or forward (alternate them: a symmetric sweep),
+    under the loads in ``nodes`` (the feet's normal load, N, their shear force at the
+    step's start, N, and its tangent, N/m, about the field at the step's start). Adds the
+    sliding work to ``totals`` and stores the largest node move there."""
+    nx = int(geometry[_SNX])
+    i0, i1, j0, j1 = window[0], window[1], window[2], window[3]
+    wide = i1 - i0 + 1
+    count = wide * (j1 - j0 + 1)
+    largest = 0.0
+    for step in range(count):
+        k = count - 1 - step if backward else step
+        i, j = i0 + k % wide, j0 + k // wide
+        c = j * nx + i
+        before_x, before_y = nodes[c, SHEET_UX], nodes[c, SHEET_UY]
+        totals[SHEET_WORK] += _relax_sheet_node(nodes, geometry, c, i, j)
+        largest = max(largest, abs(nodes[c, SHEET_UX] - before_x), abs(nodes[c, SHEET_UY] - before_y))
+    totals[SHEET_MOVED] = largest
+
+
+@numba.njit(cache=True)
+def _load_sheet_node(nodes: np.ndarray, geometry: np.ndarray, x: float, y: float, load_n: float, force_x: float,
+              force_y: float, tangent_n_m: float) -> int:
+    """A foot at (x, y) loads its nearest node: normal load (N), shear force on the sheet
+    (N) and that force's tangent (N/m) add up. Returns the node."""
+    c = sheet_node(geometry, x, y)
+    nodes[c, SHEET_LOAD] += load_n
+    nodes[c, SHEET_FX] += force_x
+    nodes[c, SHEET_FY] += force_y
+    nodes[c, SHEET_TANGENT] += tangent_n_m
+    return c
+
+
+@numba.njit(cache=True)
+def _begin_sheet_step(nodes: np.ndarray) -> None:
+    """The field at the step's start, for the feet's linearised force (before a pass)."""
+    nodes[:, SHEET_SX] = nodes[:, SHEET_UX]
+    nodes[:, SHEET_SY] = nodes[:, SHEET_UY]
+
+
+@numba.njit(cache=True)
+def _unload_sheet_node(nodes: np.ndarray, c: int) -> tuple[float, float]:
+    """Clear the feet's loads on node ``c`` after a pass; returns how far it moved in the step (m)."""
+    nodes[c, SHEET_LOAD] = nodes[c, SHEET_TANGENT] = nodes[c, SHEET_FX] = nodes[c, SHEET_FY] = 0.0
+    return nodes[c, SHEET_UX] - nodes[c, SHEET_SX], nodes[c, SHEET_UY] - nodes[c, SHEET_SY]
+
+
+@numba.njit(cache=True)
+def _sheet_window(geometry: np.ndarray, nodes: np.ndarray, margin_m: float, window: np.ndarray) -> None:
+    """The nodes within ``margin_m`` of the bounding box of ``nodes`` (indices), clamped to
+    the sheet, into ``window`` (i0, i1, j0, j1)."""
+    nx, ny = int(geometry[_SNX]), int(geometry[_SNY])
+    mi, mj = int(np.ceil(margin_m / geometry[_SDX])), int(np.ceil(margin_m / geometry[_SDY]))
+    i0, i1, j0, j1 = nx, -1, ny, -1
+    for c in nodes:
+        i, j = c % nx, c // nx
+        i0, i1, j0, j1 = min(i0, i), max(i1, i), min(j0, j), max(j1, j)
+    window[0], window[1] = max(i0 - mi, 0), min(i1 + mi, nx - 1)
+    window[2], window[3] = max(j0 - mj, 0), min(j1 + mj, ny - 1)
 
 
 def show_soil(model: mujoco.MjModel, grids: Sequence[SoilGrid]) -> list[int]:

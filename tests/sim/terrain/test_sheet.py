@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from sim.terrain.ground import DeformableGround, Soil, SoilGrid
-from sim.terrain.sheet import Sheet, SheetMechanics, sweep
+from sim.terrain.sheet import Sheet, SheetMechanics
 
 MU_SF, ET_N_M, STICK_M = 0.35, 1500.0, 5e-4  # sheet-on-floor friction, membrane E t, stick range
 GRIP = Soil(bekker_kphi=2.0e7, bekker_kc=0.0, bekker_n=1.0, elastic_k_pa_m=2.0e8, damping_pa_s_m=0.0,
@@ -18,14 +18,12 @@ def _mechanics(density_kg_m2: float = 1e-4) -> SheetMechanics:
 
 
 class Strip:
-    """A sheet strip along x (``length_m`` x ``width_m``) solved by :func:`sweep` alone:
-    per node a normal load and a force, the field relaxed to rest."""
+    """A sheet strip along x (``length_m`` x ``width_m``) relaxed on its own
+    (:meth:`Sheet.relax`): per node a normal load and a force, the field relaxed to rest."""
 
     def __init__(self, length_m: float = 0.8, width_m: float = 0.16, cell_m: float = 0.02) -> None:
         self.sheet = Sheet((0.0, length_m), (0.0, width_m), cell_m, _mechanics())
-        n = self.sheet.nx * self.sheet.ny
-        self.load, self.force, self.tangent = np.zeros(n), np.zeros((n, 2)), np.zeros(n)
-        self.window = np.array([0, self.sheet.nx - 1, 0, self.sheet.ny - 1])
+        self.load, self.force = self.sheet.load_n, self.sheet.force_n  # views: set them, then relax
 
     def column(self, i: int) -> np.ndarray:
         return np.arange(self.sheet.ny) * self.sheet.nx + i
@@ -37,11 +35,9 @@ class Strip:
         self.force[self.column(i), 0] = total_n * weights / weights.sum()
 
     def relax(self, passes: int = 6000) -> None:
-        s = self.sheet
         for p in range(passes):
-            sweep(s.u_m, s.anchor_m, s.geometry, self.load, self.force, self.tangent, s.u_m.copy(), s.work_j, s.moved,
-                  self.window, p % 2 == 1)
-            if s.moved[0] < 1e-12:
+            self.sheet.relax(backward=p % 2 == 1)
+            if self.sheet.moved_m < 1e-12:
                 break
 
     def end_stretch_m(self) -> float:
@@ -58,7 +54,7 @@ def test_a_strip_below_its_floor_friction_stretches_as_a_plane_stress_membrane()
     strip.relax()
     expected = force_n * 0.8 / (ET_N_M * 0.16)
     assert strip.end_stretch_m() == pytest.approx(expected, rel=0.05)
-    assert strip.sheet.work_j[0] < 1e-3 * force_n * expected  # only the sheet's own light weight slid
+    assert strip.sheet.work_j < 1e-3 * force_n * expected  # only the sheet's own light weight slid
     assert np.abs(strip.sheet.u_m[strip.column(0)]).max() < STICK_M  # the held end stuck
 
 
