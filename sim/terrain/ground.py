@@ -493,7 +493,7 @@ def _soil_step(cells, marks, geometry, soils, loose, radius, flat_half, dt, geom
             _sheet_window(sheet_geometry[q], feet, _SHEET_MARGIN_M, sheet_window[q])
         elif sheet_totals[q, SHEET_MOVED] < _SHEET_REST_M:
             continue
-        _begin_sheet_step(nodes)
+        _begin_sheet_step(nodes, sheet_geometry[q], sheet_window[q])
         sweep_sheet(nodes, sheet_geometry[q], sheet_totals[q], sheet_window[q], steps[0] % 2 == 1)
         for k in range(n):
             if on_sheet[k] == q:  # the sheet moved under the foot: the foot's shear against it shrinks
@@ -624,10 +624,14 @@ def _load_sheet_node(nodes: np.ndarray, geometry: np.ndarray, x: float, y: float
 
 
 @numba.njit(cache=True)
-def _begin_sheet_step(nodes: np.ndarray) -> None:
-    """The field at the step's start, for the feet's linearised force (before a pass)."""
-    nodes[:, SHEET_SX] = nodes[:, SHEET_UX]
-    nodes[:, SHEET_SY] = nodes[:, SHEET_UY]
+def _begin_sheet_step(nodes: np.ndarray, geometry: np.ndarray, window: np.ndarray) -> None:
+    """The field at the step's start over the nodes a pass in ``window`` will move (the
+    feet's nodes among them), for the feet's linearised force."""
+    nx = int(geometry[_SNX])
+    for j in range(window[2], window[3] + 1):
+        for c in range(j * nx + window[0], j * nx + window[1] + 1):
+            nodes[c, SHEET_SX] = nodes[c, SHEET_UX]
+            nodes[c, SHEET_SY] = nodes[c, SHEET_UY]
 
 
 @numba.njit(cache=True)
