@@ -39,18 +39,32 @@ def installed(name: str) -> str | None:
         return None
 
 
+@cache
+def blas_core() -> str | None:
+    """The kernels every loaded OpenBLAS runs (``sim.BLAS_CORE`` unless numpy was imported
+    before ``sim`` or ``cotbench``, or ``OPENBLAS_CORETYPE`` says otherwise); None without
+    OpenBLAS."""
+    import numpy  # noqa: F401  (loads numpy's BLAS, as every computation here does)
+    import threadpoolctl
+
+    cores = sorted({i.get("architecture") or "?" for i in threadpoolctl.threadpool_info()
+                    if i.get("internal_api") == "openblas"})
+    return ", ".join(cores) if cores else None
+
+
 def software() -> dict[str, str | None]:
     """The versions recorded with every episode, dataset, benchmark result and report
-    (None: not installed), the Python version and the platform."""
+    (None: not installed), the BLAS kernels, the Python version and the platform."""
     return {"cotbench": __version__, **{name: installed(name) for name in NUMERIC_PACKAGES},
-            "python": platform.python_version(), "platform": platform.platform()}
+            "blas": blas_core(), "python": platform.python_version(), "platform": platform.platform()}
 
 
 @cache
 def numeric_versions() -> tuple[tuple[str, str | None], ...]:
-    """The installed versions of :data:`NUMERIC_PACKAGES` (cache keys hold them: another
-    version of a dependency recomputes what it may have moved)."""
-    return tuple((name, installed(name)) for name in NUMERIC_PACKAGES)
+    """The installed versions of :data:`NUMERIC_PACKAGES` and the BLAS kernels (cache keys
+    hold them: another version of a dependency, or other kernels, recomputes what it may
+    have moved)."""
+    return (*((name, installed(name)) for name in NUMERIC_PACKAGES), ("blas", blas_core()))
 
 
 @cache
@@ -61,7 +75,15 @@ def locked() -> dict[str, str]:
     pins = {_normal(k): v for k, v in pins.items()}
     python = re.search(r"--python-version (\S+)", text)
     return {**{name: pins[_normal(name)] for name in NUMERIC_PACKAGES if _normal(name) in pins},
-            "python": python.group(1) if python else None}
+            "python": python.group(1) if python else None, **_locked_blas()}
+
+
+def _locked_blas() -> dict[str, str]:
+    """The BLAS kernels the README's numbers were measured with, where this machine can run
+    them (an x86-64 with AVX2: ``sim.BLAS_CORE``)."""
+    import sim
+
+    return {"blas": sim.BLAS_CORE} if sim.BLAS_PINNED else {}
 
 
 def drift(versions: dict[str, str | None] | None = None) -> dict[str, tuple[str | None, str]]:
@@ -71,6 +93,8 @@ def drift(versions: dict[str, str | None] | None = None) -> dict[str, tuple[str 
     out = {}
     for name, pin in locked().items():
         have = versions.get(name)
+        if name == "blas" and "blas" not in versions:  # a record from before the kernels were recorded
+            continue
         same = have is not None and (have.startswith(pin + ".") or have == pin) if name == "python" else have == pin
         if not same:
             out[name] = (have, pin)
@@ -82,6 +106,13 @@ def drift_line(versions: dict[str, str | None] | None = None) -> str | None:
     moved = drift(versions)
     if not moved:
         return None
-    listed = ", ".join(f"{name} {have or 'absent'} (lock {pin})" for name, (have, pin) in moved.items())
-    return (f"outside the lock ({LOCK.name}): {listed}; numbers may differ from the README's "
-            f"(install with: pip install -e . -c cotbench/{LOCK.name})")
+    blas = moved.pop("blas", None)
+    lines = []
+    if moved:
+        listed = ", ".join(f"{name} {have or 'absent'} (lock {pin})" for name, (have, pin) in moved.items())
+        lines.append(f"outside the lock ({LOCK.name}): {listed}; numbers may differ from the README's "
+                     f"(install with: pip install -e . -c cotbench/{LOCK.name})")
+    if blas:
+        lines.append(f"OpenBLAS runs {blas[0] or 'no'} kernels, not {blas[1]}'s: numbers may differ from the "
+                     f"README's (import sim or cotbench before numpy, or set OPENBLAS_CORETYPE={blas[1]})")
+    return "; ".join(lines)

@@ -38,6 +38,8 @@ EPISODE_FRAMES = 100_000
 # dropped first; a 3 m blocks scene holds ~1.3 MB, so the pool stays within ~130 MB
 SCENE_POOL_SCENES = 96
 REPEATS = (1, 1000)
+# replicate datasets of one run: a full thesis replicate is ~25 min on 2 cores
+REPLICATES = (1, 1000)
 SEED = (0, 2**63 - 1)
 WORKERS = (1, 1024)
 # waiting for a Dask worker: a second at least, a day at most

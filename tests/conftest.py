@@ -1,9 +1,6 @@
-import os
-
 import pytest
 
-# Headless rendering, before any test module imports mujoco (sim sets the same default).
-os.environ.setdefault("MUJOCO_GL", "egl")
+import sim  # noqa: F401  (before any test module imports numpy or mujoco: headless rendering, one BLAS kernel)
 
 
 OPT_IN = ("thesis_targets", "stress")  # run only when asked for by name: pytest -m stress

@@ -17,7 +17,7 @@ from collections.abc import Sequence
 from typing import Any, NoReturn
 
 from cotbench import __version__
-from cotbench.cli.arguments import integer, out_file, out_folder, out_prefix, point, real
+from cotbench.cli.arguments import integer, out_file, out_folder, out_prefix, point, real, seeds
 from cotbench.data import recipes
 from cotbench.executors import SCHEDULER_TIMEOUT_S, Scheduler
 from cotbench.locks import FolderBusy
@@ -130,22 +130,27 @@ def _cmd_terrain_labels(args: argparse.Namespace, parser: argparse.ArgumentParse
 
 
 def _cmd_generate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    from cotbench.data.generate import GenerateError, generate
+    from cotbench.data.generate import GenerateError, generate_many
+    from cotbench.experiments import replicates
     from cotbench.data.recipe import load_recipe
 
     try:
         path = recipes.resolve(args.recipe)
         if not path.exists():
             parser.error(f"{args.recipe}: no such recipe file, nor a bundled recipe ({', '.join(recipes.names())})")
-        recipe = load_recipe(path)
+        chosen = _replicates(args)
+        runs = ([(load_recipe(path), Path(args.out))] if chosen is None else
+                [(load_recipe(path, seed=s), replicates.folder(args.out, s)) for s in chosen])
     except ValueError as exc:
         parser.error(str(exc))
     try:
-        done = generate(recipe, args.out, workers=args.workers, scheduler=_scheduler(args),
-                        progress=sys.stderr.isatty(), overwrite=args.overwrite)
+        done = generate_many(runs, workers=args.workers, scheduler=_scheduler(args), progress=sys.stderr.isatty(),
+                             overwrite=args.overwrite)
     except (GenerateError, FolderBusy) as exc:
         parser.error(str(exc))
-    print(f"{args.out}: {len(done)} episodes generated, {len(recipe.jobs) - len(done)} already there")
+    total = sum(len(recipe.jobs) for recipe, _ in runs)
+    where = f" ({len(runs)} replicates)" if chosen is not None else ""
+    print(f"{args.out}: {len(done)} episodes generated, {total - len(done)} already there{where}")
     return 0
 
 
@@ -243,6 +248,9 @@ def _cmd_benchmark(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
     from cotbench.executors import ClusterError
 
     try:
+        chosen = _replicates(args)
+        if chosen is not None:
+            return _benchmark_replicates(args, chosen)
         cells = run_benchmark(args.dataset, args.scenario, args.out, learners=args.learners,
                               feature_names=args.features, workers=args.workers, seed=args.seed,
                               progress=sys.stderr.isatty(), scheduler=_scheduler(args), in_sample=args.in_sample)
@@ -259,12 +267,35 @@ def _cmd_benchmark(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
     return 0
 
 
+def _benchmark_replicates(args: argparse.Namespace, chosen: tuple[int, ...]) -> int:
+    """``benchmark --replicates``: replicate ``s`` of the dataset (``DATASET/seed-<s>``)
+    with seed ``s`` into ``OUT/seed-<s>``, all in one pool, then the verdicts."""
+    from cotbench.experiments import replicates
+    from cotbench.experiments.benchmark import plan_grid, run_grids
+    from cotbench.experiments.verdicts import write_verdicts
+
+    if args.seed:
+        raise ValueError("--seed and --replicates/--seeds: a replicate's seed is its dataset's (give one of them)")
+    out = Path(args.out)
+    grids = [(plan_grid(replicates.folder(args.dataset, s), args.scenario, out / "cache", args.learners,
+                        args.features, s, args.in_sample), replicates.folder(out, s)) for s in chosen]
+    run_grids(grids, args.workers, sys.stderr.isatty(), _scheduler(args))
+    print(write_verdicts(out))
+    return 0
+
+
+def _replicates(args: argparse.Namespace) -> tuple[int, ...] | None:
+    from cotbench.experiments import replicates
+
+    return replicates.chosen(args.replicates, args.seeds)
+
+
 def _cmd_reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from cotbench.experiments.reproduce import reproduce
 
     try:
         report = reproduce(args.out, quick=args.quick, workers=args.workers, progress=sys.stderr.isatty(),
-                           scheduler=_scheduler(args), overwrite=args.overwrite)
+                           scheduler=_scheduler(args), overwrite=args.overwrite, seeds=_replicates(args))
     except (ValueError, OSError, RuntimeError) as exc:
         parser.error(str(exc))
     print(report)
@@ -280,6 +311,20 @@ def _cmd_report(args: argparse.Namespace, parser: argparse.ArgumentParser) -> in
         parser.error(str(exc))
     except (OSError, KeyError) as exc:
         parser.error(f"{args.results}: cannot rebuild the report ({exc})")
+    return 0
+
+
+def _cmd_readme(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from cotbench.experiments.readme_tables import update
+
+    try:
+        changed = update(Path(args.readme), Path(args.results), check=args.check)
+    except (OSError, ValueError) as exc:
+        parser.error(str(exc))
+    if args.check and changed:
+        print(f"{args.readme}: its result tables differ from {args.results} (run: cotbench readme)", file=sys.stderr)
+        return 1
+    print(f"{args.readme}: {'rewritten' if changed else 'up to date'}")
     return 0
 
 
@@ -339,6 +384,14 @@ def _where_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"seconds to wait for a Dask worker to join (default: {SCHEDULER_TIMEOUT_S:g})")
 
 
+def _replicate_arguments(p: argparse.ArgumentParser, what: str) -> None:
+    """Replicates: the recipe again under other dataset seeds, each in OUT/seed-<s>."""
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--replicates", type=integer(*limits.REPLICATES), metavar="N",
+                       help=f"{what} replicates 0 .. N-1 (the recipe with [dataset] seed = s), each in OUT/seed-<s>")
+    group.add_argument("--seeds", type=seeds, metavar="S,S", help="replicates of these seeds, e.g. 3,7")
+
+
 def _scheduler(args: argparse.Namespace) -> Scheduler | None:
     return Scheduler(args.scheduler, args.scheduler_timeout) if args.scheduler else None
 
@@ -384,6 +437,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true",
                    help="replace the episodes of another dataset found in --out (default: refuse)")
     _where_arguments(p)
+    _replicate_arguments(p, "generate")
     p.set_defaults(func=_cmd_generate, parser=p)
 
     p = sub.add_parser("validate", help="check a dataset against the format")
@@ -437,6 +491,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--in-sample", action="store_true", help="allow learning and inferring on the same walk "
                    "(a dataset with one walk per terrain); results are marked in-sample")
     p.add_argument("--out", type=out_folder, required=True, help="results folder (re-run to resume)")
+    _replicate_arguments(p, "benchmark (DATASET/seed-<s>, made by generate --replicates)")
     p.set_defaults(func=_cmd_benchmark, parser=p)
 
     p = sub.add_parser("reproduce", help="generate the thesis dataset and run all five scenarios")
@@ -445,11 +500,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true",
                    help="replace the episodes of another dataset found in OUT/dataset (default: refuse)")
     _where_arguments(p)
+    _replicate_arguments(p, "reproduce")
     p.set_defaults(func=_cmd_reproduce, parser=p)
 
     p = sub.add_parser("report", help="rebuild REPORT.md, tables and figures from saved results")
     p.add_argument("results", help="a reproduce folder")
     p.set_defaults(func=_cmd_report, parser=p)
+
+    p = sub.add_parser("readme", help="render the README's result tables from the committed result files")
+    p.add_argument("--readme", default="README.md", help="the README (default: README.md)")
+    p.add_argument("--results", default="docs/results", help="the result files, NAME.json (default: docs/results)")
+    p.add_argument("--check", action="store_true", help="only say whether a table would change (exit 1)")
+    p.set_defaults(func=_cmd_readme, parser=p)
 
     p = sub.add_parser("export-rosbag", help="export an episode to a ROS 2 bag (needs the [ros] extra)")
     p.add_argument("episode", help="episode folder of a dataset")

@@ -10,6 +10,8 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
+from sim import limits
+
 
 def real(low: float, high: float, low_open: bool = False) -> Callable[[str], float]:
     """A finite number in [low, high] (or (low, high] with ``low_open``)."""
@@ -37,6 +39,19 @@ def integer(low: int, high: int) -> Callable[[str], int]:
             raise argparse.ArgumentTypeError(f"expected a whole number in [{low}, {high}], got {text!r}")
         return value
     return parse
+
+
+def seeds(text: str) -> tuple[int, ...]:
+    """``3,7``: distinct dataset seeds (replicates), each within ``sim.limits.SEED``."""
+    low, high = limits.SEED
+    try:
+        values = tuple(int(part) for part in text.split(","))
+    except ValueError:
+        values = ()
+    if not values or any(not low <= s <= high for s in values) or len(set(values)) != len(values):
+        raise argparse.ArgumentTypeError(f"expected distinct comma-separated seeds in [{low}, {high}] "
+                                         f"such as 3,7, got {text!r}")
+    return values
 
 
 def point(text: str) -> tuple[float, float]:

@@ -13,7 +13,7 @@ episodes that do not match are deleted and made anew, the matching ones kept.
 
 from __future__ import annotations
 
-import functools
+import contextlib
 import hashlib
 import json
 import os
@@ -113,10 +113,22 @@ def worker_init() -> None:
 
 
 def _write_index(recipe: Recipe, out: Path) -> None:
+    """``dataset.json`` for the recipe, keeping the episodes listed there that the recipe
+    does not make (a robot's imported walks) and their ``imported`` records."""
+    try:
+        held = json.loads((out / "dataset.json").read_text())
+    except (FileNotFoundError, json.JSONDecodeError):
+        held = {}
+    made = {j.name for j in recipe.jobs}
+    held = held if isinstance(held, dict) else {}
+    kept = [n for n in held.get("episodes", []) if isinstance(n, str) and n not in made and is_complete(out / n)]
     index = {"format": FORMAT, "name": recipe.name, "recipe_file": str(recipe.path), "recipe": recipe.raw,
              "root_seed": recipe.seed, "software": software(), "provenance": {"dataset_sha1": dataset_sha1(recipe)},
-             "episodes": [j.name for j in recipe.jobs],
+             "episodes": [j.name for j in recipe.jobs] + kept,
              "seeds": {j.name: {"seed": j.seed, "terrain_seed": j.terrain_seed} for j in recipe.jobs}}
+    imported = {n: r for n, r in (held.get("imported") or {}).items() if n in kept}
+    if imported:
+        index["imported"] = imported
     tmp = out / ".dataset.json.partial"
     tmp.write_text(json.dumps(index, indent=1))
     tmp.rename(out / "dataset.json")
@@ -158,25 +170,40 @@ def generate(recipe: Recipe, out: str | Path, workers: int | None = None, schedu
              progress: bool = True, overwrite: bool = False) -> list[dict[str, Any]]:
     """Generate the recipe's missing episodes into ``out``; return their summaries. One
     run at a time per folder (:func:`cotbench.locks.output_lock`)."""
-    out = Path(out)
-    _prepare(out)
-    with output_lock(out, f"cotbench generate {recipe.name}"):
-        return _generate(recipe, out, workers, scheduler, progress, overwrite)
+    return generate_many([(recipe, Path(out))], workers, scheduler, progress, overwrite)
 
 
-def _generate(recipe: Recipe, out: Path, workers: int | None, scheduler: str | None, progress: bool,
-              overwrite: bool) -> list[dict[str, Any]]:
-    _claim(recipe, out, overwrite)
-    remove_partials(out)
-    _write_index(recipe, out)
-    todo = [j for j in recipe.jobs if not is_complete(out / j.name)]
+def generate_many(datasets: list[tuple[Recipe, Path]], workers: int | None = None, scheduler: str | None = None,
+                  progress: bool = True, overwrite: bool = False) -> list[dict[str, Any]]:
+    """Generate several datasets (``(recipe, folder)``; replicates, say) as one set of
+    tasks on one pool or cluster, so no dataset waits for another's last episode."""
+    for _, out in datasets:
+        _prepare(out)
+    with contextlib.ExitStack() as locks:
+        for recipe, out in datasets:
+            locks.enter_context(output_lock(out, f"cotbench generate {recipe.name}"))
+        for recipe, out in datasets:
+            _claim(recipe, out, overwrite)  # every folder checked before any is touched
+        todo = []
+        for recipe, out in datasets:
+            remove_partials(out)
+            _write_index(recipe, out)
+            todo += [(j, str(out)) for j in recipe.jobs if not is_complete(out / j.name)]
+        return _run_episodes(todo, workers, scheduler, progress, ", ".join(sorted({r.name for r, _ in datasets})))
+
+
+def _episode_task(task: tuple[EpisodeJob, str]) -> dict[str, Any]:
+    return run_episode(*task)
+
+
+def _run_episodes(todo: list[tuple[EpisodeJob, str]], workers: int | None, scheduler: str | None, progress: bool,
+                  desc: str) -> list[dict[str, Any]]:
     if not todo:
         return []
     done = []
     try:
-        results = run_jobs(functools.partial(run_episode, out=str(out)), todo, workers, scheduler, worker_init,
-                           ordered=False)
-        with tqdm(total=len(todo), desc=f"generate {recipe.name}", unit="episode", disable=not progress) as bar:
+        results = run_jobs(_episode_task, todo, workers, scheduler, worker_init, ordered=False)
+        with tqdm(total=len(todo), desc=f"generate {desc}", unit="episode", disable=not progress) as bar:
             for result in results:
                 done.append(result())
                 bar.update()

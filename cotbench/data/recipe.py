@@ -154,10 +154,14 @@ def _seed(root: int, *key: int) -> int:
     return int(np.random.SeedSequence([root, *key]).generate_state(1)[0])
 
 
-def load_recipe(path: str | Path) -> Recipe:
+def load_recipe(path: str | Path, seed: int | None = None) -> Recipe:
+    """The recipe in ``path``, checked; ``seed``: its replicate, the recipe with this
+    ``[dataset] seed`` in place of its own (every seed stream follows from it)."""
     path = Path(path)
     raw = read_toml(RecipeError, path, "recipe")
     _keys(path, "", raw, _TOP)
+    if seed is not None and isinstance(raw.get("dataset", {}), dict):  # else the check below names it
+        raw = {**raw, "dataset": {**raw.get("dataset", {}), "seed": seed}}
     dataset = raw.get("dataset", {})
     _keys(path, "dataset", dataset, {"name", "seed"})
     name = str(dataset.get("name", path.stem))

@@ -194,6 +194,8 @@ class Grid:
     learners: tuple[tuple[str | Any, Learner], ...]
     features: tuple[str, ...]
     jobs: tuple[PartJob, ...]
+    seed: int = 0  # the learners' and the parts' sampling seed
+    dataset: str = ""
 
 
 def plan_grid(dataset: str | Path, scenario: str, cache: str | Path, learners: tuple[str | Any, ...] | None = None,
@@ -218,7 +220,7 @@ def plan_grid(dataset: str | Path, scenario: str, cache: str | Path, learners: t
         key = _part_key(part, part_names, part_seed, content)
         keyed = tuple((n, _plugin_key(key, n, given)) for n in plugin_names)
         jobs.append(PartJob(part, part_names, keyed, part_seed, str(cache), key, given or None))
-    return Grid(p, resolved, names, tuple(jobs))
+    return Grid(p, resolved, names, tuple(jobs), seed, str(dataset))
 
 
 def _resolve_learner(item: str | Any) -> Learner:
@@ -260,61 +262,105 @@ def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners:
     out = Path(out)
     cache = Path(cache) if cache is not None else out / "cache"
     grid = plan_grid(dataset, scenario, cache, learners, feature_names, seed, in_sample, given)  # writes nothing
-    with output_lock(out, f"cotbench benchmark {scenario}"):  # one run at a time into ``out``
-        return _run_grid(grid, dataset, scenario, out, seed, workers, progress, scheduler)
+    return run_grids([(grid, out)], workers, progress, scheduler)[0]
 
 
-def _run_grid(grid: Grid, dataset: str | Path, scenario: str, out: Path, seed: int, workers: int | None,
-              progress: bool, scheduler: str | None) -> list[dict]:
-    from cotbench.experiments.report import write_scenario_report
-
-    p, names = grid.plan, grid.features
-    (out / "cells").mkdir(parents=True, exist_ok=True)
+def run_grids(grids: list[tuple[Grid, Path]], workers: int | None = None, progress: bool = True,
+              scheduler: str | None = None) -> list[list[dict]]:
+    """Run several planned grids (``(grid, out)``: scenarios, replicates) as one set of
+    tasks: every part in one pool, then every cell in one pool, so no grid waits for
+    another's last task. One run at a time into each ``out``. Returns each grid's cells."""
     workers = workers or os.cpu_count() or 1
     where = {"workers": workers, "scheduler": scheduler}
+    with contextlib.ExitStack() as held:
+        for grid, out in grids:
+            held.enter_context(output_lock(out, f"cotbench benchmark {grid.plan.scenario}"))
+        if scheduler is None:
+            held.enter_context(local_pool(workers))  # pairs and cells: one start-up
+        started = time.perf_counter()
+        compute_pairs([job for grid, _ in grids for job in grid.jobs], progress=progress,
+                      desc=_desc(grids, "pairs"), **where)
+        runs = [_open_run(grid, out) for grid, out in grids]
+        paired = time.perf_counter()
+        todo = [(i, args) for i, r in enumerate(runs) for args in r.todo]
+        for i, result in tqdm(zip([i for i, _ in todo], run_jobs(_cell_job, [a for _, a in todo], **where)),
+                              total=len(todo), desc=_desc(grids, "cells"), disable=not progress):
+            runs[i].save(result())
+        learned = time.perf_counter()
+    for r in runs:
+        r.close(workers if scheduler is None else str(scheduler), paired - started, learned - paired)
+    return [r.cells for r in runs]
+
+
+def _desc(grids: list[tuple[Grid, Path]], stage: str) -> str:
+    names = sorted({grid.plan.scenario for grid, _ in grids})
+    return f"{names[0] if len(names) == 1 else f'{len(grids)} benchmarks'}: {stage}"
+
+
+@dataclass
+class _Run:
+    """One grid between its stages: where it writes, its pairs, its cells so far and
+    those to compute."""
+
+    grid: Grid
+    out: Path
+    stream: Pairs
+    learn: np.ndarray
+    part_index: np.ndarray
+    cells: list[dict]
+    todo: list[tuple]
+
+    def save(self, result: dict) -> None:
+        """Write a computed cell to its file (atomically) and keep it."""
+        path = _cell_path(self.out, result["learner"], result["feature"])
+        handle, tmp = tempfile.mkstemp(prefix=f".{path.stem}-", suffix=".partial", dir=path.parent)
+        with os.fdopen(handle, "w") as f:
+            f.write(json.dumps(result))
+        os.replace(tmp, path)
+        self.cells.append(result)
+
+    def close(self, workers: int | str, pairs_s: float, cells_s: float) -> None:
+        """results.csv, predictions.csv, scenario.json, the report and timing.json."""
+        from cotbench.experiments.report import write_scenario_report
+
+        started = time.perf_counter()
+        _write_results(self.out, self.grid.plan.scenario, self.grid.plan, self.cells, self.stream, self.learn,
+                       self.part_index)
+        write_scenario_report(self.out)
+        by_learner = {spec: round(sum(c["wall_s"] for c in self.cells if c["learner"] == spec), 1)
+                      for spec in (learner.spec for _, learner in self.grid.learners)}
+        (self.out / "timing.json").write_text(json.dumps({
+            "pairs_s": round(pairs_s, 1), "cells_s": round(cells_s, 1),
+            "report_s": round(time.perf_counter() - started, 1), "cell_cpu_s_by_learner": by_learner,
+            "workers": workers}, indent=1))
+
+
+def _open_run(grid: Grid, out: Path) -> _Run:
+    """Load a grid's pairs (computed), reuse its saved cells that match, list the rest and
+    remove the cells of another configuration."""
+    p, names, seed = grid.plan, grid.features, grid.seed
+    (out / "cells").mkdir(parents=True, exist_ok=True)
     part_keys = {n: [job.key for job in grid.jobs] + [dict(job.plugins)[n] for job in grid.jobs if n in dict(job.plugins)]
                  for n in names}  # a feature's values: its parts' pairs, and its own where it is a plug-in
-    with local_pool(workers) if scheduler is None else contextlib.nullcontext():  # pairs and cells: one start-up
-        started = time.perf_counter()
-        compute_pairs(list(grid.jobs), progress=progress, desc=f"{scenario}: pairs", **where)
-        loaded = [_load_pairs(job, names) for job in grid.jobs]
-        stream = Pairs.concatenate(loaded)
-        if len(stream) == 0:
-            raise ValueError(f"{dataset}: scenario {scenario} gave no (descriptor, CoT) pairs; walks too short?")
-        learn = np.concatenate([np.full(len(lp), i < len(p.learn)) for i, lp in enumerate(loaded)])
-        part_index = np.concatenate([np.full(len(lp), i) for i, lp in enumerate(loaded)])
-        paired = time.perf_counter()
-        cells, todo, wanted = [], [], set()
-        for item, learner in grid.learners:
-            for feature in names:
-                cell, key = _cell_path(out, learner.spec, feature), _cell_key(part_keys[feature], learner, feature, seed)
-                wanted.add(cell)
-                saved = _read_cell(cell)
-                if saved is not None and saved.get("key") == key:
-                    cells.append(saved)
-                else:
-                    todo.append((item, feature, stream.X[feature], stream.y, learn, seed, key))
-        for stale in set((out / "cells").glob("*.json")) - wanted:  # another configuration's
-            stale.unlink()
-        for result in tqdm(run_jobs(_cell_job, todo, **where), total=len(todo), desc=f"{scenario}: cells",
-                           disable=not progress):
-            result = result()
-            path = _cell_path(out, result["learner"], result["feature"])
-            handle, tmp = tempfile.mkstemp(prefix=f".{path.stem}-", suffix=".partial", dir=path.parent)
-            with os.fdopen(handle, "w") as f:
-                f.write(json.dumps(result))
-            os.replace(tmp, path)
-            cells.append(result)
-    learned = time.perf_counter()
-    _write_results(out, scenario, p, cells, stream, learn, part_index)
-    write_scenario_report(out)
-    by_learner = {spec: round(sum(c["wall_s"] for c in cells if c["learner"] == spec), 1)
-                  for spec in (learner.spec for _, learner in grid.learners)}
-    (out / "timing.json").write_text(json.dumps({
-        "pairs_s": round(paired - started, 1), "cells_s": round(learned - paired, 1),
-        "report_s": round(time.perf_counter() - learned, 1), "cell_cpu_s_by_learner": by_learner,
-        "workers": str(scheduler) if scheduler else workers}, indent=1))
-    return cells
+    loaded = [_load_pairs(job, names) for job in grid.jobs]
+    stream = Pairs.concatenate(loaded)
+    if len(stream) == 0:
+        raise ValueError(f"{grid.dataset}: scenario {p.scenario} gave no (descriptor, CoT) pairs; walks too short?")
+    learn = np.concatenate([np.full(len(lp), i < len(p.learn)) for i, lp in enumerate(loaded)])
+    part_index = np.concatenate([np.full(len(lp), i) for i, lp in enumerate(loaded)])
+    cells, todo, wanted = [], [], set()
+    for item, learner in grid.learners:
+        for feature in names:
+            cell, key = _cell_path(out, learner.spec, feature), _cell_key(part_keys[feature], learner, feature, seed)
+            wanted.add(cell)
+            saved = _read_cell(cell)
+            if saved is not None and saved.get("key") == key:
+                cells.append(saved)
+            else:
+                todo.append((item, feature, stream.X[feature], stream.y, learn, seed, key))
+    for stale in set((out / "cells").glob("*.json")) - wanted:  # another configuration's
+        stale.unlink()
+    return _Run(grid, out, stream, learn, part_index, cells, todo)
 
 
 def run(dataset: str | Path, scenario: str, out: str | Path, learners: list[str | Any] | None = None,

@@ -16,6 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from cotbench.experiments import replicates  # noqa: E402
 from cotbench.versions import LOCK, drift_line  # noqa: E402
 from cotbench.experiments.learners import label as learner_label  # noqa: E402
 from cotbench.plugins import file_name  # noqa: E402
@@ -170,8 +171,16 @@ def run_lines(run: dict) -> list[str]:
 
 
 def write_report(root: str | Path) -> Path:
-    """``REPORT.md`` over every scenario folder under ``root``, with the run's commands."""
+    """``REPORT.md`` over every scenario folder under ``root``, with the run's commands; for
+    a replicated run (``seed-<s>`` folders), each replicate's report and the verdicts."""
     root = Path(root)
+    if seeds := replicates.seeds_in(root):
+        from cotbench.experiments.verdicts import write_verdicts
+
+        for seed in seeds:
+            folder = replicates.folder(root, seed)
+            write_scenario_report(folder) if (folder / "scenario.json").exists() else write_report(folder)
+        return write_verdicts(root)
     folders = sorted(p.parent for p in root.glob("*/scenario.json"))
     if not root.is_dir() or not folders:
         raise ValueError(f"{root}: no scenario results here (a folder made by cotbench reproduce, with "
