@@ -56,8 +56,14 @@ class PluginError(ValueError):
     """A spec that does not resolve to a usable learner or feature (one line, naming it)."""
 
 
+SPEC_CHARS = 10_000  # a spec longer than this is refused before it is parsed (a parser's memory)
+
+
 def split_params(spec: str) -> tuple[str, dict[str, Any]]:
-    """``"pkg.mod:attr(k=1, name='x')"`` -> ``("pkg.mod:attr", {"k": 1, "name": "x"})``."""
+    """``"pkg.mod:attr(k=1, name='x')"`` -> ``("pkg.mod:attr", {"k": 1, "name": "x"})``.
+    Each key once, each number finite (so the canonical spec parses back to the same)."""
+    if len(spec) > SPEC_CHARS:
+        raise PluginError(f"{spec[:40]!r}...: a spec of {len(spec):,} characters; expected at most {SPEC_CHARS:,}")
     match = _SPEC.match(spec)
     if not match:
         raise PluginError(f"{spec!r}: not a spec (a name or package.module:attr, with optional (key=value, ...))")
@@ -65,12 +71,31 @@ def split_params(spec: str) -> tuple[str, dict[str, Any]]:
     if match.group(2):
         try:
             call = ast.parse(f"f({match.group(3)})", mode="eval").body
-            if call.args:
+            if call.args or any(kw.arg is None for kw in call.keywords):
                 raise ValueError("positional")
-            params = {kw.arg: ast.literal_eval(kw.value) for kw in call.keywords}
-        except (SyntaxError, ValueError) as exc:
-            raise PluginError(f"{spec!r}: parameters must be key=literal pairs ({exc})") from None
+            for kw in call.keywords:
+                if kw.arg in params:
+                    raise ValueError(f"{kw.arg!r} given twice")
+                params[kw.arg] = ast.literal_eval(kw.value)
+        except (SyntaxError, ValueError, MemoryError, RecursionError) as exc:
+            raise PluginError(f"{spec!r}: parameters must be key=literal pairs, each key once ({exc})") from None
+        for key, value in params.items():
+            if not _finite(value):
+                raise PluginError(f"{spec!r}: parameter {key!r}: expected finite numbers, got {value!r}")
     return head, params
+
+
+def _finite(value: Any) -> bool:
+    """No NaN or infinite number anywhere in a literal (complex parts included)."""
+    if isinstance(value, float):
+        return bool(np.isfinite(value))
+    if isinstance(value, complex):
+        return bool(np.isfinite(value.real) and np.isfinite(value.imag))
+    if isinstance(value, dict):
+        return all(_finite(k) and _finite(v) for k, v in value.items())
+    if isinstance(value, list | tuple | set | frozenset):
+        return all(_finite(v) for v in value)
+    return True
 
 
 def spec_text(head: str, params: dict[str, Any]) -> str:
@@ -87,11 +112,17 @@ def file_name(text: str, limit: int = 80) -> str:
 
 
 def split_combined(name: str) -> list[str]:
-    """The parts of a combined feature name, split at spaces outside parentheses."""
-    parts, depth, word = [], 0, ""
+    """The parts of a combined feature name, split at spaces outside parentheses and
+    outside the string literals of parameters (``mode=") ("`` is one part's)."""
+    parts, depth, word, quote, escaped = [], 0, "", "", False
     for ch in name:
-        depth += (ch == "(") - (ch == ")")
-        if ch.isspace() and depth == 0:
+        if quote:
+            escaped, quote = (not escaped and ch == "\\"), ("" if ch == quote and not escaped else quote)
+        elif depth and ch in "'\"":
+            quote = ch
+        else:
+            depth += (ch == "(") - (ch == ")")
+        if ch.isspace() and depth == 0 and not quote:
             if word:
                 parts.append(word)
             word = ""

@@ -451,10 +451,9 @@ def validate(root: str | Path) -> list[str]:
     if meta.get("format") != FORMAT:
         return [f"{index}: key 'format': expected {FORMAT!r}, got {meta.get('format')!r}"]
     episodes = meta.get("episodes")
-    if not isinstance(episodes, list) or not all(isinstance(e, str) and e and "/" not in e for e in episodes):
-        return [f"{index}: key 'episodes': expected a list of episode folder names, got {episodes!r}"]
-    problems = [f"{index}: key 'episodes': {name!r} is listed {episodes.count(name)} times"
-                for name in sorted({e for e in episodes if episodes.count(e) > 1})]
+    if (problem := _listing_problem(index, episodes)) is not None:
+        return [problem]
+    problems = []
     for name in dict.fromkeys(episodes):
         problems += check_episode(root / name) if (root / name).is_dir() else [
             f"{root / name}: episode listed in dataset.json is missing"]
@@ -479,9 +478,22 @@ def episode_names(root: str | Path) -> list[str]:
         raise DatasetError(f"{index}: a folder, not a file") from None
     except (ValueError, KeyError, TypeError):  # not JSON, not text, no list of episodes
         raise DatasetError(f"{index}: damaged") from None
-    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
-        raise DatasetError(f"{index}: damaged (key 'episodes' is not a list of names)")
+    if (problem := _listing_problem(index, names)) is not None:
+        raise DatasetError(problem)
     return names
+
+
+def _listing_problem(index: Path, episodes: Any) -> str | None:
+    """What is wrong with ``dataset.json``'s episode list (None: nothing): every entry a
+    plain folder name inside the dataset, each once. The one check of every reader."""
+    plain = isinstance(episodes, list) and all(
+        isinstance(e, str) and e not in ("", ".", "..") and "/" not in e and "\\" not in e for e in episodes)
+    if not plain:
+        return f"{index}: key 'episodes': expected a list of episode folder names (no paths), got {episodes!r}"
+    twice = sorted({e for e in episodes if episodes.count(e) > 1})
+    if twice:
+        return f"{index}: key 'episodes': {twice[0]!r} is listed {episodes.count(twice[0])} times; expected once"
+    return None
 
 
 def read_meta(episode_dir: str | Path) -> dict[str, Any]:

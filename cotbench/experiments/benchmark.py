@@ -176,7 +176,10 @@ def _cell_job(args: tuple[str | Any, str, np.ndarray, np.ndarray, np.ndarray, in
     start = time.perf_counter()
     pred, model = run_protocol(learner, X, y, learn, seed)
     wall = time.perf_counter() - start
-    infer = ~learn & np.isfinite(pred)
+    infer = ~learn  # a score is over every inference pair
+    if not np.isfinite(pred[infer]).all():  # learners.predictions refuses such a prediction; this is the protocol's
+        raise ValueError(f"learner {learner.spec!r} on {feature!r}: {int((~np.isfinite(pred[infer])).sum())} "
+                         f"inference pairs have no prediction")
     err = np.abs(pred[infer] - y[infer])
     return {"learner": learner.spec, "feature": feature,
             "mean_abs_error": float(err.mean()) if err.size else np.nan,
@@ -206,6 +209,9 @@ def plan_grid(dataset: str | Path, scenario: str, cache: str | Path, learners: t
     p = plan(dataset, scenario, in_sample)
     resolved = tuple((item, _resolve_learner(item)) for item in (learners or DEFAULT_LEARNERS))
     names = tuple(feature_names or default_features(p))
+    for what, given_names in (("learner", [learner.spec for _, learner in resolved]), ("feature", names)):
+        if twice := sorted({n for n in given_names if given_names.count(n) > 1}):
+            raise ValueError(f"{what} {twice[0]!r} given twice; each {what} once (a grid's rows would repeat)")
     for name in names:
         features.probe(name, given)  # unknown names, bad plug-ins fail here
         if features.needs_image(name, given) and not p.uses_images:

@@ -86,15 +86,22 @@ def is_incremental(model: Any) -> bool:
 
 
 def predictions(learner: Learner, model: Any, X: np.ndarray) -> np.ndarray:
-    """``model.predict(X)`` as a float vector of len(X), or one error naming the learner."""
+    """``model.predict(X)`` as a finite real vector of len(X), or one error naming the
+    learner (a NaN, infinite or complex prediction is no score: it is refused, not dropped)."""
     try:
-        out = np.asarray(model.predict(X), dtype=float)
+        out = np.asarray(model.predict(X))
     except Exception as exc:  # noqa: BLE001
         raise plugins.PluginError(f"learner {learner.spec!r}: predict fails: {type(exc).__name__}: {exc}") from None
     if out.shape not in ((len(X),), (len(X), 1)):
         raise plugins.PluginError(f"learner {learner.spec!r}: predict gave shape {out.shape} for {len(X)} rows; "
                                   f"expected ({len(X)},)")
-    return out.reshape(len(X))
+    if np.iscomplexobj(out) or not (np.issubdtype(out.dtype, np.number) or out.dtype == bool):
+        raise plugins.PluginError(f"learner {learner.spec!r}: predict gave {out.dtype} values; expected real numbers")
+    out = out.astype(float).reshape(len(X))
+    if not np.isfinite(out).all():
+        raise plugins.PluginError(f"learner {learner.spec!r}: predict gave NaN or infinite values for "
+                                  f"{int((~np.isfinite(out)).sum())} of {len(X)} rows")
+    return out
 
 
 def label(spec: str) -> str:

@@ -14,7 +14,6 @@ own (``plugin_rngs``), so that no plug-in changes another feature's values.
 
 from __future__ import annotations
 
-import copy
 from collections.abc import Callable
 from functools import cache
 from dataclasses import dataclass
@@ -134,12 +133,11 @@ def _values(name: str, ctx: FeatureContext, centres: np.ndarray, given: dict[str
 
 def _plugin_values(part: str, f: Any, ctx: FeatureContext, centres: np.ndarray,
                    plugin_rngs: dict[str, np.random.Generator] | None) -> np.ndarray:
-    """A plug-in's values on a copy of the context with its own random stream, checked."""
-    own = copy.copy(ctx)
-    own.cache = dict(ctx.cache)
-    own.rng = (plugin_rngs if plugin_rngs is not None else {}).setdefault(part, plugins.stream(0, part))
+    """A plug-in's values on a read-only copy of the context with its own random stream,
+    checked."""
+    own = ctx.read_only((plugin_rngs if plugin_rngs is not None else {}).setdefault(part, plugins.stream(0, part)))
     try:
-        values = np.asarray(f.extract(own, centres), dtype=float)
+        values = np.asarray(f.extract(own, _read_only_copy(centres)), dtype=float)
     except Exception as exc:  # noqa: BLE001  a plug-in can fail in any way
         raise plugins.PluginError(f"feature {part!r}: extract fails: {type(exc).__name__}: {exc}") from None
     if values.shape != (len(centres), f.dim):
@@ -149,6 +147,12 @@ def _plugin_values(part: str, f: Any, ctx: FeatureContext, centres: np.ndarray,
         raise plugins.PluginError(f"feature {part!r}: extract gave non-finite values (NaN or inf) for "
                                   f"{int((~np.isfinite(values)).any(axis=1).sum())} of {len(centres)} points")
     return values
+
+
+def _read_only_copy(array: np.ndarray) -> np.ndarray:
+    out = np.array(array)
+    out.setflags(write=False)
+    return out
 
 
 PROBE_POINTS, PROBE_CENTRES = 2000, 5  # a synthetic patch every plug-in is tried on before any work

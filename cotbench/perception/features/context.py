@@ -3,8 +3,10 @@ for walk scans, the image of the step and where each sampled point falls in it."
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -20,6 +22,12 @@ class GroundFrame:
 
     origin: np.ndarray
     axes: np.ndarray
+
+    def __post_init__(self) -> None:  # its own read-only arrays: a frame is shared (the track's, a context's)
+        for name in ("origin", "axes"):
+            array = np.array(getattr(self, name), float)
+            array.setflags(write=False)
+            object.__setattr__(self, name, array)
 
     @classmethod
     def fit(cls, points: np.ndarray, rng: np.random.Generator, max_points: int = 20_000) -> GroundFrame:
@@ -70,9 +78,26 @@ class FeatureContext:
             self.points, self.colours = np.take(self.points, seen, axis=0), np.take(self.colours, seen, axis=0)
         self.subset = None  # points and colours are now what the features see
 
+    def read_only(self, rng: np.random.Generator) -> FeatureContext:
+        """A copy for a plug-in: the same cloud, image and cached statistics as read-only
+        views (an in-place change raises, so it changes no other feature's values), its
+        own cache dictionary and the random stream ``rng``."""
+        own = copy.copy(self)
+        for name in ("points", "colours", "image", "pixels", "centre_colours"):
+            setattr(own, name, _read_only(getattr(self, name)))
+        for name in ("tree", "local_points"):  # cached_property values, where computed
+            if name in self.__dict__:
+                own.__dict__[name] = _read_only(self.__dict__[name])
+        own.cache = {key: _read_only(value) for key, value in self.cache.items()}
+        own.rng = rng
+        return own
+
     @cached_property
     def tree(self) -> cKDTree:
-        return cKDTree(self.points, balanced_tree=False, compact_nodes=False)
+        tree = cKDTree(self.points, balanced_tree=False, compact_nodes=False)
+        for array in (tree.data, tree.indices):  # what its queries read: nobody may write it
+            array.setflags(write=False)
+        return tree
 
     @cached_property
     def local_points(self) -> np.ndarray:
@@ -91,3 +116,14 @@ class FeatureContext:
                 out.append(idx)
             self.cache[key] = out
         return self.cache[key]
+
+
+def _read_only(value: Any) -> Any:
+    """A read-only view of an array (and of the arrays in a list or tuple); else the value."""
+    if isinstance(value, np.ndarray):
+        view = value.view()
+        view.setflags(write=False)
+        return view
+    if isinstance(value, list | tuple):
+        return type(value)(_read_only(v) for v in value)
+    return value

@@ -1,0 +1,133 @@
+"""The fourth reliability pass's silently-wrong findings (issue 34): each case here gave a
+number, or dropped data, without a word on the landed code."""
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from cotbench import plugins
+from cotbench.data.dataset import DatasetError, validate
+from cotbench.data.generate import generate
+from cotbench.data.recipe import load_recipe
+from cotbench.experiments import learners
+from cotbench.experiments.scenarios import plan
+from cotbench.perception import descriptors, features
+from cotbench.perception.features.context import FeatureContext
+from tests.recipes import RECORDING
+
+TWO_WALKS = '[dataset]\nname = "two"\nseed = 1\n' + RECORDING + \
+    '[[walk]]\nterrain = "flat"\ndistance_m = 0.15\ngait = "tripod"\nrepeats = 2\n'
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    root = tmp_path_factory.mktemp("two")
+    (root / "two.toml").write_text(TWO_WALKS)
+    generate(load_recipe(root / "two.toml"), root / "data", workers=2, progress=False)
+    return root
+
+
+class Mutator:
+    """A plug-in feature that writes into what it is given."""
+
+    name, dim, needs_image = "mutator", 1, False
+
+    def extract(self, context, centres):
+        context.points[:] += 1.0
+        return np.zeros((len(centres), 1))
+
+
+class Reader:
+    name, dim, needs_image = "reader", 1, False
+
+    def extract(self, context, centres):
+        return context.local_points[: len(centres), 2:3].copy()
+
+
+def test_a_plug_in_cannot_change_what_the_built_in_features_see():
+    rng = np.random.default_rng(0)
+    points = np.column_stack([rng.uniform(0, 0.5, (3000, 2)), rng.normal(0, 0.01, 3000)])
+    centres, colours = points[:6], rng.uniform(0, 1, (3000, 3))
+
+    def context():
+        return FeatureContext(points.copy(), colours.copy(), np.random.default_rng(1),
+                              ground=descriptors.TRACK_GROUND)
+
+    alone = features.extract("Height Lab-M", context(), centres)
+    ctx = context()
+    features.extract("Height", ctx, centres)
+    with pytest.raises(plugins.PluginError, match="mutator.*read-only"):
+        features.extract("mutator", ctx, centres, given={"mutator": Mutator()}, plugin_rngs={})
+    features.extract("reader", ctx, centres, given={"reader": Reader()}, plugin_rngs={})  # reading is fine
+    np.testing.assert_array_equal(features.extract("Height Lab-M", ctx, centres), alone)
+    with pytest.raises(ValueError):
+        descriptors.TRACK_GROUND.origin[2] = 1.0  # no module-level mutable state
+
+
+def test_a_rerun_of_generate_keeps_a_robots_imported_walk_in_the_index(dataset, tmp_path):
+    data = tmp_path / "data"
+    shutil.copytree(dataset / "data", data)
+    shutil.copytree(data / "walk-flat-1", data / "robot-walk")  # as import-rosbag adds one: recorded, no provenance
+    meta = json.loads((data / "robot-walk" / "meta.json").read_text())
+    meta = {k: v for k, v in meta.items() if k != "provenance"} | {"source": "recorded", "seed": None}
+    (data / "robot-walk" / "meta.json").write_text(json.dumps(meta))
+    index = json.loads((data / "dataset.json").read_text())
+    index["episodes"].append("robot-walk")
+    index["imported"] = {"robot-walk": {"bag": "/bags/robot.bag", "sha256": "0" * 64}}
+    (data / "dataset.json").write_text(json.dumps(index))
+    for overwrite in (False, True):
+        assert generate(load_recipe(dataset / "two.toml"), data, workers=1, progress=False, overwrite=overwrite) == []
+        index = json.loads((data / "dataset.json").read_text())
+        assert index["episodes"][-1] == "robot-walk" and "robot-walk" in index["imported"]
+    assert (data / "robot-walk" / "meta.json").is_file()
+
+
+@pytest.mark.parametrize("listing", [["walk-flat-0", "../../other/walk-flat-1"], ["walk-flat-0", "walk-flat-0"],
+                                     ["walk-flat-0", ".."]])
+def test_every_reader_refuses_the_episode_lists_that_validate_refuses(dataset, tmp_path, listing):
+    data = tmp_path / "data"
+    shutil.copytree(dataset / "data", data)
+    index = json.loads((data / "dataset.json").read_text())
+    (data / "dataset.json").write_text(json.dumps({**index, "episodes": listing}))
+    assert validate(data)
+    with pytest.raises(DatasetError, match="dataset.json: key 'episodes'"):
+        plan(data, "walk-to-walk")
+
+
+class Predicts:
+    def __init__(self, values):
+        self.values = values
+
+    def predict(self, X):
+        return self.values
+
+
+@pytest.mark.parametrize("values", [np.array([1.0, np.nan, 2.0]), np.full(3, np.inf), np.array([1 + 2j, 2, 3])])
+def test_a_prediction_that_is_not_a_finite_real_is_an_error_naming_the_learner(values):
+    learner = learners.resolve("mean")
+    with pytest.raises(plugins.PluginError, match="learner 'mean'"):
+        learners.predictions(learner, Predicts(values), np.zeros((3, 2)))
+
+
+@pytest.mark.parametrize("spec, word", [("igmn(delta=0.7, delta=0.8)", "twice"), ("igmn(delta=1e999)", "finite"),
+                                        ("igmn(delta=[1, float('nan')])", "literal"),
+                                        ("igmn(**{'delta': 1})", "key=literal"),
+                                        ("x(a=" + "-" * 60_000 + "1)", "characters")])
+def test_specs_that_parse_but_mean_something_else_are_refused(spec, word):
+    with pytest.raises(plugins.PluginError, match=word):
+        plugins.split_params(spec)
+
+
+def test_a_string_parameter_may_hold_parentheses_and_spaces():
+    assert plugins.split_combined('Lab-M evil:feature(mode=") (") Ori') == ["Lab-M", 'evil:feature(mode=") (")', "Ori"]
+    assert plugins.split_params('evil:feature(mode=")")') == ("evil:feature", {"mode": ")"})
+
+
+@pytest.mark.parametrize("grid", [{"learners": ("mean", "mean")}, {"feature_names": ("Lab-M", "Lab-M")}])
+def test_a_grid_that_names_a_learner_or_feature_twice_is_refused(dataset, tmp_path, grid):
+    from cotbench.experiments.benchmark import plan_grid
+
+    with pytest.raises(ValueError, match="given twice"):
+        plan_grid(dataset / "data", "walk-to-walk", tmp_path / "cache", **{"learners": ("mean",), **grid})
