@@ -36,7 +36,9 @@ import importlib.metadata
 import inspect
 import json
 import re
+import site
 import sys
+import sysconfig
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
@@ -172,12 +174,15 @@ def locate(head: str, group: str, builtins: dict[str, Any]) -> Any:
 
 
 def code_identity(obj: Any, params: dict[str, Any] | None = None) -> str:
-    """Hash of the source of the module that defines ``obj`` (its class, for an instance),
+    """Hash of the source of the code that defines ``obj`` (its class, for an instance): its
+    module and every module it may import from its own package (:func:`_package_sources`),
     the version it declares, and ``params``."""
     target = obj if inspect.isclass(obj) or inspect.isfunction(obj) or inspect.ismethod(obj) else type(obj)
     module = sys.modules.get(getattr(target, "__module__", ""), None)
     digest = hashlib.sha1()
     digest.update(_module_source_hash(module).encode())
+    for path in _package_sources(module):
+        digest.update(_file_hash(str(path), path.stat().st_mtime_ns).encode())
     version = getattr(obj, "version", None) or getattr(module, "__version__", None)
     digest.update(json.dumps([str(version), params or {}], sort_keys=True, default=repr).encode())
     return digest.hexdigest()[:16]
@@ -189,6 +194,21 @@ def _module_source_hash(module: Any) -> str:
     except TypeError:  # a built-in or compiled module: its name and version stand for it
         return f"{getattr(module, '__name__', '?')}"
     return _file_hash(path, Path(path).stat().st_mtime_ns) if path else "?"
+
+
+def _package_sources(module: Any) -> list[Path]:
+    """The Python sources a module's code may use from its own distribution: every ``.py``
+    file of its top-level package; for a top-level module outside site-packages (a folder
+    on ``PYTHONPATH``), every ``.py`` file beside it. Editing a helper module changes them."""
+    top = sys.modules.get(getattr(module, "__name__", "").partition(".")[0])
+    file = getattr(top, "__file__", None)
+    if not file:
+        return []
+    folder = Path(file).parent
+    if Path(file).name == "__init__.py":
+        return sorted(folder.rglob("*.py"))
+    installed = {Path(p) for p in (*site.getsitepackages(), site.getusersitepackages(), sysconfig.get_path("stdlib"))}
+    return [] if folder in installed else sorted(folder.glob("*.py"))
 
 
 @cache

@@ -131,3 +131,21 @@ def test_a_grid_that_names_a_learner_or_feature_twice_is_refused(dataset, tmp_pa
 
     with pytest.raises(ValueError, match="given twice"):
         plan_grid(dataset / "data", "walk-to-walk", tmp_path / "cache", **{"learners": ("mean",), **grid})
+
+
+def test_editing_a_plug_ins_helper_module_changes_its_code_identity(tmp_path, monkeypatch):
+    import importlib
+    import sys
+
+    package = tmp_path / "myplug"
+    package.mkdir()
+    (package / "__init__.py").write_text("")
+    (package / "helpers.py").write_text("SCALE = 1.0\n")
+    (package / "learner.py").write_text("from myplug.helpers import SCALE\n\nclass Learner:\n    pass\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    learner = importlib.import_module("myplug.learner").Learner
+    before = plugins.code_identity(learner)
+    (package / "helpers.py").write_text("SCALE = 2.0\n")
+    assert plugins.code_identity(learner) != before
+    for name in [n for n in sys.modules if n.startswith("myplug")]:
+        del sys.modules[name]
