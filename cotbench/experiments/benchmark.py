@@ -349,9 +349,13 @@ def _open_run(grid: Grid, out: Path) -> _Run:
     part_keys = {n: [job.key for job in grid.jobs] + [dict(job.plugins)[n] for job in grid.jobs if n in dict(job.plugins)]
                  for n in names}  # a feature's values: its parts' pairs, and its own where it is a plug-in
     loaded = [_load_pairs(job, names) for job in grid.jobs]
+    for i, (job, lp) in enumerate(zip(grid.jobs, loaded)):
+        if len(lp) == 0:  # a walk without labels would silently leave the scenario
+            seen = f" seen from {job.part.aerial}" if job.part.aerial else ""
+            raise ValueError(f"{job.part.walk}{seen}: gave no (descriptor, CoT) pairs for scenario {p.scenario}'s "
+                             f"{'learning' if i < len(p.learn) else 'inference'} part (a walk too short, or power "
+                             "and poses that do not overlap in time?)")
     stream = Pairs.concatenate(loaded)
-    if len(stream) == 0:
-        raise ValueError(f"{grid.dataset}: scenario {p.scenario} gave no (descriptor, CoT) pairs; walks too short?")
     learn = np.concatenate([np.full(len(lp), i < len(p.learn)) for i, lp in enumerate(loaded)])
     part_index = np.concatenate([np.full(len(lp), i) for i, lp in enumerate(loaded)])
     cells, todo, wanted = [], [], set()
@@ -417,4 +421,5 @@ def _write_results(out: Path, scenario: str, p: Plan, cells: list[dict], stream:
     (out / "scenario.json").write_text(json.dumps({
         "scenario": scenario, "learn": [asdict(x) for x in p.learn], "infer": [asdict(x) for x in p.infer],
         "in_sample": p.in_sample, "pairs": len(stream), "learn_pairs": int(learn.sum()),
+        "pairs_by_part": np.bincount(part_index, minlength=len(p.learn) + len(p.infer)).tolist(),
         "software": software()}, indent=1))

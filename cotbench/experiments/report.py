@@ -134,10 +134,21 @@ def write_scenario_report(out: str | Path) -> Path:
     for stale in set(p.name for p in out.glob("best_*.png")) - set(figures):  # another run's learners
         (out / stale).unlink()
     title = f"# {name}" + (" (in-sample: learning and inference share walks)" if meta.get("in_sample") else "")
-    text = [title, "", table(rows), "", "![heat map](heatmap.png)", ""]
+    text = [title, "", table(rows), "", *_pairs_line(meta), "![heat map](heatmap.png)", ""]
     text += [f"![{f}]({f})" for f in figures]
     (out / "tables.md").write_text("\n".join(text) + "\n")
     return out / "tables.md"
+
+
+def _pairs_line(meta: dict) -> list[str]:
+    """How many pairs each part's walk gave (scenario.json's ``pairs_by_part``)."""
+    counts = meta.get("pairs_by_part")
+    if not counts:
+        return []
+    parts = [("learning", p) for p in meta["learn"]] + [("inference", p) for p in meta["infer"]]
+    listed = ", ".join(f"{Path(p['walk']).name}{' (' + Path(p['aerial']).name + ')' if p.get('aerial') else ''} "
+                       f"{n}" for (_, p), n in zip(parts, counts))
+    return [f"Pairs per part (learning, then inference): {listed}.", ""]
 
 
 def _stage_table(stages: dict) -> list[str]:

@@ -346,9 +346,11 @@ def test_bad_bags_end_in_one_line_naming_what_is_missing(foreign, sim, tmp_path)
     assert not out.exists()  # nothing half-written
 
 
-def _rewrite(source: Path, target: Path, drop: tuple[str, ...] = (), frame_of: dict[str, str] | None = None) -> Path:
-    """A copy of a ROS 2 bag without the messages of ``drop`` (their topics stay, empty) and
-    with the frame ids of ``frame_of`` (topic -> frame) changed."""
+def _rewrite(source: Path, target: Path, drop: tuple[str, ...] = (), frame_of: dict[str, str] | None = None,
+             shift_s: dict[str, int] | None = None) -> Path:
+    """A copy of a ROS 2 bag without the messages of ``drop`` (their topics stay, empty),
+    with the frame ids of ``frame_of`` (topic -> frame) changed and the header stamps of
+    ``shift_s`` (topic -> whole seconds) moved."""
     from rosbags.rosbag2 import Reader
 
     ts = get_typestore(Stores.ROS2_HUMBLE)
@@ -360,6 +362,10 @@ def _rewrite(source: Path, target: Path, drop: tuple[str, ...] = (), frame_of: d
             if conn.topic in (frame_of or {}):
                 msg = ts.deserialize_cdr(raw, conn.msgtype)
                 msg.header.frame_id = frame_of[conn.topic]
+                raw = ts.serialize_cdr(msg, conn.msgtype)
+            if conn.topic in (shift_s or {}):
+                msg = ts.deserialize_cdr(raw, conn.msgtype)
+                msg.header.stamp.sec += shift_s[conn.topic]
                 raw = ts.serialize_cdr(msg, conn.msgtype)
             writer.write(conns[conn.id], t, raw)
     return target
@@ -406,4 +412,6 @@ def test_bags_without_frames_power_or_a_tf_chain_and_unregistered_depth_are_refu
               "holds no messages")
     _one_line(_cli(str(_rewrite(export, tmp_path / "d", drop=("/tf_static",))), "--out", out), "tf",
               "camera_optical")
+    _one_line(_cli(str(_rewrite(export, tmp_path / "e", shift_s={"/battery": 1000})), "--out", out),
+              "do not overlap in time", "power")  # a battery on another clock: no walk without labels
     assert not Path(out).exists()

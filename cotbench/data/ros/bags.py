@@ -484,6 +484,7 @@ def _import(bag: Path, dataset: Path, reader, tmp: Path, options: ImportOptions,
         (tmp / "depth" / f"{stamp(depth_t[k])}.png").unlink()
     terrain = options.terrain or held.get("terrain") or UNKNOWN_TERRAIN
     frames = np.flatnonzero(keep)
+    _check_overlap(bag, (colour_t[frames[0]], colour_t[frames[-1]]), (power[0][0], power[-1][0]))
     _write_lists(tmp, name, colour_t[frames], depth_t[partner[frames]], camera, base, frames, power)
     duration = colour_t[frames[-1]] - colour_t[frames[0]]
     k = _calibration(info, "k")
@@ -512,6 +513,20 @@ def _import(bag: Path, dataset: Path, reader, tmp: Path, options: ImportOptions,
         "software": software(), "frames": int(len(frames)),
     }
     return _finish(dataset, index, tmp, name, meta)
+
+
+MIN_POWER_OVERLAP = 0.5  # of the frames' span: a walk's CoT needs its power along the walk
+
+
+def _check_overlap(bag: Path, frames_s: tuple[float, float], power_s: tuple[float, float]) -> None:
+    """The power log must cover at least ``MIN_POWER_OVERLAP`` of the span of the frames
+    and their poses (stamps from two clocks would silently leave a walk without labels)."""
+    overlap = min(frames_s[1], power_s[1]) - max(frames_s[0], power_s[0])
+    if overlap < MIN_POWER_OVERLAP * (frames_s[1] - frames_s[0]) or overlap <= 0:
+        raise _fail(bag, f"power and images do not overlap in time: images and poses {frames_s[0]:.3f}-"
+                         f"{frames_s[1]:.3f} s, power {power_s[0]:.3f}-{power_s[1]:.3f} s (expected the power to "
+                         f"cover at least {MIN_POWER_OVERLAP:.0%} of the frames' span; stamps of another clock?)",
+                    None)
 
 
 def _storage(bag: Path) -> str:
