@@ -8,8 +8,13 @@ energy / (m g distance)) over ``--train-seeds`` seeded HexapodTerrain-v0 episode
 ``--seconds`` on blocks at ``--difficulty`` (an episode that falls scores 1000). The
 adaptive gait runs as a scripted policy through the joint actions
 (``sim.envs.policies.AdaptiveGaitPolicy``) with its timing and geometry parameters searched; the
-tripod through the env's gait action (stride, swing height, period). The default and the
-tuned gait are then compared on held-out seeds; the table is printed as Markdown.
+tripod through the env's gait action (stride, swing height, period). The search runs once
+per optimiser seed (``--optimiser-seeds``, 10 by default); every tuned gait and the
+default are scored on the same held-out seeds. The table gives the held-out CoT's
+interquartile mean over the optimiser seeds with a 95 % stratified bootstrap interval
+(the held-out seeds are the strata; Agarwal et al., NeurIPS 2021, with numpy and scipy),
+the probability that a tuned gait improves on the default (per held-out seed, over the
+optimiser seeds), and what makes the CoT: the speed, the power and the falls.
 """
 
 from __future__ import annotations
@@ -44,8 +49,9 @@ def _default_x(gait: str) -> np.ndarray:
     return np.array([2.0 * (getattr(p, k) - lo) / (hi - lo) - 1.0 for k, (lo, hi) in ADAPTIVE_BOX.items()])
 
 
-def episode_cot(job: tuple[str, tuple[float, ...], int, float, float]) -> float:
-    """CoT of one seeded episode of gait ``gait`` with parameters ``x`` (in [-1, 1])."""
+def episode(job: tuple[str, tuple[float, ...], int, float, float]) -> dict[str, float]:
+    """One seeded episode of gait ``gait`` with parameters ``x`` (in [-1, 1]): its CoT (a
+    fall scores ``FELL_COT``), speed (m/s), mean power (W) and whether it fell."""
     import gymnasium as gym
 
     import sim.envs  # noqa: F401  registers HexapodTerrain-v0
@@ -60,28 +66,49 @@ def episode_cot(job: tuple[str, tuple[float, ...], int, float, float]) -> float:
     policy = (lambda obs: action) if gait == "tripod" else AdaptiveGaitPolicy(env, _adaptive_params(x))
     result = rollout(env, policy, seconds, seed)
     env.close()
-    return FELL_COT if result["fell"] else min(result["cot"], FELL_COT)
+    return {"cot": FELL_COT if result["fell"] else min(result["cot"], FELL_COT), "fell": float(result["fell"]),
+            "speed_m_s": result["distance_m"] / result["time_s"], "power_w": result["energy_j"] / result["time_s"]}
 
 
-def mean_cot(pool: ProcessPoolExecutor, gait: str, xs: list[np.ndarray], seeds: list[int], seconds: float,
-             difficulty: float) -> list[float]:
+def episodes(pool: ProcessPoolExecutor, gait: str, xs: list[np.ndarray], seeds: list[int], seconds: float,
+             difficulty: float) -> dict[str, np.ndarray]:
+    """Every candidate on every seed: each figure as (candidates, seeds)."""
     jobs = [(gait, tuple(map(float, x)), s, seconds, difficulty) for x in xs for s in seeds]
-    cots = np.array(list(pool.map(episode_cot, jobs))).reshape(len(xs), len(seeds))
-    return cots.mean(axis=1).tolist()
+    results = list(pool.map(episode, jobs))
+    return {k: np.array([r[k] for r in results]).reshape(len(xs), len(seeds)) for k in results[0]}
 
 
-def tune(pool, gait: str, args) -> tuple[np.ndarray, float]:
+def tune(pool, gait: str, args, optimiser_seed: int) -> np.ndarray:
     import cma
 
     es = cma.CMAEvolutionStrategy(_default_x(gait), args.sigma,
-                                  {"bounds": [-1.0, 1.0], "popsize": args.popsize, "seed": args.seed + 1,
+                                  {"bounds": [-1.0, 1.0], "popsize": args.popsize, "seed": optimiser_seed + 1,
                                    "maxiter": args.generations, "verbose": -9})
     train = list(range(args.train_seeds))
     while not es.stop():
         xs = es.ask()
-        es.tell(xs, mean_cot(pool, gait, xs, train, args.seconds, args.difficulty))
-        print(f"  {gait} generation {es.countiter}: best CoT {es.result.fbest:.1f}", flush=True)
-    return np.asarray(es.result.xbest), float(es.result.fbest)
+        es.tell(xs, episodes(pool, gait, xs, train, args.seconds, args.difficulty)["cot"].mean(axis=1).tolist())
+        print(f"  {gait}, optimiser seed {optimiser_seed}, generation {es.countiter}: best CoT {es.result.fbest:.1f}",
+              flush=True)
+    return np.asarray(es.result.xbest)
+
+
+def summary(tuned: np.ndarray, default: np.ndarray) -> dict[str, float]:
+    """The tuned gaits' held-out CoT (optimiser seeds x held-out seeds) against the
+    default's (held-out seeds): IQM with a stratified bootstrap interval, and the
+    probability of improvement (ties count half) with a bootstrap interval."""
+    from cotbench.experiments import statistics
+
+    strata = [tuned[:, j] for j in range(tuned.shape[1])]
+
+    def improvement(values: np.ndarray) -> float:
+        runs = values.reshape(tuned.shape[1], -1).T  # back to optimiser seeds x held-out seeds
+        return float(np.mean((runs < default) + 0.5 * (runs == default)))
+
+    return {"iqm": statistics.interquartile_mean(tuned.ravel()),
+            "iqm_ci": statistics.stratified_bootstrap(strata, statistics.interquartile_mean, seed=0),
+            "p_improve": improvement(np.concatenate(strata)),
+            "p_improve_ci": statistics.stratified_bootstrap(strata, improvement, seed=0)}
 
 
 def main() -> None:
@@ -95,22 +122,28 @@ def main() -> None:
     parser.add_argument("--test-seeds", type=int, default=5, help="held-out seeds, from 1000 on")
     parser.add_argument("--gaits", nargs="+", default=["adaptive", "tripod"], choices=["adaptive", "tripod"])
     parser.add_argument("--workers", type=int, default=None)
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--optimiser-seeds", type=int, default=10, help="searches, seeds 0 .. N-1")
     args = parser.parse_args()
     test = list(range(1000, 1000 + args.test_seeds))
     rows = []
     with ProcessPoolExecutor(args.workers) as pool:
         for gait in args.gaits:
-            best_x, _ = tune(pool, gait, args)
-            default_x = _default_x(gait)
-            default, tuned = mean_cot(pool, gait, [default_x, best_x], test, args.seconds, args.difficulty)
-            rows.append((gait, default, tuned, np.round(np.clip(best_x, -1, 1), 2)))
+            best = [tune(pool, gait, args, s) for s in range(args.optimiser_seeds)]
+            held_out = episodes(pool, gait, [_default_x(gait), *best], test, args.seconds, args.difficulty)
+            rows.append((gait, held_out, summary(held_out["cot"][1:], held_out["cot"][0])))
     print(f"\nblocks at difficulty {args.difficulty}, {args.seconds:.0f} s episodes, held-out seeds "
-          f"{test[0]}-{test[-1]}: mean episode CoT\n")
-    print("| gait | default | CMA-ES tuned | tuned parameters (in [-1, 1]) |\n|---|---|---|---|")
-    for gait, default, tuned, x in rows:
-        names = list(ADAPTIVE_BOX) if gait == "adaptive" else ["stride", "lift", "period"]
-        print(f"| {gait} | {default:.1f} | {tuned:.1f} | " + ", ".join(f"{n} {v}" for n, v in zip(names, x)) + " |")
+          f"{test[0]}-{test[-1]}, {args.optimiser_seeds} optimiser seeds: episode CoT\n")
+    print("| gait | default: mean CoT | tuned: IQM CoT [95 % stratified bootstrap] | P(tuned < default) "
+          "| speed m/s (default / tuned) | power W (default / tuned) | falls (default / tuned) |\n"
+          "|---|---|---|---|---|---|---|")
+    for gait, held_out, s in rows:
+        def pair(key: str, digits: int) -> str:
+            return f"{held_out[key][0].mean():.{digits}f} / {held_out[key][1:].mean():.{digits}f}"
+
+        falls = f"{held_out['fell'][0].mean():.0%} / {held_out['fell'][1:].mean():.0%}"
+        print(f"| {gait} | {held_out['cot'][0].mean():.1f} | {s['iqm']:.1f} [{s['iqm_ci'][0]:.1f}, "
+              f"{s['iqm_ci'][1]:.1f}] | {s['p_improve']:.2f} [{s['p_improve_ci'][0]:.2f}, {s['p_improve_ci'][1]:.2f}] "
+              f"| {pair('speed_m_s', 4)} | {pair('power_w', 1)} | {falls} |")
 
 
 if __name__ == "__main__":

@@ -48,15 +48,16 @@ class AdaptiveGaitPolicy:
 
 def rollout(env: gym.Env, policy, seconds: float, seed: int) -> dict[str, float]:
     """One seeded episode of ``policy`` (obs -> action; ``reset()`` if it has one): the
-    episode's distance (m), energy (J), CoT and whether it fell."""
+    episode's distance (m), energy (J), duration (s), CoT and whether it fell."""
     obs, _ = env.reset(seed=seed)
     if hasattr(policy, "reset"):
         policy.reset()
-    info, fell = {}, False
-    for _ in range(int(seconds / env.unwrapped.task.control_dt_s)):
+    info, fell, steps = {}, False, 0
+    for steps in range(1, int(seconds / env.unwrapped.task.control_dt_s) + 1):
         obs, _, terminated, truncated, info = env.step(policy(obs))
         if terminated or truncated:
             fell = terminated
             break
     cot = info["episode_cot"] if info["episode_distance_m"] > 0.01 else float("inf")
-    return {"distance_m": info["episode_distance_m"], "energy_j": info["episode_energy_j"], "cot": cot, "fell": fell}
+    return {"distance_m": info["episode_distance_m"], "energy_j": info["episode_energy_j"],
+            "time_s": steps * env.unwrapped.task.control_dt_s, "cot": cot, "fell": fell}
