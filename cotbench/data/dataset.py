@@ -223,9 +223,14 @@ def _meta_problems(path: Path, meta: Any) -> list[str]:
     if not problems and not (camera["cx"] < camera["width"] and camera["cy"] < camera["height"]):
         problems.append(f"{path}: key 'camera': principal point ({camera['cx']}, {camera['cy']}) outside the "
                         f"{camera['width']} x {camera['height']} image")
-    for key in ("depth_scale", "rate_hz"):
-        if not _is_number(meta[key], 0) or meta[key] == 0:
-            problems.append(f"{path}: key '{key}': expected a positive number, got {meta[key]!r}")
+    if not _is_number(meta["rate_hz"], 0) or meta["rate_hz"] == 0:
+        problems.append(f"{path}: key 'rate_hz': expected a positive number, got {meta['rate_hz']!r}")
+    if meta["depth_scale"] != DEPTH_SCALE or isinstance(meta["depth_scale"], bool):  # what every reader divides by
+        problems.append(f"{path}: key 'depth_scale': expected {DEPTH_SCALE} (the format's: 16-bit depth, "
+                        f"{DEPTH_SCALE} = 1 m), got {meta['depth_scale']!r}")
+    if not recorded(meta) and (meta["kind"] == "aerial") != ("aerial" in meta):  # a scan's own record says which
+        problems.append(f"{path}: key 'kind': {meta['kind']!r}, but the episode's record is "
+                        f"{'an aerial scan' if 'aerial' in meta else 'a walk'}'s")
     if not _is_number(meta["frames"], 0, integer=True):
         problems.append(f"{path}: key 'frames': expected an integer >= 0, got {meta['frames']!r}")
     if meta["kind"] == "walk":
@@ -427,6 +432,9 @@ def _terrain_problems(ep: Path, meta: dict[str, Any], labels: np.ndarray, georef
     named = meta["terrain"]
     if named in georef["classes"].values() and named not in mapped:
         return [f"{ep / 'meta.json'}: key 'terrain': {named!r}, but terrain_labels.png holds only {mapped}"]
+    if not recorded(meta) and meta.get("course") is None and named not in georef["classes"].values():
+        return [f"{ep / 'meta.json'}: key 'terrain': {named!r} is no terrain type of terrain_labels.json "
+                f"({', '.join(sorted(georef['classes'].values()))}), and no course is named"]
     return []
 
 

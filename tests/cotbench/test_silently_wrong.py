@@ -149,3 +149,14 @@ def test_editing_a_plug_ins_helper_module_changes_its_code_identity(tmp_path, mo
     assert plugins.code_identity(learner) != before
     for name in [n for n in sys.modules if n.startswith("myplug")]:
         del sys.modules[name]
+
+
+@pytest.mark.parametrize("change, word", [({"depth_scale": 1000}, "depth_scale"), ({"terrain": "lava"}, "lava"),
+                                          ({"kind": "aerial"}, "kind")])
+def test_meta_fields_the_code_would_ignore_or_misread_are_refused(dataset, tmp_path, change, word):
+    data = tmp_path / "data"
+    shutil.copytree(dataset / "data", data)
+    meta_path = data / "walk-flat-0" / "meta.json"
+    meta_path.write_text(json.dumps({**json.loads(meta_path.read_text()), **change}))
+    problems = validate(data)
+    assert any("walk-flat-0" in p and word in p for p in problems), problems
