@@ -44,3 +44,11 @@ SEED = (0, 2**63 - 1)
 WORKERS = (1, 1024)
 # waiting for a Dask worker: a second at least, a day at most
 SCHEDULER_TIMEOUT_S = (1.0, 86_400.0)
+# a robot's record (a generated or imported walk): a legged robot that carries a camera and
+# its battery, from a 50 g micro-hexapod to a 1 t walking machine
+ROBOT_MASS_KG = (0.05, 1000.0)
+# its battery line: a mobile robot's pack is at most 60 V (safety extra-low voltage), and
+# no battery of such a robot sustains 1 kA; a power topic in W within the product
+BATTERY_VOLTAGE_V = (1e-3, 60.0)
+BATTERY_CURRENT_A = (-1000.0, 1000.0)
+POWER_W = (0.0, 60_000.0)

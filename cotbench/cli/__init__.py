@@ -543,7 +543,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="colour-depth association tolerance, s (TUM's rule; default: %(default)s)")
     p.add_argument("--rate-hz", type=real(0, 1000, low_open=True), help="keep at most this many frames a second")
     p.add_argument("--terrain", help="the terrain walked (default: the bag's /cotbench/episode, else unknown)")
-    p.add_argument("--mass-kg", type=real(0, 1e4, low_open=True), help="the robot's mass, kg (needed for CoT; "
+    p.add_argument("--mass-kg", type=real(*limits.ROBOT_MASS_KG), help="the robot's mass, kg (needed for CoT; "
                                                                          "default: the bag's /cotbench/episode)")
     p.add_argument("--name", help="episode name (default: walk-<bag name>, or the exported episode's)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -22,6 +22,8 @@ from typing import TYPE_CHECKING, Any
 import cv2
 import numpy as np
 
+from sim import limits  # bounds only: the format needs no simulator to be read
+
 if TYPE_CHECKING:  # the format needs no simulator to be read
     from sim.recording import Frame
 
@@ -235,9 +237,14 @@ def _meta_problems(path: Path, meta: Any) -> list[str]:
         problems.append(f"{path}: key 'frames': expected an integer >= 0, got {meta['frames']!r}")
     if meta["kind"] == "walk":
         mass = (meta.get("robot") or {}).get("mass_kg") if isinstance(meta.get("robot"), dict) else None
-        if not _is_number(mass, 0) or mass == 0:
-            problems.append(f"{path}: key 'robot.mass_kg': expected a positive number (walks), got {mass!r}")
+        if not _is_number(mass, 0) or not _inside(mass, limits.ROBOT_MASS_KG):
+            problems.append(f"{path}: key 'robot.mass_kg': expected a robot's mass in {limits.ROBOT_MASS_KG} kg "
+                            f"(walks; sim/limits.py), got {mass!r}")
     return problems
+
+
+def _inside(value: float, bounds: tuple[float, float]) -> bool:
+    return bounds[0] <= value <= bounds[1]
 
 
 def _times_problems(path: Path, times: list[float]) -> list[str]:
@@ -311,10 +318,12 @@ def _power_problems(path: Path, walk: bool) -> list[str]:
             return [f"{path}: line {line}: expected {len(rows[0])} numbers {header}, got {','.join(row)!r}"]
         if not np.isfinite(numbers).all():
             return [f"{path}: line {line}: values must be finite, got {','.join(row)!r}"]
-        if len(numbers) == 3 and numbers[1] <= 0:
-            return [f"{path}: line {line}: battery voltage must be positive, got {numbers[1]}"]
-        if len(numbers) == 2 and numbers[1] < 0:
-            return [f"{path}: line {line}: power must be >= 0 W, got {numbers[1]}"]
+        if len(numbers) == 3 and not (_inside(numbers[1], limits.BATTERY_VOLTAGE_V)
+                                      and _inside(numbers[2], limits.BATTERY_CURRENT_A)):
+            return [f"{path}: line {line}: expected a battery's voltage in {limits.BATTERY_VOLTAGE_V} V and current "
+                    f"in {limits.BATTERY_CURRENT_A} A (sim/limits.py), got {numbers[1]} V, {numbers[2]} A"]
+        if len(numbers) == 2 and not _inside(numbers[1], limits.POWER_W):
+            return [f"{path}: line {line}: expected power in {limits.POWER_W} W (sim/limits.py), got {numbers[1]}"]
         values.append(numbers[0])
     if walk and len(values) < 2:
         return [f"{path}: a walk needs power samples, it has {len(values)}"]

@@ -347,10 +347,10 @@ def test_bad_bags_end_in_one_line_naming_what_is_missing(foreign, sim, tmp_path)
 
 
 def _rewrite(source: Path, target: Path, drop: tuple[str, ...] = (), frame_of: dict[str, str] | None = None,
-             shift_s: dict[str, int] | None = None) -> Path:
+             edit: dict[str, object] | None = None) -> Path:
     """A copy of a ROS 2 bag without the messages of ``drop`` (their topics stay, empty),
-    with the frame ids of ``frame_of`` (topic -> frame) changed and the header stamps of
-    ``shift_s`` (topic -> whole seconds) moved."""
+    with the frame ids of ``frame_of`` (topic -> frame) changed and the messages of
+    ``edit`` (topic -> a function changing a message in place) changed."""
     from rosbags.rosbag2 import Reader
 
     ts = get_typestore(Stores.ROS2_HUMBLE)
@@ -363,9 +363,9 @@ def _rewrite(source: Path, target: Path, drop: tuple[str, ...] = (), frame_of: d
                 msg = ts.deserialize_cdr(raw, conn.msgtype)
                 msg.header.frame_id = frame_of[conn.topic]
                 raw = ts.serialize_cdr(msg, conn.msgtype)
-            if conn.topic in (shift_s or {}):
+            if conn.topic in (edit or {}):
                 msg = ts.deserialize_cdr(raw, conn.msgtype)
-                msg.header.stamp.sec += shift_s[conn.topic]
+                edit[conn.topic](msg)
                 raw = ts.serialize_cdr(msg, conn.msgtype)
             writer.write(conns[conn.id], t, raw)
     return target
@@ -412,6 +412,14 @@ def test_bags_without_frames_power_or_a_tf_chain_and_unregistered_depth_are_refu
               "holds no messages")
     _one_line(_cli(str(_rewrite(export, tmp_path / "d", drop=("/tf_static",))), "--out", out), "tf",
               "camera_optical")
-    _one_line(_cli(str(_rewrite(export, tmp_path / "e", shift_s={"/battery": 1000})), "--out", out),
-              "do not overlap in time", "power")  # a battery on another clock: no walk without labels
+    def later(msg):  # a battery on another clock: no walk may be left without labels
+        msg.header.stamp.sec += 1000
+
+    def amps_x1000(msg):  # a current no robot's battery gives: validate's own bounds, before the rename
+        msg.current *= 1000
+
+    _one_line(_cli(str(_rewrite(export, tmp_path / "e", edit={"/battery": later})), "--out", out),
+              "do not overlap in time", "power")
+    _one_line(_cli(str(_rewrite(export, tmp_path / "f", edit={"/battery": amps_x1000})), "--out", out),
+              "power.csv", "sim/limits.py")
     assert not Path(out).exists()

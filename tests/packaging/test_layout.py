@@ -24,7 +24,7 @@ def test_the_stages_are_folders_and_no_module_is_left_beside_them():
 def test_the_data_layer_imports_no_simulator_environment_and_no_renderer():
     seen = _imported_after("import cotbench.data.dataset, cotbench.data.episode")
     assert not seen & {"gymnasium", "dm_control", "mujoco", "matplotlib"}
-    assert not {m for m in seen if m.startswith("sim.")}  # only sim's __init__ (cotbench's first import): env defaults
+    assert {m for m in seen if m.startswith("sim.")} <= {"sim.limits"}  # sim's __init__ sets env defaults only
     seen = _imported_after("import cotbench.data.recipe, cotbench.data.generate, cotbench.perception.pairs")
     assert not seen & {"gymnasium", "dm_control", "sim.envs"}
 

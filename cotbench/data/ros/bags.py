@@ -52,8 +52,8 @@ import numpy as np
 from tqdm import tqdm
 
 from cotbench.data import ros
-from cotbench.data.dataset import (DEPTH_SCALE, FORMAT, PARTIAL, POWER_HEADERS, UNITS, match_times, pose_line,
-                                   power_row, stamp, tum_header)
+from cotbench.data.dataset import (DEPTH_SCALE, FORMAT, PARTIAL, POWER_HEADERS, UNITS, check_episode, match_times,
+                                   pose_line, power_row, stamp, tum_header)
 from cotbench.data.episode import hash_files
 from cotbench.data.ros.tf import Poses, TfError, TfTree, interpolate
 from cotbench.locks import output_lock
@@ -577,9 +577,14 @@ def _index(dataset: Path, name: str) -> dict[str, Any]:
 
 
 def _finish(dataset: Path, index: dict[str, Any], tmp: Path, name: str, meta: dict[str, Any]) -> dict[str, Any]:
-    """Move the episode into place and list it in ``dataset.json``."""
+    """Check the episode as validate would, then move it into place and list it in
+    ``dataset.json`` (an episode its own validate refuses is never written)."""
     index_path = dataset / "dataset.json"
     (tmp / "meta.json").write_text(json.dumps(meta, indent=1))
+    problems = check_episode(tmp, images=False)
+    if problems:
+        raise ros.RosError(f"{meta['bag']['path']}: the walk it holds is not valid: "
+                           f"{problems[0].replace(str(tmp), str(dataset / name))}")
     tmp.rename(dataset / name)
     index["episodes"].append(name)
     index.setdefault("imported", {})[name] = {"bag": meta["bag"]["path"], "sha256": meta["bag"]["sha256"]}
