@@ -332,7 +332,8 @@ def test_bad_bags_end_in_one_line_naming_what_is_missing(foreign, sim, tmp_path)
     _one_line(_cli(str(bag), "--out", str(out), *flags, "--world-frame", "earth"), "tf", "earth")
     _one_line(_cli(str(bag), "--out", str(out), *flags, "--base-pose-topic", "/nothing"), "no topic /nothing")
     _one_line(_cli(str(bag), "--out", str(out), *flags, "--max-dt", "0.001"), "a walk needs 2")
-    _one_line(_cli(str(bag), "--out", str(out), *flags, "--name", "../outside"), "plain folder name")
+    for name in ("../outside", "", "dataset.json", "w" * 300):  # outside, no name, the index, past NAME_MAX
+        _one_line(_cli(str(bag), "--out", str(out), *flags, "--name", name), "plain folder name")
     export_episode(sim / "walk-flat-0", tmp_path / "sim.bag2")
     _one_line(_cli(str(tmp_path / "sim.bag2"), "--out", str(out), "--power-topic", "/joint_states"),
               "not a power topic")

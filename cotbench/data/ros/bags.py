@@ -416,7 +416,8 @@ def _import(bag: Path, dataset: Path, reader, tmp: Path, options: ImportOptions,
     mass = options.mass_kg if options.mass_kg is not None else (held.get("robot") or {}).get("mass_kg")
     if not isinstance(mass, int | float) or not mass > 0:
         raise _fail(bag, "the robot's mass is not known (a CoT needs it): give --mass-kg", None)
-    name = options.name or held.get("name") or f"walk-{bag.stem if bag.is_file() else bag.name}"
+    name = options.name if options.name is not None else (
+        held.get("name") or f"walk-{bag.stem if bag.is_file() else bag.name}")  # "" is no name: refused below
     index = _index(dataset, name)
     try:
         read = _read_bag(bag, reader, conns, tmp, undistort, progress)
@@ -556,11 +557,17 @@ def _write_lists(tmp: Path, name: str, colour_t: np.ndarray, depth_t: np.ndarray
     (tmp / "joints.csv").write_text("")
 
 
+EPISODE_NAME_BYTES = 200  # a folder name, with room for the partial folder's suffix (most file systems: 255)
+
+
 def _index(dataset: Path, name: str) -> dict[str, Any]:
     """The dataset's index (a new one where it has none), refused where ``name`` is taken
     or is no plain folder name."""
-    if not name or "/" in name or "\\" in name or name.startswith("."):
-        raise ros.RosError(f"episode name {name!r}: expected a plain folder name (no '/', not starting with '.')")
+    if (not name or "/" in name or "\\" in name or name.startswith(".") or name == "dataset.json"
+            or len(name.encode()) > EPISODE_NAME_BYTES):
+        raise ros.RosError(f"episode name {name[:40]!r}{'...' if len(name) > 40 else ''}: expected a plain folder "
+                           f"name (no '/', not starting with '.', not dataset.json, at most {EPISODE_NAME_BYTES} "
+                           "bytes)")
     index_path = dataset / "dataset.json"
     try:
         index = json.loads(index_path.read_text()) if index_path.exists() else None
