@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import signal
 import sys
@@ -34,20 +33,11 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def _strict(value: Any) -> Any:
-    """``value`` for strict JSON: a NaN or infinite number (no number to give) is null."""
-    if isinstance(value, dict):
-        return {k: _strict(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_strict(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def _print(result: dict[str, Any], as_json: bool) -> None:
     if as_json:
-        print(json.dumps(_strict(result), allow_nan=False))
+        from cotbench.experiments.statistics import json_ready
+
+        print(json.dumps(json_ready(result), allow_nan=False))
         return
     for key, value in result.items():
         if isinstance(value, dict):

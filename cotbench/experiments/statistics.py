@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from typing import Any
 
 import numpy as np
 from scipy import stats
@@ -128,3 +129,15 @@ def stratified_bootstrap(groups: list[np.ndarray], statistic, seed: int, confide
         draws[b] = statistic(np.concatenate([g[rng.integers(0, g.size, g.size)] for g in map(np.asarray, groups)]))
     low, high = np.quantile(draws, [0.5 - confidence / 2, 0.5 + confidence / 2])
     return float(low), float(high)
+
+
+def json_ready(value: Any) -> Any:
+    """``value`` for strict JSON: a NaN or infinite number (no number to give: an interval
+    of one replicate, a gap that needs infinitely many) is null."""
+    if isinstance(value, dict):
+        return {k: json_ready(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_ready(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value

@@ -270,7 +270,7 @@ def write_verdicts(root: str | Path) -> Path:
     """``verdicts.json``, the figures and ``REPORT.md`` of the replicates under ``root``."""
     root = Path(root)
     verdicts = analyse(root)
-    (root / "verdicts.json").write_text(json.dumps(_strict(verdicts), indent=1))
+    (root / "verdicts.json").write_text(json.dumps(statistics.json_ready(verdicts), indent=1, allow_nan=False))
     figures = [_figure(root / f"verdicts-{name}.png", name, part["learners"])
                for name, part in [*verdicts["scenarios"].items(), *([(POOLED, verdicts[POOLED])]
                                                                     if POOLED in verdicts else [])]]
@@ -282,17 +282,6 @@ def write_verdicts(root: str | Path) -> Path:
         if (replicates.folder(root, s) / "REPORT.md").exists()), ""]
     (root / "REPORT.md").write_text("\n".join(lines) + "\n")
     return root / "REPORT.md"
-
-
-def _strict(value: Any) -> Any:
-    """JSON without NaN or infinity (null)."""
-    if isinstance(value, dict):
-        return {k: _strict(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_strict(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def _num(x: float | None, digits: int = 2) -> str:
