@@ -131,7 +131,8 @@ def test_interrupted_benchmark_reuses_finished_cells(reproduced):
     stamps = {c.name: c.stat().st_mtime_ns for c in cells}
     cells[0].unlink()  # as if killed before this cell finished
     run_benchmark(out / "dataset", "walk-to-walk", out / "walk-to-walk", progress=False, cache=out / "cache",
-                  feature_names=("Lab-M", "RGB-M", "Lab-M Ori", "RGB-M Shape", "Shape", "Lab-S"))
+                  feature_names=("Lab-M", "RGB-M", "Lab-M Ori", "RGB-M Shape", "Shape", "Lab-S"),
+                  seed=2)  # reproduce's: the recipe's dataset seed
     again = {c.name: c.stat().st_mtime_ns for c in (out / "walk-to-walk" / "cells").glob("*.json")}
     assert again.keys() == stamps.keys()
     assert all(again[n] == stamps[n] for n in stamps if n != cells[0].name)
@@ -292,7 +293,8 @@ def test_a_killed_benchmark_takes_its_workers_and_the_rerun_matches_a_clean_run(
 
     out, _ = reproduced
     cmd = [sys.executable, "-m", "cotbench.cli", "benchmark", str(out / "dataset"), "--scenario", "exploration-walk",
-           "--learners", "igmn", "mean", "--features", "Lab-M", "--workers", "2", "--out", str(tmp_path / "killed")]
+           "--learners", "igmn", "mean", "--features", "Lab-M", "--workers", "2", "--seed", "2",  # reproduce's seed
+           "--out", str(tmp_path / "killed")]
     proc = subprocess.Popen(cmd, stderr=subprocess.DEVNULL)
     deadline = time.time() + 60
     cache = tmp_path / "killed" / "cache"
@@ -307,7 +309,7 @@ def test_a_killed_benchmark_takes_its_workers_and_the_rerun_matches_a_clean_run(
     def cells(folder):  # (learner, feature) -> its row, wall time aside
         return {tuple(row.split(",")[:2]): row for row in _results(folder)[1:]}
 
-    killed, clean = cells(tmp_path / "killed"), cells(out / "exploration-walk")  # the reproduce run: clean, seed 0
+    killed, clean = cells(tmp_path / "killed"), cells(out / "exploration-walk")  # the reproduce run: clean, seed 2
     assert len(killed) == 2 and killed == {cell: clean[cell] for cell in killed}
 
 
