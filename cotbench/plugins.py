@@ -199,7 +199,8 @@ def _module_source_hash(module: Any) -> str:
 def _package_sources(module: Any) -> list[Path]:
     """The Python sources a module's code may use from its own distribution: every ``.py``
     file of its top-level package; for a top-level module outside site-packages (a folder
-    on ``PYTHONPATH``), every ``.py`` file beside it. Editing a helper module changes them."""
+    on ``PYTHONPATH``), the modules beside it that it imports, and theirs. So editing a
+    helper module changes its identity, and editing an unrelated plug-in does not."""
     top = sys.modules.get(getattr(module, "__name__", "").partition(".")[0])
     file = getattr(top, "__file__", None)
     if not file:
@@ -208,7 +209,32 @@ def _package_sources(module: Any) -> list[Path]:
     if Path(file).name == "__init__.py":
         return sorted(folder.rglob("*.py"))
     installed = {Path(p) for p in (*site.getsitepackages(), site.getusersitepackages(), sysconfig.get_path("stdlib"))}
-    return [] if folder in installed else sorted(folder.glob("*.py"))
+    if folder in installed:
+        return []
+    found: set[Path] = set()
+    todo = [Path(file)]
+    while todo:
+        for name in _imported_names(todo.pop()):
+            path = folder / f"{name}.py"
+            if path.is_file() and path not in found and path != Path(file):
+                found.add(path)
+                todo.append(path)
+    return sorted(found)
+
+
+def _imported_names(path: Path) -> set[str]:
+    """The top-level names a module's absolute imports name (its source, not run)."""
+    try:
+        tree = ast.parse(path.read_text())
+    except (OSError, SyntaxError, UnicodeDecodeError, ValueError):
+        return set()
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names |= {alias.name.partition(".")[0] for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names.add(node.module.partition(".")[0])
+    return names
 
 
 @cache

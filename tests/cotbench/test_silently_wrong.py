@@ -160,3 +160,20 @@ def test_meta_fields_the_code_would_ignore_or_misread_are_refused(dataset, tmp_p
     meta_path.write_text(json.dumps({**json.loads(meta_path.read_text()), **change}))
     problems = validate(data)
     assert any("walk-flat-0" in p and word in p for p in problems), problems
+
+
+def test_editing_a_top_level_plug_ins_helper_beside_it_changes_its_identity_and_no_other(tmp_path, monkeypatch):
+    import importlib
+    import sys
+
+    (tmp_path / "rough_helpers.py").write_text("SCALE = 1.0\n")
+    (tmp_path / "rough.py").write_text("import rough_helpers\n\nclass Feature:\n    pass\n")
+    (tmp_path / "other.py").write_text("class Feature:\n    pass\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    rough, other = (importlib.import_module(n).Feature for n in ("rough", "other"))
+    before = plugins.code_identity(rough), plugins.code_identity(other)
+    (tmp_path / "rough_helpers.py").write_text("SCALE = 2.0\n")
+    after = plugins.code_identity(rough), plugins.code_identity(other)
+    assert after[0] != before[0] and after[1] == before[1]
+    for name in ("rough", "rough_helpers", "other"):
+        sys.modules.pop(name, None)

@@ -11,8 +11,10 @@ def test_every_version_that_can_move_a_number_is_recorded():
 
 
 def test_the_lock_pins_every_numeric_package_and_a_python():
+    import sim
+
     pins = locked()
-    assert set(pins) == {*NUMERIC_PACKAGES, "python"} and all(pins.values())
+    assert set(pins) == {*NUMERIC_PACKAGES, "python", *(["blas"] if sim.BLAS_PINNED else [])} and all(pins.values())
     assert "uv pip compile" in LOCK.read_text().splitlines()[1]  # made by a tool, the command on record
 
 
@@ -39,3 +41,15 @@ def test_a_resumed_run_says_its_wall_time_is_its_own_only():
     said = "\n".join(run_lines({"commands": ["cotbench reproduce"], "software": {}, "wall_s": 12.0, "resumed": True}))
     assert "wall time 12.0 s (this run only: it resumed earlier work in this folder)" in said
     assert build_parser().parse_args(["reproduce", "--out", "x", "--overwrite"]).overwrite  # the remedy it names
+
+
+def test_one_blas_kernel_on_every_machine_that_runs_it_and_a_run_on_others_says_so():
+    import sim
+
+    if not sim.BLAS_PINNED:
+        return  # no x86-64 with AVX2: nothing is pinned, nothing to say
+    assert software()["blas"] == sim.BLAS_CORE  # conftest imported sim before numpy, as cotbench does
+    under = {**locked(), "python": locked()["python"] + ".7"}
+    line = drift_line({**under, "blas": "SkylakeX"})
+    assert "OpenBLAS runs SkylakeX kernels, not Haswell's" in line and "OPENBLAS_CORETYPE=Haswell" in line
+    assert drift_line({k: v for k, v in under.items() if k != "blas"}) is None  # a record from before: no word
