@@ -246,12 +246,7 @@ def _cmd_benchmark(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
                               progress=sys.stderr.isatty(), scheduler=_scheduler(args), in_sample=args.in_sample)
     except (ValueError, OSError, ClusterError, FolderBusy) as exc:  # bad names or data, no cluster, --out in use
         parser.error(str(exc))
-    finite = [c for c in cells if c["mean_abs_error"] == c["mean_abs_error"]]
-    if not finite:
-        print(f"{args.out}: {len(cells)} cells, none with an error to report (no inference pair was predicted: "
-              "too few pairs?)")
-        return 0
-    best = min(finite, key=lambda c: c["mean_abs_error"])
+    best = min(cells, key=lambda c: c["mean_abs_error"])  # every cell scores all its inference pairs
     print(f"{args.out}: {len(cells)} cells; best {best['learner']} with {best['feature']}: "
           f"mean absolute error {best['mean_abs_error']:.3f}")
     return 0

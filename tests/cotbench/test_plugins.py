@@ -288,7 +288,7 @@ def test_a_damaged_cache_entry_is_recomputed_with_one_warning(dataset, tmp_path,
     assert [r["mean_abs_error"] for r in again] == [r["mean_abs_error"] for r in first]
 
 
-def test_a_benchmark_without_a_finite_error_says_so_in_one_line(dataset, tmp_path, monkeypatch, capsys):
+def test_a_learner_without_finite_predictions_ends_in_one_line_naming_it(dataset, tmp_path, monkeypatch, capsys):
     mods = _module(tmp_path / "mods", "nanlearner", '''
         import numpy as np
 
@@ -300,6 +300,9 @@ def test_a_benchmark_without_a_finite_error_says_so_in_one_line(dataset, tmp_pat
                 return np.full(len(X), np.nan)
     ''')
     monkeypatch.syspath_prepend(str(mods))
-    assert main(["benchmark", str(dataset), "--scenario", "walk-to-walk", "--in-sample", "--learners",
-                 "nanlearner:Never", "--features", "Lab-M", "--out", str(tmp_path / "out"), "--workers", "1"]) == 0
-    assert "none with an error to report" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as ended:  # a NaN is no score: refused, never dropped from the error
+        main(["benchmark", str(dataset), "--scenario", "walk-to-walk", "--in-sample", "--learners",
+              "nanlearner:Never", "--features", "Lab-M", "--out", str(tmp_path / "out"), "--workers", "1"])
+    said = capsys.readouterr().err.strip().splitlines()
+    assert ended.value.code == 2 and len(said) == 1 and "'nanlearner:Never'" in said[0] and "NaN" in said[0]
+    assert not (tmp_path / "out" / "results.csv").exists()
