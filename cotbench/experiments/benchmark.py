@@ -276,6 +276,10 @@ def run_grids(grids: list[tuple[Grid, Path]], workers: int | None = None, progre
     """Run several planned grids (``(grid, out)``: scenarios, replicates) as one set of
     tasks: every part in one pool, then every cell in one pool, so no grid waits for
     another's last task. One run at a time into each ``out``. Returns each grid's cells."""
+    for grid, out in grids:
+        inside = Path(out).resolve()
+        if inside == Path(grid.dataset).resolve() or Path(grid.dataset).resolve() in inside.parents:
+            raise ValueError(f"{out}: inside the dataset {grid.dataset}; give results a folder of their own")
     workers = workers or os.cpu_count() or 1
     where = {"workers": workers, "scheduler": scheduler}
     with contextlib.ExitStack() as held:

@@ -36,6 +36,7 @@ import numpy as np
 
 from cotbench.data.dataset import DatasetError, episode_names
 from cotbench.data.episode import Episode
+from cotbench import plugins
 from cotbench.experiments import learners
 from cotbench.experiments.learners import Learner
 
@@ -139,9 +140,17 @@ def run_protocol(learner: str | Learner, X: np.ndarray, y: np.ndarray, learn: np
         for i in range(len(y)):
             if i > 0:
                 pred[i] = learners.predictions(learner, model, X[i : i + 1])[0]
-            model.partial_fit(X[i : i + 1], y[i : i + 1])
+            _learning(learner, "partial_fit", model.partial_fit, X[i : i + 1], y[i : i + 1])
         return pred, model
     if learn.sum() < 2:
         raise ValueError(f"{learner.spec} needs at least 2 learning pairs, got {int(learn.sum())}")
-    model.fit(X[learn], y[learn])
+    _learning(learner, "fit", model.fit, X[learn], y[learn])
     return learners.predictions(learner, model, X), model
+
+
+def _learning(learner: Learner, what: str, learn: Any, X: np.ndarray, y: np.ndarray) -> None:
+    """A learner's ``fit`` or ``partial_fit``; its failure is one error naming it."""
+    try:
+        learn(X, y)
+    except Exception as exc:  # noqa: BLE001  a plug-in's learning can fail in any way
+        raise plugins.PluginError(f"learner {learner.spec!r}: {what} fails: {type(exc).__name__}: {exc}") from None

@@ -177,3 +177,29 @@ def test_editing_a_top_level_plug_ins_helper_beside_it_changes_its_identity_and_
     assert after[0] != before[0] and after[1] == before[1]
     for name in ("rough", "rough_helpers", "other"):
         sys.modules.pop(name, None)
+
+
+class FailsToLearn:
+    def get_params(self, deep=True):
+        return {}
+
+    def fit(self, X, y):  # the probe's 8 pairs pass; the run's do not
+        if len(X) > 8:
+            raise RuntimeError("singular matrix")
+        return self
+
+    def predict(self, X):
+        return np.zeros(len(X))
+
+
+def test_a_learner_that_fails_while_learning_and_results_inside_the_dataset_are_one_error(dataset, tmp_path):
+    from cotbench.experiments.benchmark import run
+    from cotbench.experiments.scenarios import run_protocol
+
+    X, y, learn = np.zeros((20, 2)), np.arange(20.0), np.arange(20) < 10
+    with pytest.raises(plugins.PluginError, match="learner .*FailsToLearn.*fit fails: RuntimeError: singular"):
+        run_protocol(learners.resolve(FailsToLearn()), X, y, learn)
+    for out in (dataset / "data", dataset / "data" / "walk-flat-0" / "results"):
+        with pytest.raises(ValueError, match="inside the dataset"):
+            run(dataset / "data", "walk-to-walk", out, learners=["mean"], features=["Lab-M"], progress=False)
+    assert not (dataset / "data" / "results.csv").exists()
