@@ -44,7 +44,7 @@ def test_unknown_bench_section_is_one_line():
 def test_json_output_is_strict_json_where_a_number_is_missing():
     import json
 
-    from cotbench.cli import _strict
+    from cotbench.experiments.statistics import json_ready
 
-    text = json.dumps(_strict({"cot_median": float("nan"), "x": [1.0, float("inf")], "ok": {"n": 2}}), allow_nan=False)
+    text = json.dumps(json_ready({"cot_median": float("nan"), "x": [1.0, float("inf")], "ok": {"n": 2}}), allow_nan=False)
     assert json.loads(text) == {"cot_median": None, "x": [1.0, None], "ok": {"n": 2}}
