@@ -76,6 +76,9 @@ class RGBDCamera:
         model.cam_fovy[model.camera(camera).id] = spec.fovy_deg
         model.vis.quality.offsamples = 0  # no multisampling: a real sensor has none, and it halves the CPU cost
         self._renderer = offscreen_renderer(model, spec.height_px, spec.width_px)
+        # A colour pass draws translucent geoms (the fabric) without writing depth, but the
+        # sensor sees them: such scenes take depth from a second, opaque pass.
+        self._opaque = not has_translucent_geoms(model)
 
     def upload_hfields(self, hfield_ids: list[int]) -> None:
         """Re-upload height fields whose data changed (the deformable ground's prints)."""
@@ -100,11 +103,28 @@ class RGBDCamera:
         """(rgb uint8 HxWx3, depth float32 HxW in m, 0 = no data) of the current state."""
         r = self._renderer
         r.update_scene(data, camera=self.camera)
+        rgb, depth = self._one_pass() if self._opaque else self._colour_then_depth_pass()
+        return rgb, depth_noise(depth, self.spec, rng if self.noise else None)
+
+    def _one_pass(self) -> tuple[np.ndarray, np.ndarray]:
+        """Colour and planar depth (float64, m) read from one render of the updated scene."""
+        r = self._renderer
+        if r._gl_context is not None:
+            r._gl_context.make_current()
+        rgb = np.empty((r.height, r.width, 3), np.uint8)
+        window_z = np.empty((r.height, r.width), np.float32)
+        mujoco.mjr_render(r._rect, r.scene, r._mjr_context)
+        mujoco.mjr_readPixels(rgb, window_z, r._rect, r._mjr_context)
+        return np.flipud(rgb).copy(), np.flipud(_planar_depth(window_z, r.model)).astype(np.float64)
+
+    def _colour_then_depth_pass(self) -> tuple[np.ndarray, np.ndarray]:
+        """Colour, then planar depth (float64, m) from a second, opaque pass of the scene."""
+        r = self._renderer
         rgb = r.render().copy()
         r.enable_depth_rendering()  # same scene, same camera: registered by construction
         depth = r.render().astype(np.float64)
         r.disable_depth_rendering()
-        return rgb, depth_noise(depth, self.spec, rng if self.noise else None)
+        return rgb, depth
 
     def close(self) -> None:
         self._renderer.close()
@@ -114,6 +134,23 @@ class RGBDCamera:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def has_translucent_geoms(model: mujoco.MjModel) -> bool:
+    """Whether any geom is drawn with alpha < 1 (its own rgba, or its material's)."""
+    material = model.geom_matid[model.geom_matid >= 0]
+    return bool(np.any(model.geom_rgba[:, 3] < 1.0) or np.any(model.mat_rgba[material, 3] < 1.0))
+
+
+def _planar_depth(window_z: np.ndarray, model: mujoco.MjModel) -> np.ndarray:
+    """Planar depth (float32, m) of a perspective camera's reversed-Z depth buffer, computed
+    as ``mujoco.Renderer`` does (float32 frustum terms, float64 division), so that both
+    passes give the same bits."""
+    extent = model.stat.extent
+    z_far, z_near = np.float32(model.vis.map.zfar * extent), np.float32(model.vis.map.znear * extent)
+    c = np.float32(-0.5) * (-(z_far + z_near) / (z_far - z_near)) - np.float32(0.5)
+    d = np.float32(-0.5) * (-(np.float32(2) * z_far * z_near) / (z_far - z_near))
+    return (d / (window_z.astype(np.float64) + c)).astype(np.float32)
 
 
 def camera_pose(model: mujoco.MjModel, data: mujoco.MjData, camera: str) -> tuple[np.ndarray, np.ndarray]:

@@ -76,3 +76,30 @@ def test_localization_drifts_with_distance_and_zero_spec_is_ground_truth():
         assert np.allclose(exact.estimate(p, q)[0], p)
         errors.append(np.linalg.norm(drifting.estimate(p, q)[0] - p))
     assert 0 < np.mean(errors[:30]) < np.mean(errors[-30:]) < 0.2
+
+
+@pytest.mark.parametrize("terrain", ["flat", "blocks", "grass_rough"])
+def test_one_pass_gives_the_two_pass_images_bit_for_bit(terrain):
+    from sim.episode import Walk, WalkConfig
+
+    walk = Walk(WalkConfig(terrain=terrain, distance_m=0.2))
+    with RGBDCamera(walk.robot.model, "rgbd", SMALL) as cam:
+        assert cam._opaque
+        for step, _ in enumerate(walk):
+            if step % 100:
+                continue
+            cam._renderer.update_scene(walk.robot.data, camera="rgbd")
+            (rgb_1, depth_1), (rgb_2, depth_2) = cam._one_pass(), cam._colour_then_depth_pass()
+            assert np.array_equal(rgb_1, rgb_2)
+            near = depth_2 < 50.0  # beyond, the sky's depth differs between passes, and is no data
+            assert np.array_equal(depth_1[near], depth_2[near]) and np.all(depth_1[~near] > 50.0)
+            rng = np.random.default_rng(step)
+            assert np.array_equal(depth_noise(depth_1, cam.spec, np.random.default_rng(step)),
+                                  depth_noise(depth_2, cam.spec, rng))
+
+
+def test_a_translucent_fabric_gets_its_own_depth_pass():
+    from sim.episode import Walk, WalkConfig
+
+    with RGBDCamera(Walk(WalkConfig(terrain="black")).robot.model, "rgbd", SMALL) as cam:
+        assert not cam._opaque  # a colour pass would write no depth for the fabric, the sensor sees
