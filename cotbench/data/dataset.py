@@ -330,11 +330,32 @@ def _power_problems(path: Path, walk: bool) -> list[str]:
     return _times_problems(path, values)
 
 
-def _sheet_problems(path: Path, frames: int | None) -> list[str]:
-    """``sheet.npz`` (where a loose sheet lies): per sheet its node grid's bounds and a
-    finite displacement field per frame, at the frames' stamps."""
-    if not path.exists():
+def _laid_sheets(path: Path, meta: dict[str, Any]) -> list[tuple[tuple[float, ...], tuple[int, int]]]:
+    """What a simulated walk's terrain record (in ``path``) lays as loose sheets, in the
+    ground's order: per sheet its bounds (x0 x1 y0 y1, m) and node rows and columns (ny, nx)."""
+    from sim.terrain.sheet import node_counts
+
+    record = meta.get("terrain_record")
+    if meta["kind"] != "walk" or recorded(meta) or not isinstance(record, dict):
         return []
+    laid = []
+    try:
+        for patch in record["patches"]:
+            for part in ("layer", "cover"):
+                if patch["values"].get(part, {}).get("loose"):
+                    nx, ny = node_counts(patch["x_m"], patch["y_m"], float(record["sheet_cell_m"]))
+                    laid.append((tuple(float(v) for v in (*patch["x_m"], *patch["y_m"])), (ny, nx)))
+    except (KeyError, TypeError, ValueError, AttributeError):
+        raise DatasetError(f"{path}: key 'terrain_record': expected patches with x_m, y_m and values, "
+                           "and sheet_cell_m") from None
+    return laid
+
+
+def _sheet_problems(path: Path, frames: int | None, laid: list[tuple[tuple[float, ...], tuple[int, int]]]) -> list[str]:
+    """``sheet.npz`` (where a loose sheet lies): per sheet of the terrain record its node
+    grid's bounds and a finite displacement field per frame, at the frames' stamps."""
+    if not path.exists():
+        return [f"{path}: missing (the terrain record lays {len(laid)} loose sheet(s))"] if laid else []
     try:
         with np.load(path, allow_pickle=False) as archive:
             arrays = {name: archive[name] for name in archive.files}
@@ -344,12 +365,19 @@ def _sheet_problems(path: Path, frames: int | None) -> list[str]:
     if t is None or t.ndim != 1 or (frames is not None and len(t) != frames):
         return [f"{path}: key 't': expected the {frames} frames' stamps"]
     sheets = sorted({name.rsplit("_", 2)[0] for name in arrays})
-    for sheet in sheets:
+    if laid and len(sheets) != len(laid):
+        return [f"{path}: {len(sheets)} sheet(s), but the terrain record lays {len(laid)}"]
+    for k, sheet in enumerate(sheets):
         bounds, u = arrays.get(f"{sheet}_bounds_m"), arrays.get(f"{sheet}_u_m")
         if bounds is None or bounds.shape != (4,) or not (bounds[0] < bounds[1] and bounds[2] < bounds[3]):
             return [f"{path}: key '{sheet}_bounds_m': expected x0 x1 y0 y1 with x0 < x1, y0 < y1"]
-        if u is None or u.ndim != 4 or u.shape[0] != len(t) or u.shape[3] != 2 or not np.isfinite(u).all():
-            return [f"{path}: key '{sheet}_u_m': expected (frames, ny, nx, 2) finite metres for {len(t)} frames"]
+        if laid and not np.array_equal(bounds, laid[k][0]):
+            return [f"{path}: key '{sheet}_bounds_m': {bounds.tolist()}, but the terrain record lays it over "
+                    f"{list(laid[k][0])}"]
+        rows = f"{laid[k][1][0]} x {laid[k][1][1]}" if laid else "ny x nx"
+        if (u is None or u.ndim != 4 or u.shape[0] != len(t) or u.shape[3] != 2 or not np.isfinite(u).all()
+                or (laid and u.shape[1:3] != laid[k][1])):
+            return [f"{path}: key '{sheet}_u_m': expected ({len(t)} frames, {rows} nodes, 2) finite metres"]
     return []
 
 
@@ -420,7 +448,11 @@ def check_episode(ep: Path, images: bool = True) -> list[str]:
     if "rgb" in lists and "depth" in lists and not problems:  # the readers' own pairing (TUM's rule)
         problems += _association_problems(ep, lists)
     problems += _power_problems(ep / "power.csv", meta["kind"] == "walk")
-    problems += _sheet_problems(ep / "sheet.npz", n_frames if "rgb" in lists else None)
+    try:
+        problems += _sheet_problems(ep / "sheet.npz", n_frames if "rgb" in lists else None,
+                                    _laid_sheets(ep / "meta.json", meta))
+    except DatasetError as exc:
+        problems.append(str(exc))
     if recorded(meta) and not (ep / "terrain_labels.png").exists():  # a robot's walk has no label map
         return problems
     try:

@@ -66,6 +66,12 @@ class SheetMechanics:
         return k1, 0.5 * k1
 
 
+def node_counts(x_m: tuple[float, float], y_m: tuple[float, float], cell_m: float) -> tuple[int, int]:
+    """(nx, ny): the nodes along x and y of a sheet over ``x_m`` x ``y_m``, at most
+    ``cell_m`` apart."""
+    return tuple(max(int(np.ceil((b - a) / cell_m)), 1) + 1 for a, b in (x_m, y_m))
+
+
 class Sheet:
     """The displacement field of one loose sheet over the rectangle ``x_m`` x ``y_m``:
     nodes at ``x0 + i dx``, ``y0 + j dy`` (at most ``cell_m`` apart), row-major (row j
@@ -76,8 +82,7 @@ class Sheet:
     def __init__(self, x_m: tuple[float, float], y_m: tuple[float, float], cell_m: float,
                  mechanics: SheetMechanics) -> None:
         self.x_m, self.y_m, self.mechanics = tuple(x_m), tuple(y_m), mechanics
-        self.nx = max(int(np.ceil((x_m[1] - x_m[0]) / cell_m)), 1) + 1
-        self.ny = max(int(np.ceil((y_m[1] - y_m[0]) / cell_m)), 1) + 1
+        self.nx, self.ny = node_counts(x_m, y_m, cell_m)
         self.dx = (x_m[1] - x_m[0]) / (self.nx - 1)
         self.dy = (y_m[1] - y_m[0]) / (self.ny - 1)
         self.nodes = np.zeros((self.nx * self.ny, NODE_COLUMNS))

@@ -203,3 +203,36 @@ def test_a_learner_that_fails_while_learning_and_results_inside_the_dataset_are_
         with pytest.raises(ValueError, match="inside the dataset"):
             run(dataset / "data", "walk-to-walk", out, learners=["mean"], features=["Lab-M"], progress=False)
     assert not (dataset / "data" / "results.csv").exists()
+
+
+@pytest.fixture(scope="module")
+def sheet_walk(tmp_path_factory):
+    root = tmp_path_factory.mktemp("sheet")
+    (root / "sheet.toml").write_text('[dataset]\nname = "sheet"\nseed = 2\n' + RECORDING +
+                                     '[[walk]]\nterrain = "black"\ndistance_m = 0.1\ngait = "tripod"\n')
+    generate(load_recipe(root / "sheet.toml"), root / "data", workers=1, progress=False)
+    return root / "data"
+
+
+def _cut_rows(arrays):
+    return {k: (v[:, :5] if k.endswith("_u_m") else v) for k, v in arrays.items()}
+
+
+def _moved_bounds(arrays):
+    return {k: (v + 0.1 if k.endswith("_bounds_m") else v) for k, v in arrays.items()}
+
+
+@pytest.mark.parametrize("damage, word", [(None, "missing"), (_cut_rows, "nodes"), (_moved_bounds, "lays it over")])
+def test_a_loose_sheets_record_must_be_the_one_its_terrain_lays(sheet_walk, tmp_path, damage, word):
+    data = tmp_path / "data"
+    shutil.copytree(sheet_walk, data)
+    assert validate(data) == []
+    (path,) = data.glob("walk-black-*/sheet.npz")
+    if damage is None:
+        path.unlink()
+    else:
+        with np.load(path) as archive:
+            arrays = damage({k: archive[k] for k in archive.files})
+        np.savez(path, **arrays)
+    problems = validate(data)
+    assert len(problems) == 1 and "sheet.npz" in problems[0] and word in problems[0], problems
