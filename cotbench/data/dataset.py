@@ -495,6 +495,8 @@ def validate(root: str | Path) -> list[str]:
         return [f"{index}: not UTF-8 text (a JSON file is)"]
     except json.JSONDecodeError as exc:
         return [f"{index}: not valid JSON ({exc.msg})"]
+    except OSError as exc:
+        return [_unreadable(exc)]
     if not isinstance(meta, dict):
         return [f"{index}: expected a JSON object, got {type(meta).__name__}"]
     if meta.get("format") != FORMAT:
@@ -504,9 +506,18 @@ def validate(root: str | Path) -> list[str]:
         return [problem]
     problems = []
     for name in dict.fromkeys(episodes):
-        problems += check_episode(root / name) if (root / name).is_dir() else [
-            f"{root / name}: episode listed in dataset.json is missing"]
+        if not (root / name).is_dir():
+            problems.append(f"{root / name}: episode listed in dataset.json is missing")
+            continue
+        try:
+            problems += check_episode(root / name)
+        except OSError as exc:  # a file without read permission, a device error
+            problems.append(_unreadable(exc))
     return problems
+
+
+def _unreadable(exc: OSError) -> str:
+    return f"{exc.filename}: cannot be read ({exc.strerror or type(exc).__name__})"
 
 
 # --------------------------------------------------------------------------- episodes

@@ -423,4 +423,13 @@ def test_bags_without_frames_power_or_a_tf_chain_and_unregistered_depth_are_refu
               "do not overlap in time", "power")
     _one_line(_cli(str(_rewrite(export, tmp_path / "f", edit={"/battery": amps_x1000})), "--out", out),
               "power.csv", "sim/limits.py")
+
+    def zero_rotation(msg):
+        msg.transforms[0].transform.rotation.w = 0.0
+
+    _one_line(_cli(str(_rewrite(export, tmp_path / "g", edit={"/tf": zero_rotation})), "--out", out),
+              "unit quaternion", "tf2")
+    (tmp_path / "empty").mkdir()
+    _one_line(_cli(str(tmp_path / "empty"), "--out", out), "not a ROS 2 bag", "metadata.yaml")
+    _one_line(_cli(str(sim / "walk-flat-0"), "--out", out), "a cotbench episode, not a ROS 2 bag")
     assert not Path(out).exists()

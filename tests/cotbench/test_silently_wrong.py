@@ -236,3 +236,18 @@ def test_a_loose_sheets_record_must_be_the_one_its_terrain_lays(sheet_walk, tmp_
         np.savez(path, **arrays)
     problems = validate(data)
     assert len(problems) == 1 and "sheet.npz" in problems[0] and word in problems[0], problems
+
+
+def test_a_file_validate_may_not_read_is_one_problem_naming_it(dataset, monkeypatch):
+    import pathlib
+
+    read_text = pathlib.Path.read_text
+    meta = dataset / "data" / "walk-flat-0" / "meta.json"
+
+    def denied(self, *args, **kwargs):  # what a file without read permission raises (the tests run as root)
+        if self == meta:
+            raise PermissionError(13, "Permission denied", str(self))
+        return read_text(self, *args, **kwargs)
+
+    monkeypatch.setattr(pathlib.Path, "read_text", denied)
+    assert validate(dataset / "data") == [f"{meta}: cannot be read (Permission denied)"]

@@ -370,6 +370,9 @@ def import_bag(bag: str | Path, dataset: str | Path, options: ImportOptions = Im
     bag, dataset = Path(bag), Path(dataset)
     if not bag.exists():
         raise ros.RosError(f"{bag}: no such bag")
+    if bag.is_dir() and not (bag / "metadata.yaml").is_file():
+        what = "a cotbench episode" if (bag / "meta.json").exists() else "a folder"
+        raise ros.RosError(f"{bag}: {what}, not a ROS 2 bag (a bag folder holds metadata.yaml)")
     made = not dataset.exists()  # removed again if the import fails: nothing half-written stays
     with output_lock(dataset, f"cotbench import-rosbag {bag}"):
         tmp = Path(tempfile.mkdtemp(prefix=f".{bag.name}{PARTIAL}{os.getpid()}-", dir=dataset))

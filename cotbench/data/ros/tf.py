@@ -15,6 +15,9 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 
+UNIT_QUATERNION_TOLERANCE = 0.01  # |q|^2 may be off 1 by this much: tf2's QUATERNION_NORMALIZATION_TOLERANCE
+
+
 class TfError(ValueError):
     """The tree cannot give the transform; the message says why."""
 
@@ -84,17 +87,23 @@ class TfTree:
 
     def add(self, parent: str, child: str, time_s: float, position_m, quat_xyzw, static: bool) -> None:
         parent, child = parent.lstrip("/"), child.lstrip("/")  # tf2 drops a leading slash (ROS 1 frame ids)
+        position_m, quat_xyzw = np.asarray(position_m, float), np.asarray(quat_xyzw, float)
+        if not (np.isfinite(position_m).all() and np.isfinite(quat_xyzw).all()
+                and abs(quat_xyzw @ quat_xyzw - 1.0) <= UNIT_QUATERNION_TOLERANCE):  # as tf2 refuses it
+            raise TfError(f"transform {parent!r} -> {child!r} at {time_s:.3f} s: expected a finite translation and "
+                          f"a unit quaternion (|q|^2 within {UNIT_QUATERNION_TOLERANCE} of 1, as tf2), got "
+                          f"{position_m.tolist()} and {quat_xyzw.tolist()}")
         link = self._links.setdefault(child, _Link(parent, static, [], [], []))
         if link.parent != parent:
             raise TfError(f"frame {child!r} has two parents in tf ({link.parent!r} and {parent!r})")
         if link.static != static:
             raise TfError(f"transform {parent!r} -> {child!r} is both static and dynamic in tf")
         if static and link.times_s:  # a latched static transform may be recorded again: the last holds
-            link.position_m[0], link.quat_xyzw[0] = np.asarray(position_m, float), np.asarray(quat_xyzw, float)
+            link.position_m[0], link.quat_xyzw[0] = position_m, quat_xyzw
             return
         link.times_s.append(float(time_s))
-        link.position_m.append(np.asarray(position_m, float))
-        link.quat_xyzw.append(np.asarray(quat_xyzw, float))
+        link.position_m.append(position_m)
+        link.quat_xyzw.append(quat_xyzw)
 
     def __bool__(self) -> bool:
         return bool(self._links)
