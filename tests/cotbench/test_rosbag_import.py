@@ -297,8 +297,11 @@ def test_a_foreign_walk_is_benchmarked_with_simulated_ones(foreign, sim, tmp_pat
     index["episodes"] = ["walk-flat-0"]
     (mixed / "dataset.json").write_text(json.dumps(index))
     shutil.rmtree(mixed / "walk-flat-1")
+    killed = mixed / ".walk.partial-99999-x1"  # what a SIGKILLed import leaves
+    (killed / "rgb").mkdir(parents=True)
     bag = foreign.write(tmp_path / "walk", "sqlite3")
     import_bag(bag, mixed, replace(FOREIGN, mass_kg=foreign.mass_kg), progress=False)
+    assert not killed.exists()
     assert episode_names(mixed) == ["walk-flat-0", "robot-walk"]
     rows = run(mixed, "walk-to-walk", tmp_path / "out", **BENCH)
     assert all(r["n_infer"] > 0 and np.isfinite(r["mean_abs_error"]) for r in rows)

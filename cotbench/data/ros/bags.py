@@ -53,7 +53,7 @@ from tqdm import tqdm
 
 from cotbench.data import ros
 from cotbench.data.dataset import (DEPTH_SCALE, FORMAT, PARTIAL, POWER_HEADERS, UNITS, check_episode, match_times,
-                                   pose_line, power_row, stamp, tum_header)
+                                   pose_line, power_row, remove_partials, stamp, tum_header)
 from cotbench.data.episode import hash_files
 from cotbench.data.ros.tf import Poses, TfError, TfTree, interpolate
 from cotbench.locks import output_lock
@@ -375,6 +375,8 @@ def import_bag(bag: str | Path, dataset: str | Path, options: ImportOptions = Im
         raise ros.RosError(f"{bag}: {what}, not a ROS 2 bag (a bag folder holds metadata.yaml)")
     made = not dataset.exists()  # removed again if the import fails: nothing half-written stays
     with output_lock(dataset, f"cotbench import-rosbag {bag}"):
+        if not made:
+            remove_partials(dataset)  # what a killed import or generate left: under the lock, no one writes them
         tmp = Path(tempfile.mkdtemp(prefix=f".{bag.name}{PARTIAL}{os.getpid()}-", dir=dataset))
         try:
             (tmp / "rgb").mkdir()
