@@ -326,7 +326,7 @@ def _cmd_export_rosbag(args: argparse.Namespace, parser: argparse.ArgumentParser
 
 def _cmd_import_rosbag(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from cotbench.data.ros import RosError
-    from cotbench.data.ros.bags import ImportOptions, import_bag
+    from cotbench.data.ros.bags import ImportOptions, episode_name, import_bag
 
     if args.name and len(args.bag) > 1:
         parser.error("--name names one episode: give one bag with it")
@@ -335,6 +335,15 @@ def _cmd_import_rosbag(args: argparse.Namespace, parser: argparse.ArgumentParser
         power_topic=args.power_topic, base_pose_topic=args.base_pose_topic, world_frame=args.world_frame,
         base_frame=args.base_frame, camera_pose=args.camera_pose, max_dt_s=args.max_dt, rate_hz=args.rate_hz,
         terrain=args.terrain, mass_kg=args.mass_kg, name=args.name)
+    try:  # two bags of one name would import the first, then fail: checked before any is written
+        names = {}
+        for bag in args.bag:
+            names.setdefault(episode_name(bag, options), []).append(bag)
+    except RosError as exc:
+        parser.error(str(exc))
+    for name, bags in names.items():
+        if len(bags) > 1:
+            parser.error(f"{' and '.join(bags)}: each would be episode {name!r}; import them one at a time with --name")
     for bag in args.bag:
         try:
             s = import_bag(bag, args.out, options, progress=not args.quiet)

@@ -347,6 +347,8 @@ def test_bad_bags_end_in_one_line_naming_what_is_missing(foreign, sim, tmp_path)
     ros1 = foreign.write(tmp_path / "whole.bag", "ros1")
     truncated.write_bytes(ros1.read_bytes()[: ros1.stat().st_size // 2])
     _one_line(_cli(str(truncated), "--out", str(out), *flags), "truncated.bag")
+    again = shutil.copytree(bag, tmp_path / "again" / bag.name)  # another robot's folder, the same bag name
+    _one_line(_cli(str(bag), str(again), "--out", str(out), *flags), "each would be episode", "--name")
     assert not out.exists()  # nothing half-written
 
 

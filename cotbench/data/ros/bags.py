@@ -358,41 +358,62 @@ class _Reader:
                 yield conn, bag_ns, self._reader.deserialize(raw, conn.msgtype)
 
 
+@contextmanager
+def _opened(bag: Path) -> Iterator[_Reader]:
+    """The bag, open for reading; ``RosError`` naming it where it is none."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    if not bag.exists():
+        raise ros.RosError(f"{bag}: no such bag")
+    if bag.is_dir() and not (bag / "metadata.yaml").is_file():
+        what = "a cotbench episode" if (bag / "meta.json").exists() else "a folder"
+        raise ros.RosError(f"{bag}: {what}, not a ROS 2 bag (a bag folder holds metadata.yaml)")
+    with tempfile.TemporaryDirectory() as alias:
+        source = bag
+        if bag.is_dir() and bag.suffix == ".bag":  # AnyReader takes any *.bag for ROS 1: a ROS 2 bag
+            source = Path(alias) / "rosbag2"  # folder of that name is read through a link without it
+            source.symlink_to(bag.resolve(), target_is_directory=True)
+        with _reading(bag):
+            opened = AnyReader([source], default_typestore=get_typestore(Stores.ROS2_HUMBLE))
+            opened.open()
+        try:
+            yield _Reader(bag, opened)
+        finally:
+            opened.close()
+
+
+def _episode_name(bag: Path, held: dict[str, Any], options: ImportOptions) -> str:
+    """The episode a bag becomes: ``--name``, else the name a cotbench export holds, else
+    ``walk-<bag's name>``."""
+    if options.name is not None:
+        return options.name  # "" is no name: the index refuses it
+    return held.get("name") or f"walk-{bag.stem if bag.is_file() else bag.name}"
+
+
+def episode_name(bag: str | Path, options: ImportOptions = ImportOptions()) -> str:
+    """The episode name that :func:`import_bag` gives ``bag`` (it opens the bag)."""
+    ros.need_rosbags("import-rosbag")
+    with _opened(Path(bag)) as reader:
+        return _episode_name(Path(bag), _episode_message(reader, reader.connections), options)
+
+
 def import_bag(bag: str | Path, dataset: str | Path, options: ImportOptions = ImportOptions(),
                progress: bool = True) -> dict[str, Any]:
     """Import one bag as a walk episode of ``dataset``; its summary. ``RosError`` (one
     line naming the bag, what is missing, and the topics the bag holds) otherwise, with
     nothing written."""
     ros.need_rosbags("import-rosbag")
-    from rosbags.highlevel import AnyReader
-    from rosbags.typesys import Stores, get_typestore
-
     bag, dataset = Path(bag), Path(dataset)
-    if not bag.exists():
-        raise ros.RosError(f"{bag}: no such bag")
-    if bag.is_dir() and not (bag / "metadata.yaml").is_file():
-        what = "a cotbench episode" if (bag / "meta.json").exists() else "a folder"
-        raise ros.RosError(f"{bag}: {what}, not a ROS 2 bag (a bag folder holds metadata.yaml)")
     made = not dataset.exists()  # removed again if the import fails: nothing half-written stays
-    with output_lock(dataset, f"cotbench import-rosbag {bag}"):
+    with _opened(bag) as reader, output_lock(dataset, f"cotbench import-rosbag {bag}"):
         if not made:
             remove_partials(dataset)  # what a killed import or generate left: under the lock, no one writes them
         tmp = Path(tempfile.mkdtemp(prefix=f".{bag.name}{PARTIAL}{os.getpid()}-", dir=dataset))
         try:
             (tmp / "rgb").mkdir()
             (tmp / "depth").mkdir()
-            with tempfile.TemporaryDirectory() as alias:
-                source = bag
-                if bag.is_dir() and bag.suffix == ".bag":  # AnyReader takes any *.bag for ROS 1: a ROS 2 bag
-                    source = Path(alias) / "rosbag2"  # folder of that name is read through a link without it
-                    source.symlink_to(bag.resolve(), target_is_directory=True)
-                with _reading(bag):
-                    opened = AnyReader([source], default_typestore=get_typestore(Stores.ROS2_HUMBLE))
-                    opened.open()
-                try:
-                    summary = _import(bag, dataset, _Reader(bag, opened), tmp, options, progress)
-                finally:
-                    opened.close()
+            summary = _import(bag, dataset, reader, tmp, options, progress)
         except BaseException:
             shutil.rmtree(dataset if made else tmp, ignore_errors=True)
             raise
@@ -421,8 +442,7 @@ def _import(bag: Path, dataset: Path, reader, tmp: Path, options: ImportOptions,
     mass = options.mass_kg if options.mass_kg is not None else (held.get("robot") or {}).get("mass_kg")
     if not isinstance(mass, int | float) or not mass > 0:
         raise _fail(bag, "the robot's mass is not known (a CoT needs it): give --mass-kg", None)
-    name = options.name if options.name is not None else (
-        held.get("name") or f"walk-{bag.stem if bag.is_file() else bag.name}")  # "" is no name: refused below
+    name = _episode_name(bag, held, options)
     index = _index(dataset, name)
     try:
         read = _read_bag(bag, reader, conns, tmp, undistort, progress)
