@@ -516,6 +516,11 @@ def validate(root: str | Path) -> list[str]:
     return problems
 
 
+def enclosing_dataset(path: str | Path) -> Path | None:
+    """The dataset (a folder with ``dataset.json``) that ``path`` lies inside, if any."""
+    return next((parent for parent in Path(path).resolve().parents if (parent / "dataset.json").is_file()), None)
+
+
 def _unreadable(exc: OSError) -> str:
     return f"{exc.filename}: cannot be read ({exc.strerror or type(exc).__name__})"
 

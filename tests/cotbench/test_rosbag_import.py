@@ -349,6 +349,9 @@ def test_bad_bags_end_in_one_line_naming_what_is_missing(foreign, sim, tmp_path)
     _one_line(_cli(str(truncated), "--out", str(out), *flags), "truncated.bag")
     again = shutil.copytree(bag, tmp_path / "again" / bag.name)  # another robot's folder, the same bag name
     _one_line(_cli(str(bag), str(again), "--out", str(out), *flags), "each would be episode", "--name")
+    for inside in (sim / "walk-flat-0", sim / "walk-flat-0" / "more"):  # a dataset nested in another's episode
+        _one_line(_cli(str(bag), "--out", str(inside), *flags), "inside the dataset", str(sim))
+    assert not (sim / "walk-flat-0" / "more").exists() and not (sim / "walk-flat-0" / "dataset.json").exists()
     assert not out.exists()  # nothing half-written
 
 

@@ -52,8 +52,9 @@ import numpy as np
 from tqdm import tqdm
 
 from cotbench.data import ros
-from cotbench.data.dataset import (DEPTH_SCALE, FORMAT, PARTIAL, POWER_HEADERS, UNITS, check_episode, match_times,
-                                   pose_line, power_row, remove_partials, stamp, tum_header)
+from cotbench.data.dataset import (DEPTH_SCALE, FORMAT, PARTIAL, POWER_HEADERS, UNITS, check_episode,
+                                   enclosing_dataset, match_times, pose_line, power_row, remove_partials, stamp,
+                                   tum_header)
 from cotbench.data.episode import hash_files
 from cotbench.data.ros.tf import Poses, TfError, TfTree, interpolate
 from cotbench.locks import output_lock
@@ -405,6 +406,10 @@ def import_bag(bag: str | Path, dataset: str | Path, options: ImportOptions = Im
     nothing written."""
     ros.need_rosbags("import-rosbag")
     bag, dataset = Path(bag), Path(dataset)
+    outer = enclosing_dataset(dataset)
+    if outer is not None or (dataset / "meta.json").exists():
+        raise ros.RosError(f"{dataset}: " + (f"inside the dataset {outer}" if outer else "an episode folder")
+                           + "; give --out the dataset folder itself")
     made = not dataset.exists()  # removed again if the import fails: nothing half-written stays
     with _opened(bag) as reader, output_lock(dataset, f"cotbench import-rosbag {bag}"):
         if not made:
