@@ -154,12 +154,25 @@ class Physics(mujoco.Physics):
         return scan.heights_m(r.model, r.data, r.torso_position_m, r.torso_yaw_rad())
 
 
+def random_state(random: int | np.random.RandomState | None) -> np.random.RandomState | None:
+    """dm_control's ``random`` for any non-negative integer seed, as Gymnasium takes one:
+    below 2**32 the seed itself (dm_control's own), above it its 32-bit words."""
+    if random is None or isinstance(random, np.random.RandomState):
+        return random
+    if isinstance(random, bool) or not isinstance(random, int | np.integer) or random < 0:
+        raise ValueError(f"random: expected a non-negative integer seed, a RandomState or None, got {random!r}")
+    random = int(random)
+    if random < 2**32:
+        return np.random.RandomState(random)
+    return np.random.RandomState([(random >> (32 * k)) & 0xFFFFFFFF for k in range((random.bit_length() + 31) // 32)])
+
+
 class Walk(base.Task):
     """Walk along +x at ``speed_m_s`` or faster, upright (see the module docstring)."""
 
     def __init__(self, speed_m_s: float = 0.03, joint_noise_rad: float = 0.02, height_scan: bool = False,
                  random: int | np.random.RandomState | None = None) -> None:
-        super().__init__(random=random)
+        super().__init__(random=random_state(random))
         check_number("speed_m_s", speed_m_s, 1e-3, 1.0)
         check_number("joint_noise_rad", joint_noise_rad, 0.0, 0.5)
         self.speed_m_s, self.joint_noise_rad = speed_m_s, joint_noise_rad

@@ -113,3 +113,15 @@ def test_a_scene_pool_keeps_at_most_its_bound_and_rebuilds_alike(monkeypatch):
 def test_bad_task_arguments_are_refused_at_construction(task, kwargs, word):
     with pytest.raises(ValueError, match=word):
         suite.load(task, **kwargs)
+
+
+def test_any_non_negative_integer_seed_loads_as_gymnasium_takes_it():
+    from sim.envs.suite import random_state
+
+    assert random_state(7).randint(2**31) == np.random.RandomState(7).randint(2**31)  # dm_control's own below 2**32
+    draws = {random_state(seed).randint(2**31) for seed in (2**32, 2**32 + 1, 2**64 + 5)}
+    assert len(draws) == 3 and random_state(2**40).randint(2**31) == random_state(2**40).randint(2**31)
+    with pytest.raises(ValueError, match="non-negative integer"):
+        random_state(-1)
+    env = suite.load("walk", terrain="flat", random=2**40)
+    assert env.reset().observation
