@@ -406,10 +406,11 @@ def _read_cell(path: Path) -> dict | None:
 
 def _write_results(out: Path, scenario: str, p: Plan, cells: list[dict], stream: Pairs, learn: np.ndarray,
                    part_index: np.ndarray) -> None:
+    cells = sorted(cells, key=lambda c: (c["learner"], c["feature"]))  # the grid's order is not the files'
     with open(out / "results.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, RESULT_COLUMNS, extrasaction="ignore")
         writer.writeheader()
-        for cell in sorted(cells, key=lambda c: (c["learner"], c["feature"])):
+        for cell in cells:
             writer.writerow(cell)
     with open(out / "predictions.csv", "w", newline="") as f:
         writer = csv.writer(f)

@@ -192,6 +192,15 @@ def test_a_dask_cluster_gives_the_local_results(reproduced, tmp_path):
     assert (tmp_path / "dask" / "predictions.csv").read_bytes() == (tmp_path / "local" / "predictions.csv").read_bytes()
 
 
+def test_the_same_grid_in_another_order_writes_the_same_files(reproduced, tmp_path):
+    out, _ = reproduced
+    for name, order in (("ab", 1), ("ba", -1)):
+        run_benchmark(out / "dataset", "walk-to-walk", tmp_path / name, learners=("mean", "tree")[::order],
+                      feature_names=("Lab-M", "RGB-M Shape")[::order], workers=1, progress=False, cache=out / "cache")
+    assert _results(tmp_path / "ab") == _results(tmp_path / "ba")
+    assert (tmp_path / "ab" / "predictions.csv").read_bytes() == (tmp_path / "ba" / "predictions.csv").read_bytes()
+
+
 def _results(folder):  # every column but the wall time
     return [",".join(r.split(",")[:-1]) for r in (folder / "results.csv").read_text().splitlines()]
 

@@ -251,3 +251,4 @@ def test_a_file_validate_may_not_read_is_one_problem_naming_it(dataset, monkeypa
 
     monkeypatch.setattr(pathlib.Path, "read_text", denied)
     assert validate(dataset / "data") == [f"{meta}: cannot be read (Permission denied)"]
+
