@@ -75,6 +75,7 @@ def test_an_exported_walk_imports_back_with_no_flags(sim, round_trip):
             assert np.abs(pa - pb).max() <= 1e-6
             assert (Rotation.from_quat(qa).inv() * Rotation.from_quat(qb)).magnitude().max() <= 1e-6
         assert (a / "power.csv").read_bytes() == (b / "power.csv").read_bytes()
+        assert (a / "joints.csv").read_bytes() == (b / "joints.csv").read_bytes()  # at the frames' own stamps
         meta = json.loads((b / "meta.json").read_text())
         assert meta["bag"]["base_pose"] == "/base/pose_estimate" and meta["bag"]["frames"]["world"] == "world"
         assert meta["robot"]["mass_kg"] == json.loads((a / "meta.json").read_text())["robot"]["mass_kg"]

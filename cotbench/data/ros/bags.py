@@ -87,6 +87,7 @@ class ImportOptions:
     terrain: str | None = None  # None: the bag's /cotbench/episode, else "unknown"
     mass_kg: float | None = None  # None: the bag's /cotbench/episode; required otherwise
     name: str | None = None  # None: the bag's /cotbench/episode, else walk-<bag name>
+    joints_topic: str | None = None  # None: /joint_states where the bag holds it (else joints.csv stays empty)
 
 
 @dataclass
@@ -100,6 +101,7 @@ class _Read:
     tf: TfTree = field(default_factory=TfTree)
     base: list[tuple[float, str, np.ndarray, np.ndarray]] = field(default_factory=list)
     power: list[tuple[float, float, float]] = field(default_factory=list)  # t, volts (nan: a power topic), A or W
+    joints: list[tuple[float, tuple[str, ...], np.ndarray]] = field(default_factory=list)  # stamp, names, rad
     current_signs: list[int] = field(default_factory=lambda: [0, 0])  # samples with negative, positive current
 
 
@@ -131,6 +133,8 @@ def _pick(bag: Path, connections, given: str | None, defaults: Sequence[str], ty
         raise _fail(bag, f"{chosen.topic} is a {chosen.msgtype}, not a {what} topic "
                          f"({' or '.join(t.replace('/msg/', '/') for t in types)})", connections)
     if chosen.msgcount == 0:
+        if not required and given is None:  # an optional default topic left empty: as if absent
+            return None
         raise _fail(bag, f"{chosen.topic} ({what}) holds no messages", connections)
     return chosen
 
@@ -310,6 +314,9 @@ def _read_bag(bag: Path, reader, conns: dict[str, Any], tmp: Path, undistort: _U
                         getattr(read, role).append((t, msg.header.frame_id.lstrip("/"), image.shape[:2]))
                         if len(pending) > 4 * workers:  # bounded: images wait in memory only so long
                             pending.pop(0).result()
+                    elif role == "joints":
+                        read.joints.append((ros.stamp_s(msg.header.stamp), tuple(msg.name),
+                                            np.asarray(msg.position, float)))
                     elif role == "base":
                         read.base.append((ros.stamp_s(msg.header.stamp), msg.header.frame_id, *_pose(msg)))
                     elif role == "power":
@@ -437,6 +444,10 @@ def _import(bag: Path, dataset: Path, reader, tmp: Path, options: ImportOptions,
                       "--base-pose-topic", required=False)
     if base_conn is not None:
         conns["base"] = base_conn
+    joints_conn = _pick(bag, connections, options.joints_topic, (ros.JOINTS_TOPIC,), ("sensor_msgs/msg/JointState",),
+                        "joint states", "--joints-topic", required=False)
+    if joints_conn is not None:
+        conns["joints"] = joints_conn
     info_conn = _pick(bag, connections, options.camera_info_topic, ros.CAMERA_INFO_TOPICS,
                       ("sensor_msgs/msg/CameraInfo",), "camera info", "--camera-info-topic")
     info = next(iter(reader.messages(connections=[info_conn])))[2]
@@ -517,6 +528,7 @@ def _import(bag: Path, dataset: Path, reader, tmp: Path, options: ImportOptions,
     frames = np.flatnonzero(keep)
     _check_overlap(bag, (colour_t[frames[0]], colour_t[frames[-1]]), (power[0][0], power[-1][0]))
     _write_lists(tmp, name, colour_t[frames], depth_t[partner[frames]], camera, base, frames, power)
+    _write_joints(tmp / "joints.csv", colour_t[frames], read.joints)
     duration = colour_t[frames[-1]] - colour_t[frames[0]]
     k = _calibration(info, "k")
     signs = read.current_signs
@@ -584,7 +596,27 @@ def _write_lists(tmp: Path, name: str, colour_t: np.ndarray, depth_t: np.ndarray
         writer = csv.writer(f)
         writer.writerow(POWER_HEADERS[0] if battery else POWER_HEADERS[1])
         writer.writerows(power_row(t, v, i) if battery else [stamp(t), f"{i:.4f}"] for t, v, i in power)
-    (tmp / "joints.csv").write_text("")
+
+
+def _write_joints(path: Path, times_s: np.ndarray, joints: list[tuple[float, tuple[str, ...], np.ndarray]]) -> None:
+    """``joints.csv`` as the episode writer has it: the joint angles (rad) at each frame,
+    linear between the joint-state messages that name the first message's joints with a
+    finite position each (never extrapolated: a frame outside them has no row); empty
+    where the bag has fewer than two such messages."""
+    names = joints[0][1] if joints else ()
+    samples = sorted(((t, q) for t, n, q in joints if n == names and len(q) == len(names) and np.isfinite(q).all()),
+                     key=lambda s: s[0])
+    if not names or len(samples) < 2:
+        path.write_text("")
+        return
+    t, q = np.array([s[0] for s in samples]), np.array([s[1] for s in samples])
+    once = np.concatenate([[True], np.diff(t) > 0])  # one sample per stamp
+    t, q = t[once], q[once]
+    with open(path, "w", newline="") as f:  # csv: CRLF, as the episode writer's
+        writer = csv.writer(f)
+        writer.writerow(["t", *(f"{n}_rad" for n in names)])
+        for at in times_s[(times_s >= t[0]) & (times_s <= t[-1])]:
+            writer.writerow([stamp(at), *(f"{np.interp(at, t, q[:, j]):.5f}" for j in range(len(names)))])
 
 
 EPISODE_NAME_BYTES = 200  # a folder name, with room for the partial folder's suffix (most file systems: 255)
