@@ -62,6 +62,10 @@ class FastIGMNRegressor(RegressorMixin, BaseEstimator):
         creates a component.
     v_min : age (samples seen) after which a weak component may be pruned.
     sp_min : accumulated posterior below which an old component is pruned.
+    forgetting : local forgetting rate in [0, 1): before each sample, every component's
+        accumulated posterior shrinks by this fraction of its responsibility for the
+        sample's input (never below 1), so a mixture tracks a CoT that drifts where the
+        robot walks again; 0 (the default) remembers everything, as the thesis' IGMN.
 
     Attributes
     ----------

@@ -12,6 +12,7 @@ from gymnasium import spaces
 from sim.envs.core import STATE_SIZE, HexapodTask, TaskConfig, check_number
 from sim.envs.height_scan import HeightScan
 from sim.render import offscreen_renderer
+from sim.terrain.build import arena_timestep_s
 
 DEFAULT_TERRAINS = ("flat", "grass", "black", "blocks", "grass_rough", "black_rough")
 
@@ -133,7 +134,8 @@ class HexapodTerrainEnv(gym.Env):
         self.depth_observation = depth_observation
         self.height_scan = HeightScan() if height_scan else None
         self.camera_width, self.camera_height, self.depth_max_m = camera_width, camera_height, depth_max_m
-        self.metadata = {**self.metadata, "render_fps": round(1.0 / (frame_skip * 0.002))}
+        # one frame a control step, as Gymnasium's MujocoEnv derives it: frame_skip x the model's timestep
+        self.metadata = {**self.metadata, "render_fps": round(1.0 / (frame_skip * arena_timestep_s()))}
         self.action_space = spaces.Box(-1.0, 1.0, (self.task.config.action_size,), np.float32)
         state = spaces.Box(-np.inf, np.inf, (STATE_SIZE,), np.float64)
         parts = {"state": state}

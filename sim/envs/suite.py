@@ -34,6 +34,7 @@ with ``height_scan=True`` ``height_scan`` (:mod:`sim.envs.height_scan`, m).
 from __future__ import annotations
 
 import collections
+from dataclasses import dataclass, field
 
 import numpy as np
 from dm_control import mujoco
@@ -60,6 +61,17 @@ MAX_TILT_DEG = 60.0
 SUITE = containers.TaggedTasks()
 
 
+@dataclass
+class _Episode:
+    """What one episode of the suite's physics holds beyond MuJoCo's state."""
+
+    plant: Plant
+    goal_rad: np.ndarray  # the servo goals, rad
+    start_x_m: float  # where the torso started along x
+    velocity_m_s: np.ndarray = field(default_factory=lambda: np.zeros(3))  # the torso's over the last step
+    step_power_w: float = 0.0  # the battery's mean power over the last step
+
+
 class Physics(mujoco.Physics):
     """The hexapod scene; :meth:`step` runs the plant at the goals of :meth:`set_goals`.
     Build it with :meth:`of_scene`."""
@@ -68,32 +80,42 @@ class Physics(mujoco.Physics):
     def of_scene(cls, scene: RobotScene) -> Physics:
         physics = cls(wrapper.MjData(scene.robot.data))
         physics.scene, physics.robot = scene, scene.robot
+        physics._episode = None  # an _Episode from the first start_episode on
         return physics
 
     def start_episode(self, rng: np.random.Generator, joint_noise_rad: float) -> None:
         """The scene restarted (``RobotScene.restart``) and a fresh plant."""
         robot = self.robot
         self.scene.restart(rng, joint_noise_rad)
-        self.plant = Plant(robot, rng, ground=self.scene.ground)
-        self.goal_rad = robot.home_joint_angles_rad
-        self.start_x_m = float(robot.torso_position_m[0])
-        self._velocity = np.zeros(3)
-        self._step_power_w = 0.0
+        self._episode = _Episode(Plant(robot, rng, ground=self.scene.ground), robot.home_joint_angles_rad,
+                                 float(robot.torso_position_m[0]))
+
+    @property
+    def episode(self) -> _Episode:
+        """The running episode's state; ``RuntimeError`` before the first reset."""
+        if getattr(self, "_episode", None) is None:
+            raise RuntimeError("the physics has no episode yet: reset the environment first")
+        return self._episode
+
+    @property
+    def plant(self) -> Plant:
+        return self.episode.plant
 
     def set_goals(self, goal_rad: np.ndarray) -> None:
         """Servo goals (18,) rad; a wrong shape or a non-finite goal raises ``ValueError``."""
         goal = np.asarray(goal_rad, dtype=float)
         if goal.shape != (N_JOINTS,) or not np.isfinite(goal).all():
             raise ValueError(f"servo goals must be {N_JOINTS} finite angles in rad, got {goal_rad!r}")
-        self.goal_rad = goal
+        self.episode.goal_rad = goal
 
     def step(self, nstep: int = 1) -> None:
-        before, energy_before = self.robot.torso_position_m.copy(), self.plant.energy_j()
+        episode = self.episode
+        before, energy_before = self.robot.torso_position_m.copy(), episode.plant.energy_j()
         with self.check_invalid_state():  # as dm_control's own step: a diverged state raises PhysicsError
-            self.plant.advance(self.goal_rad, nstep)
+            episode.plant.advance(episode.goal_rad, nstep)
         dt = nstep * self.robot.timestep_s
-        self._velocity = (self.robot.torso_position_m - before) / dt
-        self._step_power_w = (self.plant.energy_j() - energy_before) / dt
+        episode.velocity_m_s = (self.robot.torso_position_m - before) / dt
+        episode.step_power_w = (episode.plant.energy_j() - energy_before) / dt
 
     # named accessors
     def torso_upright(self) -> float:
@@ -102,10 +124,10 @@ class Physics(mujoco.Physics):
 
     def torso_velocity(self) -> np.ndarray:
         """Torso velocity over the last control step (world frame), m/s."""
-        return self._velocity.copy()
+        return self.episode.velocity_m_s.copy()
 
     def forward_velocity(self) -> float:
-        return float(self._velocity[0])
+        return float(self.episode.velocity_m_s[0])
 
     def joint_angles(self) -> np.ndarray:
         """The servos' position registers (quantised), rad."""
@@ -130,7 +152,7 @@ class Physics(mujoco.Physics):
 
     def distance(self) -> float:
         """Progress along +x this episode, m."""
-        return float(self.robot.torso_position_m[0]) - self.start_x_m
+        return float(self.robot.torso_position_m[0]) - self.episode.start_x_m
 
     def energy(self) -> float:
         """Battery energy this episode, J."""
@@ -142,7 +164,7 @@ class Physics(mujoco.Physics):
 
     def step_power(self) -> float:
         """The battery's mean power over the last control step, W (its energy over the step)."""
-        return self._step_power_w
+        return self.episode.step_power_w
 
     def step_cot(self) -> float:
         """Cost of Transport over the last control step, P / (m g v) with the step's mean

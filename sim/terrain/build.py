@@ -31,6 +31,7 @@ from sim.terrain.spec import Look, spec_for
 from sim.terrain.textures import SIZE_PX, texture
 
 ARENA_XML = Path(__file__).resolve().parent / "arena.xml"
+
 _TEXREPEAT_PER_M = 2.0  # 2-D textures repeat twice per metre
 _WALL_THICKNESS_M = 0.02
 _TILE_DEPTH_M = 0.02  # floor tiles: boxes from z = -depth up to the floor level 0
@@ -38,6 +39,11 @@ _SURROUND_M = 3.0  # PVC tiles this wide around the layout
 SOIL_CELL_M = 0.004  # deformable-ground grid spacing (at most), m
 SHEET_CELL_M = 0.04  # a loose sheet's in-plane grid spacing (at most), m: a few foot diameters
 _HIDDEN_GROUP = 3  # collision-only geoms (floor tiles): not rendered by default
+
+
+def arena_timestep_s() -> float:
+    """The physics timestep of every terrain scene (the arena's ``<option timestep>``), s."""
+    return float(mujoco.MjSpec.from_file(str(ARENA_XML)).option.timestep)
 
 
 def _material(spec: mujoco.MjSpec, name: str, look: Look, rng: np.random.Generator, cube: bool) -> str:

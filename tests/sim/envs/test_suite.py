@@ -125,3 +125,11 @@ def test_any_non_negative_integer_seed_loads_as_gymnasium_takes_it():
         random_state(-1)
     env = suite.load("walk", terrain="flat", random=2**40)
     assert env.reset().observation
+
+
+def test_the_physics_before_the_first_reset_says_so():
+    env = suite.load("walk", terrain="flat", random=0)
+    with pytest.raises(RuntimeError, match="reset the environment first"):
+        env.physics.battery_power()
+    env.reset()
+    assert env.physics.battery_power() >= 0.0
