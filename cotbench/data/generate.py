@@ -78,7 +78,10 @@ def run_episode(job: EpisodeJob, out: str) -> dict[str, Any]:
                 writer.write(frame)
             writer.write_power(scan.power_after_last_frame())  # the whole log, to the walk's end
             layout, record, status = scan.walk.layout, scan.walk.terrain_record, scan.walk.status
-            extra = {"robot": {"mass_kg": scan.walk.robot.mass_kg, "servo": asdict(AX12A())},
+            power = scan.walk.plant.power  # what this walk's electrics were
+            extra = {"robot": {"mass_kg": scan.walk.robot.mass_kg, "servo": asdict(AX12A()),
+                               "power": {part: asdict(getattr(power, part))
+                                         for part in ("battery", "electronics", "sensor")}},
                      "walk": {"gait": job.gait, "distance_m": scan.walk.distance_m,
                               "path_m": [list(p) for p in job.path] if job.path else None}}
         else:

@@ -58,6 +58,17 @@ def _depth(path: Path) -> np.ndarray:
     return cv2.imread(str(path), cv2.IMREAD_UNCHANGED).astype(int)
 
 
+def test_an_exported_battery_is_the_walks_own(sim, tmp_path):
+    from rosbags.highlevel import AnyReader
+
+    bag = export_episode(sim / "walk-flat-0", tmp_path / "walk")
+    battery = json.loads((sim / "walk-flat-0" / "meta.json").read_text())["robot"]["power"]["battery"]
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as reader:
+        conn = next(c for c in reader.connections if c.topic == "/battery")
+        _, _, raw = next(reader.messages(connections=[conn]))
+        assert reader.deserialize(raw, conn.msgtype).design_capacity == pytest.approx(battery["capacity_ah"])
+
+
 def test_an_exported_walk_imports_back_with_no_flags(sim, round_trip):
     assert validate(round_trip) == []
     assert episode_names(round_trip) == episode_names(sim)

@@ -92,6 +92,8 @@ def export_episode(episode: str | Path, bag: str | Path) -> Path:
                 binning_x=0, binning_y=0,
                 roi=T["sensor_msgs/msg/RegionOfInterest"](x_offset=0, y_offset=0, height=0, width=0, do_rectify=False))
     walk = meta["kind"] == "walk"
+    battery = ((meta.get("robot") or {}).get("power") or {}).get("battery") or {}
+    design_capacity_ah = float(battery.get("capacity_ah", float("nan")))  # BatteryState: NaN if unmeasured
     if walk:
         mount_p, mount_q = robot_camera_mount()
         base_in_camera = Poses(mount_p[None], Rotation.from_quat(mount_q[None]), np.ones(1, bool)).inverse()
@@ -148,9 +150,10 @@ def export_episode(episode: str | Path, bag: str | Path) -> Path:
                     put(ros.BATTERY_TOPIC, t, T["sensor_msgs/msg/BatteryState"](
                         header=header(t, ros.BASE_FRAME), voltage=float(row["voltage_v"]), temperature=float("nan"),
                         current=-float(row["current_a"]), charge=float("nan"), capacity=float("nan"),
-                        design_capacity=2.2, percentage=float("nan"), power_supply_status=2, power_supply_health=0,
-                        power_supply_technology=3, present=True, cell_voltage=np.zeros(0, np.float32),
-                        cell_temperature=np.zeros(0, np.float32), location="battery", serial_number=""))
+                        design_capacity=design_capacity_ah, percentage=float("nan"), power_supply_status=2,
+                        power_supply_health=0, power_supply_technology=3, present=True,
+                        cell_voltage=np.zeros(0, np.float32), cell_temperature=np.zeros(0, np.float32),
+                        location="battery", serial_number=""))
             joints = episode / "joints.csv"
             if joints.is_file() and joints.stat().st_size > 0:
                 with open(joints) as f:
