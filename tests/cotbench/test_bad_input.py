@@ -1,4 +1,4 @@
-"""The bad inputs of issue 17, one by one: each ends in one line naming what was wrong,
+"""Bad inputs, one by one: each ends in one line naming what was wrong,
 a non-zero exit, and nothing written."""
 
 from pathlib import Path
