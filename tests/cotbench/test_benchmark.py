@@ -193,6 +193,8 @@ def test_a_dask_cluster_gives_the_local_results(reproduced, tmp_path):
 
 
 def test_the_same_grid_in_another_order_writes_the_same_files(reproduced, tmp_path):
+    from cotbench.experiments.benchmark import run_benchmark
+
     out, _ = reproduced
     for name, order in (("ab", 1), ("ba", -1)):
         run_benchmark(out / "dataset", "walk-to-walk", tmp_path / name, learners=("mean", "tree")[::order],
