@@ -334,7 +334,8 @@ def _cmd_import_rosbag(args: argparse.Namespace, parser: argparse.ArgumentParser
         colour_topic=args.rgb_topic, depth_topic=args.depth_topic, camera_info_topic=args.camera_info_topic,
         power_topic=args.power_topic, base_pose_topic=args.base_pose_topic, world_frame=args.world_frame,
         base_frame=args.base_frame, camera_pose=args.camera_pose, max_dt_s=args.max_dt, rate_hz=args.rate_hz,
-        terrain=args.terrain, mass_kg=args.mass_kg, name=args.name, joints_topic=args.joints_topic)
+        terrain=args.terrain, mass_kg=args.mass_kg, name=args.name, joints_topic=args.joints_topic,
+        ground_z_m=args.ground_z)
     try:  # two bags of one name would import the first, then fail: checked before any is written
         names = {}
         for bag in args.bag:
@@ -525,6 +526,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--camera-info-topic", help=f"CameraInfo (default: {', '.join(ros.CAMERA_INFO_TOPICS)})")
     p.add_argument("--power-topic", help="BatteryState, or Float32/Float64 in W "
                                          f"(default: {', '.join(ros.BATTERY_TOPICS)})")
+    p.add_argument("--ground-z", type=float, help="the floor's height in the world frame, m, taken off every pose "
+                                                 "(default: the floor the depth sees must lie at z = 0)")
     p.add_argument("--joints-topic", help=f"sensor_msgs/JointState of the joint angles for joints.csv (default: "
                                           f"{ros.JOINTS_TOPIC} where the bag has it)")
     p.add_argument("--base-pose-topic", help="PoseStamped / PoseWithCovarianceStamped / Odometry of the base "

@@ -18,6 +18,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
+from cotbench.data.pinhole import back_project, to_world
+
 
 CELL_PER_RADIUS = 0.999 / np.sqrt(3)  # cell side / radius: two points in one cell are nearer than the radius
 TILE_BITS = 4  # a tile is 2^4 = 16 cells a side (92 mm at 10 mm): neighbours lie in the adjacent tiles
@@ -82,23 +84,6 @@ def _tiles_around(keys: np.ndarray) -> np.ndarray:
     steps = np.array([-1, 0, 1])
     around = ((x[:, None, None] + steps[:, None]) << _TILE_Y_BITS) | (y[:, None, None] + steps)
     return np.unique(around)
-
-
-def back_project(depth_m: np.ndarray, intrinsics: dict, max_range_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """Camera-frame points (n, 3) of the valid pixels (0 < z <= max_range_m) and their
-    flat pixel indices (n,)."""
-    h, w = depth_m.shape
-    flat = np.flatnonzero((depth_m > 0) & (depth_m <= max_range_m))
-    v, u = np.divmod(flat, w)
-    z = depth_m.ravel()[flat].astype(np.float64)
-    x = (u - intrinsics["cx"]) * z / intrinsics["fx"]
-    y = (v - intrinsics["cy"]) * z / intrinsics["fy"]
-    return np.column_stack([x, y, z]), flat
-
-
-def to_world(points: np.ndarray, position_m: np.ndarray, quat_xyzw: np.ndarray) -> np.ndarray:
-    """Camera-frame (optical) points to the world with the camera's pose."""
-    return points @ Rotation.from_quat(quat_xyzw).as_matrix().T + position_m
 
 
 def frame_cloud(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: dict, position_m: np.ndarray,

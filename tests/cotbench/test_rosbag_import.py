@@ -89,6 +89,7 @@ def test_an_exported_walk_imports_back_with_no_flags(sim, round_trip):
         assert (a / "joints.csv").read_bytes() == (b / "joints.csv").read_bytes()  # at the frames' own stamps
         meta = json.loads((b / "meta.json").read_text())
         assert meta["bag"]["base_pose"] == "/base/pose_estimate" and meta["bag"]["frames"]["world"] == "world"
+        assert meta["bag"]["ground_z_m"] == 0.0 and abs(meta["bag"]["floor_z_m"]) < 0.05  # the floor the depth sees
         assert meta["robot"]["mass_kg"] == json.loads((a / "meta.json").read_text())["robot"]["mass_kg"]
 
 
@@ -449,6 +450,18 @@ def test_bags_without_frames_power_or_a_tf_chain_and_unregistered_depth_are_refu
 
     _one_line(_cli(str(_rewrite(export, tmp_path / "g", edit={"/tf": zero_rotation})), "--out", out),
               "unit quaternion", "tf2")
+
+    def raised(msg):  # a world frame whose origin lies half a metre below the floor
+        msg.transforms[0].transform.translation.z += 0.5
+
+    on_a_raised_frame = _rewrite(export, tmp_path / "h", edit={"/tf": raised})
+    _one_line(_cli(str(on_a_raised_frame), "--out", out), "the floor the depth sees lies at z = 0.", "--ground-z")
+    _one_line(_cli(str(on_a_raised_frame), "--out", out, "--ground-z", "nan"), "--ground-z", "finite")
+    assert _cli(str(on_a_raised_frame), "--out", str(tmp_path / "level"), "--ground-z", "0.5").returncode == 0
+    (level,) = (tmp_path / "level").glob("walk-*")
+    _, original, _ = read_poses(sim / "walk-flat-0" / "groundtruth.txt")
+    assert np.abs(read_poses(level / "groundtruth.txt")[1] - original).max() < 1e-5  # the camera, back on its floor
+    assert json.loads((level / "meta.json").read_text())["bag"]["ground_z_m"] == 0.5
     (tmp_path / "empty").mkdir()
     _one_line(_cli(str(tmp_path / "empty"), "--out", out), "not a ROS 2 bag", "metadata.yaml")
     _one_line(_cli(str(sim / "walk-flat-0"), "--out", out), "a cotbench episode, not a ROS 2 bag")

@@ -56,6 +56,7 @@ from cotbench.data.dataset import (DEPTH_SCALE, FORMAT, PARTIAL, POWER_HEADERS, 
                                    enclosing_dataset, match_times, pose_line, power_row, remove_partials, stamp,
                                    tum_header)
 from cotbench.data.episode import hash_files
+from cotbench.data.pinhole import back_project, to_world
 from cotbench.data.ros.tf import Poses, TfError, TfTree, interpolate
 from cotbench.locks import output_lock
 from cotbench.versions import software
@@ -88,6 +89,7 @@ class ImportOptions:
     mass_kg: float | None = None  # None: the bag's /cotbench/episode; required otherwise
     name: str | None = None  # None: the bag's /cotbench/episode, else walk-<bag name>
     joints_topic: str | None = None  # None: /joint_states where the bag holds it (else joints.csv stays empty)
+    ground_z_m: float | None = None  # the floor's height in the world frame (None: the floor must be at z = 0)
 
 
 @dataclass
@@ -527,6 +529,9 @@ def _import(bag: Path, dataset: Path, reader, tmp: Path, options: ImportOptions,
     terrain = options.terrain or held.get("terrain") or UNKNOWN_TERRAIN
     frames = np.flatnonzero(keep)
     _check_overlap(bag, (colour_t[frames[0]], colour_t[frames[-1]]), (power[0][0], power[-1][0]))
+    floor_z = _floor_z(tmp, depth_t[partner[frames]], camera, frames, _calibration(info, "k"))
+    ground_z = _check_floor(bag, floor_z, world, options.ground_z_m)
+    camera, base = (Poses(p.position_m - [0.0, 0.0, ground_z], p.rotation, p.valid) for p in (camera, base))
     _write_lists(tmp, name, colour_t[frames], depth_t[partner[frames]], camera, base, frames, power)
     _write_joints(tmp / "joints.csv", colour_t[frames], read.joints)
     duration = colour_t[frames[-1]] - colour_t[frames[0]]
@@ -552,7 +557,8 @@ def _import(bag: Path, dataset: Path, reader, tmp: Path, options: ImportOptions,
                 "power": ("BatteryState: voltage x |current|, current " + sign) if battery else
                          f"{conns['power'].msgtype}: W, stamped when recorded",
                 "colour_frames": len(colour_t), "depth_frames": len(depth_t), "dropped": dropped,
-                "depth_beyond_16_bit_px": read.far_depth, "max_dt_s": options.max_dt_s},
+                "depth_beyond_16_bit_px": read.far_depth, "max_dt_s": options.max_dt_s,
+                "ground_z_m": ground_z, "floor_z_m": None if np.isnan(floor_z) else round(floor_z - ground_z, 4)},
         "software": software(), "frames": int(len(frames)),
     }
     return _finish(dataset, index, tmp, name, meta)
@@ -570,6 +576,41 @@ def _check_overlap(bag: Path, frames_s: tuple[float, float], power_s: tuple[floa
                          f"{frames_s[1]:.3f} s, power {power_s[0]:.3f}-{power_s[1]:.3f} s (expected the power to "
                          f"cover at least {MIN_POWER_OVERLAP:.0%} of the frames' span; stamps of another clock?)",
                     None)
+
+
+FLOOR_TOLERANCE_M = 0.05  # the floor the depth sees may lie this far from the world's z = 0
+FLOOR_FRAMES = 8  # frames, spread over the walk, whose points find the floor
+FLOOR_PERCENTILE = 2.0  # of the points' world z: the floor, below the terrain's tops and above a few outliers
+GROUND_Z_LIMIT_M = 100.0  # a floor farther from a world frame's origin is a mistake
+
+
+def _floor_z(tmp: Path, depth_t: np.ndarray, camera: Poses, frames: np.ndarray, k: np.ndarray) -> float:
+    """The world z (m) of the floor the walk's depth sees: the ``FLOOR_PERCENTILE``-th
+    percentile of the world z of every valid pixel of ``FLOOR_FRAMES`` kept frames (NaN
+    where they have no depth)."""
+    intrinsics = {"fx": k[0], "fy": k[4], "cx": k[2], "cy": k[5]}
+    heights = []
+    for j in np.unique(np.linspace(0, len(frames) - 1, min(FLOOR_FRAMES, len(frames))).round().astype(int)):
+        depth = cv2.imread(str(tmp / "depth" / f"{stamp(depth_t[j])}.png"), cv2.IMREAD_UNCHANGED) / DEPTH_SCALE
+        points, _ = back_project(depth, intrinsics, np.inf)
+        heights.append(to_world(points, camera.position_m[frames[j]], camera.quat_xyzw[frames[j]])[:, 2])
+    heights = np.concatenate(heights)
+    return float(np.percentile(heights, FLOOR_PERCENTILE)) if heights.size else float("nan")
+
+
+def _check_floor(bag: Path, floor_z: float, world: str, ground_z: float | None) -> float:
+    """The floor's height to take off every pose (``--ground-z``, else 0 where the depth
+    finds the floor at z = 0): the geometric features take z = 0 as the floor."""
+    if ground_z is not None:
+        if not np.isfinite(ground_z) or abs(ground_z) > GROUND_Z_LIMIT_M:
+            raise ros.RosError(f"--ground-z {ground_z}: expected the floor's height, a finite number of metres "
+                               f"within +-{GROUND_Z_LIMIT_M:g}")
+        return float(ground_z)
+    if abs(floor_z) > FLOOR_TOLERANCE_M:  # NaN (no depth): nothing to check
+        raise ros.RosError(f"{bag}: the floor the depth sees lies at z = {floor_z:.3f} m in frame {world!r} (the "
+                           f"{FLOOR_PERCENTILE:g}th percentile of {FLOOR_FRAMES} frames' points), not at 0; the "
+                           f"geometric features take z = 0 as the floor: give --ground-z {floor_z:.3f}")
+    return 0.0
 
 
 def _storage(bag: Path) -> str:
