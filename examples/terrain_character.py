@@ -2,12 +2,14 @@
 
     python examples/terrain_character.py --seeds 5 --workers 2
 
-Prints three Markdown tables: success rate, median CoT (median over runs of each run's
-median), CoT inter-quartile range (median over runs), mean speed, mean power, the
-footing (sinkage per stance, stance slip, touch-down delay) and the loose sheet's
-largest displacement; the ratios the thesis' ordering rests on, each with a bootstrap
-95 % confidence interval over the seeds (scipy's BCa bootstrap, the terrains resampled
-independently, seeded); then the energy budget (share of each term, mean over runs).
+Prints three Markdown tables: success rate, the CoT on three statistics (median over
+runs of each run's energy per metre E / (m g d), of its peaks, the 90th percentile of its
+smoothed CoT, and of its median, the non-peak level), the CoT inter-quartile range
+(median over runs), mean speed, mean power, the footing (sinkage per stance, stance
+slip, touch-down delay) and the loose sheet's largest displacement; the ratios the
+thesis' ordering rests on, on each statistic, with a bootstrap 95 % confidence interval
+over the seeds (scipy's BCa bootstrap, the terrains resampled independently, seeded);
+then the energy budget (share of each term, mean over runs).
 ``--figure`` draws the budget per terrain.
 """
 
@@ -20,10 +22,13 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-# the ratios the thesis' ordering rests on: (numerator, denominator, per-run figure)
-RATIOS = (("black", "flat", "cot_median"), ("black", "flat", "mean_speed_mps"), ("black_rough", "blocks", "cot_median"),
-          ("black_rough", "flat", "cot_median"), ("blocks", "flat", "cot_median"), ("grass", "flat", "cot_median"),
-          ("grass_rough", "flat", "cot_median"))
+# the CoT's statistics of a walk: what a planner pays, the peaks, the non-peak level
+STATISTICS = {"cot_energy_per_m": "energy per metre", "cot_p90": "peaks (90th pct)", "cot_median": "median"}
+# the ratios the thesis' ordering rests on: (numerator, denominator), on every statistic, and the speed on fabric
+PAIRS = (("black", "flat"), ("black_rough", "blocks"), ("black_rough", "flat"), ("blocks", "flat"), ("grass", "flat"),
+         ("grass_rough", "flat"))
+RATIOS = tuple((top, bottom, figure) for top, bottom in PAIRS for figure in STATISTICS) + (
+    ("black", "flat", "mean_speed_mps"),)
 
 
 def _one(job: tuple[str, int, float]) -> dict:
@@ -51,13 +56,14 @@ def main() -> None:
     if args.json:
         with open(args.json, "w") as f:
             json.dump(runs, f, indent=1)
-    print("| terrain | success | median CoT | CoT IQR | mean speed (m/s) | mean power (W) | sinkage (mm) | "
-          "stance slip (mm) | touch-down delay (s) | sheet moved (mm, max) |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| terrain | success | CoT: energy per metre | CoT: peaks (90th pct) | CoT: median | CoT IQR | "
+          "mean speed (m/s) | mean power (W) | sinkage (mm) | stance slip (mm) | touch-down delay (s) | "
+          "sheet moved (mm, max) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for t in TERRAIN_TYPES:
         rs = [r for r in runs if r["terrain"] == t]
         ok = np.mean([r["status"] == "ok" for r in rs])
-        med = np.median([r["cot_median"] for r in rs])
+        cot = " | ".join(f"{np.median([r[k] for r in rs if r[k] is not None]):.1f}" for k in STATISTICS)
         iqr = np.median([r["cot_iqr"] for r in rs])
         speed = np.mean([r["mean_speed_mps"] for r in rs])
         power = np.mean([r["mean_power_w"] for r in rs])
@@ -65,7 +71,7 @@ def main() -> None:
                 for k in ("sinkage_per_stance_mm", "stance_slip_mm", "touchdown_delay_s")}
         peaks = [r["sheet_peak_mm"] for r in rs if r["sheet_peak_mm"] is not None]
         sheet = f"{max(peaks):.1f}" if peaks else "-"
-        print(f"| {t} | {ok:.0%} ({sum(r['status'] == 'ok' for r in rs)}/{len(rs)}) | {med:.1f} | {iqr:.1f} | "
+        print(f"| {t} | {ok:.0%} ({sum(r['status'] == 'ok' for r in rs)}/{len(rs)}) | {cot} | {iqr:.1f} | "
               f"{speed:.4f} | {power:.1f} | {foot['sinkage_per_stance_mm']:.1f} | {foot['stance_slip_mm']:.1f} | "
               f"{foot['touchdown_delay_s']:.3f} | {sheet} |")
     print()
@@ -73,7 +79,7 @@ def main() -> None:
     print("|---|---|---|---|")
     for top, bottom, figure in RATIOS:
         ratio, (low, high) = _ratio_ci(runs, top, bottom, figure)
-        print(f"| {top} / {bottom} | {figure} | {ratio:.3f} | [{low:.3f}, {high:.3f}] |")
+        print(f"| {top} / {bottom} | {STATISTICS.get(figure, 'speed')} | {ratio:.3f} | [{low:.3f}, {high:.3f}] |")
     shares = {t: {k: np.mean([r["energy_budget"][f"{k}_share"] for r in runs if r["terrain"] == t]) for k in TERMS}
               for t in TERRAIN_TYPES}
     print()

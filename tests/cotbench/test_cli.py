@@ -2,6 +2,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from cotbench.cli import main
@@ -15,6 +16,21 @@ def test_walk_prints_one_json_object(capsys):
     out = json.loads(capsys.readouterr().out)
     assert KEYS <= out.keys()
     assert out["status"] == "ok" and out["distance_m"] >= 0.2 and out["cot_median"] > 0
+
+
+def test_a_walk_gives_its_cot_on_three_statistics():
+    from cotbench.cli.summary import walk_summary
+    from sim.energy import cost_of_transport
+    from sim.episode import WalkConfig, walk
+
+    log = walk(WalkConfig(terrain="flat", distance_m=0.8, gait="tripod", seed=1))
+    s = walk_summary(log)
+    assert 0 < s["cot_median"] <= s["cot_p90"]  # the peaks above the non-peak level
+    on = np.interp(log.power_time_s, log.time_s, log.position_m[:, 0]) >= 0.0
+    t, watts = log.power_time_s[on], log.power_w[on]
+    made_good = np.interp(t[-1], log.time_s, log.position_m[:, 0]) - np.interp(t[0], log.time_s, log.position_m[:, 0])
+    mean_power_cot = cost_of_transport(float(np.mean(watts)) * (t[-1] - t[0]), log.mass_kg, made_good)
+    assert s["cot_energy_per_m"] == pytest.approx(mean_power_cot, rel=0.02)  # E / (m g d) over the course proper
 
 
 def test_walk_prints_a_readable_summary(capsys):

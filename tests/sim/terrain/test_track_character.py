@@ -1,10 +1,10 @@
 """The thesis track's character comes out of the physics (nothing sets a CoT per terrain).
 
 The default tests assert what the deformable ground gives (turf costs what PVC costs,
-the blocks more); the thesis' ordering and margins (black_rough the costliest of the six,
-black >= 1.15 x flat, black_rough >= 1.30 x flat) are checked by ``-m thesis_targets``,
-which the simulation does not reach (see the README's terrain table: with the loose
-sheet sliding in its plane, black_rough / blocks is 0.99 over seeds 0-9).
+the blocks more); the thesis' ordering, on the statistic each of its sentences names
+(the black the costliest flat setup on the peaks, black_rough the costliest of the six
+on the peaks and the median), is checked by ``-m thesis_targets`` (see the README's
+terrain table for how far the simulation is from it).
 """
 
 import multiprocessing
@@ -69,9 +69,14 @@ def _median_footing(track, terrain):
 
 @pytest.mark.thesis_targets
 def test_fabric_costs_most_as_on_the_thesis_track(track):
-    cot = {t: _median(track, t) for t in track}
-    assert cot["black"] >= 1.15 * cot["flat"] and cot["black"] == max(cot[t] for t in ("flat", "grass", "black"))
-    assert cot["black_rough"] >= 1.30 * cot["flat"] and cot["black_rough"] == max(cot.values())  # the costliest
+    """The thesis (5.3.1), on the statistic each sentence names: "the black, and black rough
+    datasets are the most costly with the high-cost peaks, which makes the black the most
+    costly flat setup" (peaks); "the black rough dataset is the most costly terrain in
+    total, with the highest CoT peaks and the highest non-peak areas" (peaks, median)."""
+    peaks = {t: _median(track, t, "cot_p90") for t in track}
+    level = {t: _median(track, t) for t in track}
+    assert peaks["black"] == max(peaks[t] for t in ("flat", "grass", "black"))
+    assert peaks["black_rough"] == max(peaks.values()) and level["black_rough"] == max(level.values())
 
 
 BOUNDARY_COURSE = """[course]
