@@ -48,11 +48,22 @@ class ClusterError(RuntimeError):
     """The Dask scheduler cannot be used; the message says why in one line."""
 
 
+class TaskTimeout(RuntimeError):
+    """A task ran past its time; the message names it."""
+
+
 def run_jobs(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int | None = None,
              scheduler: str | Scheduler | None = None,
-             initializer: Callable[[], None] | None = None, ordered: bool = True) -> Iterator[Callable[[], Any]]:
+             initializer: Callable[[], None] | None = None, ordered: bool = True,
+             timeout_s: float | None = None, describe: Callable[[Any], str] = repr) -> Iterator[Callable[[], Any]]:
     """``fn(job)`` for every job: locally on ``workers`` processes (default: every core),
-    or on the Dask cluster at ``scheduler``; ``initializer`` runs once per worker first."""
+    or on the Dask cluster at ``scheduler``; ``initializer`` runs once per worker first.
+    ``timeout_s``: a local task running longer raises :class:`TaskTimeout`, naming the
+    job as ``describe`` (a module-level function) says."""
+    if timeout_s is not None:
+        if scheduler is not None:
+            raise ValueError("a task timeout holds on the local workers only (give no scheduler, or no timeout)")
+        fn = functools.partial(_within, fn, timeout_s, describe)
     if scheduler is not None:
         yield from _dask(fn, jobs, scheduler, initializer, ordered)
         return
@@ -110,6 +121,21 @@ def _exit_with_parent(parent_pid: int) -> None:
     while os.getppid() == parent_pid:
         time.sleep(PARENT_POLL_S)
     os._exit(1)
+
+
+def _within(fn: Callable[[Any], Any], timeout_s: float, describe: Callable[[Any], str], job: Any) -> Any:
+    """``fn(job)``, interrupted past ``timeout_s`` by SIGALRM (a local worker runs its
+    task in its main thread; a task stuck in C code is interrupted when it returns to Python)."""
+    def expire(signum, frame):
+        raise TaskTimeout(f"{describe(job)}: ran past the task timeout of {timeout_s:g} s")
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, timeout_s)
+    try:
+        return fn(job)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, previous)
 
 
 def _terminate(pool: ProcessPoolExecutor) -> None:

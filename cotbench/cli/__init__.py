@@ -24,6 +24,7 @@ from sim import limits
 
 SEED = integer(*limits.SEED)
 WORKERS = integer(*limits.WORKERS)
+TASK_TIMEOUT_S = (0.0, 7 * 24 * 3600.0)  # (exclusive, inclusive): up to a week, s
 
 
 class _Parser(argparse.ArgumentParser):
@@ -235,7 +236,7 @@ def _cmd_plan(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
 
 def _cmd_benchmark(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from cotbench.experiments.benchmark import run_benchmark
-    from cotbench.executors import ClusterError
+    from cotbench.executors import ClusterError, TaskTimeout
 
     try:
         chosen = _replicates(args)
@@ -243,8 +244,9 @@ def _cmd_benchmark(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
             return _benchmark_replicates(args, chosen)
         cells = run_benchmark(args.dataset, args.scenario, args.out, learners=args.learners,
                               feature_names=args.features, workers=args.workers, seed=args.seed,
-                              progress=sys.stderr.isatty(), scheduler=_scheduler(args), in_sample=args.in_sample)
-    except (ValueError, OSError, ClusterError, FolderBusy) as exc:  # bad names or data, no cluster, --out in use
+                              progress=sys.stderr.isatty(), scheduler=_scheduler(args), in_sample=args.in_sample,
+                              task_timeout_s=args.task_timeout)
+    except (ValueError, OSError, ClusterError, FolderBusy, TaskTimeout) as exc:  # bad data, no cluster, a hang
         parser.error(str(exc))
     best = min(cells, key=lambda c: c["mean_abs_error"])  # every cell scores all its inference pairs
     print(f"{args.out}: {len(cells)} cells; best {best['learner']} with {best['feature']}: "
@@ -264,7 +266,7 @@ def _benchmark_replicates(args: argparse.Namespace, chosen: tuple[int, ...]) -> 
     out = Path(args.out)
     grids = [(plan_grid(replicates.folder(args.dataset, s), args.scenario, out / "cache", args.learners,
                         args.features, s, args.in_sample), replicates.folder(out, s)) for s in chosen]
-    run_grids(grids, args.workers, sys.stderr.isatty(), _scheduler(args))
+    run_grids(grids, args.workers, sys.stderr.isatty(), _scheduler(args), args.task_timeout)
     print(write_verdicts(out))
     return 0
 
@@ -485,6 +487,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=SEED, default=0)
     p.add_argument("--in-sample", action="store_true", help="allow learning and inferring on the same walk "
                    "(a dataset with one walk per terrain); results are marked in-sample")
+    p.add_argument("--task-timeout", type=real(*TASK_TIMEOUT_S, low_open=True), metavar="S",
+                   help="end the run when one part's pairs or one cell runs longer than S seconds, naming it "
+                        "(a plug-in that never returns; local workers)")
     p.add_argument("--out", type=out_folder, required=True, help="results folder (re-run to resume)")
     _replicate_arguments(p, "benchmark (DATASET/seed-<s>, made by generate --replicates)")
     p.set_defaults(func=_cmd_benchmark, parser=p)

@@ -170,6 +170,16 @@ def _load_pairs(job: PartJob, names: tuple[str, ...]) -> Pairs:
     return Pairs(X, d["y"], d["time_s"], d["robot_xy_m"], d["position_m"], d["terrain"])
 
 
+def _part_name(job: PartJob) -> str:
+    seen = f" seen from {job.part.aerial}" if job.part.aerial else ""
+    return f"the pairs of {job.part.walk}{seen} (features {', '.join([*job.features, *(n for n, _ in job.plugins)])})"
+
+
+def _cell_name(args: tuple) -> str:
+    item, feature = args[:2]
+    return f"the cell of learner {getattr(item, 'spec', item)!r} on {feature!r}"
+
+
 def _cell_job(args: tuple[str | Any, str, np.ndarray, np.ndarray, np.ndarray, int, str]) -> dict:
     item, feature, X, y, learn, seed, key = args
     learner = learners.resolve(item)  # in the worker: a spec resolves here, an object arrives pickled
@@ -236,10 +246,11 @@ def _resolve_learner(item: str | Any) -> Learner:
 
 
 def compute_pairs(jobs: list[PartJob], workers: int | None = None, scheduler: str | None = None,
-                  progress: bool = True, desc: str = "pairs") -> None:
+                  progress: bool = True, desc: str = "pairs", task_timeout_s: float | None = None) -> None:
     """Compute (and cache) the parts not cached yet: each once, walk scans (the dearest,
     images and a growing cloud) first, longest first, so the workers finish together. A
-    damaged cache entry (truncated, empty) is recomputed, with one warning line."""
+    damaged cache entry (truncated, empty) is recomputed, with one warning line. A part
+    running past ``task_timeout_s`` ends the run with a ``TaskTimeout`` naming it."""
     for job in jobs:
         for path in (job.path, *(job.plugin_path(k) for _, k in job.plugins)):
             if path.exists() and not _readable(path):
@@ -251,7 +262,8 @@ def compute_pairs(jobs: list[PartJob], workers: int | None = None, scheduler: st
     for cache in {job.cache for job in todo.values()}:
         Path(cache).mkdir(parents=True, exist_ok=True)
     order = sorted(todo.values(), key=lambda job: (job.part.aerial is not None, -Episode.open(job.part.walk).meta["frames"]))
-    for result in tqdm(run_jobs(_pairs_job, order, workers or os.cpu_count() or 1, scheduler), total=len(order),
+    for result in tqdm(run_jobs(_pairs_job, order, workers or os.cpu_count() or 1, scheduler,
+                                timeout_s=task_timeout_s, describe=_part_name), total=len(order),
                        desc=desc, disable=not progress):
         result()
 
@@ -259,20 +271,22 @@ def compute_pairs(jobs: list[PartJob], workers: int | None = None, scheduler: st
 def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners: tuple[str | Any, ...] | None = None,
                   feature_names: tuple[str, ...] | None = None, workers: int | None = None, seed: int = 0,
                   progress: bool = True, cache: str | Path | None = None, scheduler: str | None = None,
-                  in_sample: bool = False, given: dict[str, Any] | None = None) -> list[dict]:
+                  in_sample: bool = False, given: dict[str, Any] | None = None,
+                  task_timeout_s: float | None = None) -> list[dict]:
     """Run the grid; write results.csv, predictions.csv, tables.md and figures to ``out``,
     and where its wall time went to ``timing.json`` (pairs, cells, report; cell time by
     learner, summed over the workers). Parts and cells run on the local cores
     (``workers``), or as tasks on the Dask cluster at ``scheduler`` (same results).
-    ``learners``: specs or estimator objects; ``given``: feature objects by name."""
+    ``learners``: specs or estimator objects; ``given``: feature objects by name; a part
+    or cell running past ``task_timeout_s`` ends the run, naming it (local workers)."""
     out = Path(out)
     cache = Path(cache) if cache is not None else out / "cache"
     grid = plan_grid(dataset, scenario, cache, learners, feature_names, seed, in_sample, given)  # writes nothing
-    return run_grids([(grid, out)], workers, progress, scheduler)[0]
+    return run_grids([(grid, out)], workers, progress, scheduler, task_timeout_s)[0]
 
 
 def run_grids(grids: list[tuple[Grid, Path]], workers: int | None = None, progress: bool = True,
-              scheduler: str | None = None) -> list[list[dict]]:
+              scheduler: str | None = None, task_timeout_s: float | None = None) -> list[list[dict]]:
     """Run several planned grids (``(grid, out)``: scenarios, replicates) as one set of
     tasks: every part in one pool, then every cell in one pool, so no grid waits for
     another's last task. One run at a time into each ``out``. Returns each grid's cells."""
@@ -289,11 +303,12 @@ def run_grids(grids: list[tuple[Grid, Path]], workers: int | None = None, progre
             held.enter_context(local_pool(workers))  # pairs and cells: one start-up
         started = time.perf_counter()
         compute_pairs([job for grid, _ in grids for job in grid.jobs], progress=progress,
-                      desc=_desc(grids, "pairs"), **where)
+                      desc=_desc(grids, "pairs"), task_timeout_s=task_timeout_s, **where)
         runs = [_open_run(grid, out) for grid, out in grids]
         paired = time.perf_counter()
         todo = [(i, args) for i, r in enumerate(runs) for args in r.todo]
-        for i, result in tqdm(zip([i for i, _ in todo], run_jobs(_cell_job, [a for _, a in todo], **where)),
+        cells = run_jobs(_cell_job, [a for _, a in todo], timeout_s=task_timeout_s, describe=_cell_name, **where)
+        for i, result in tqdm(zip([i for i, _ in todo], cells),
                               total=len(todo), desc=_desc(grids, "cells"), disable=not progress):
             runs[i].save(result())
         learned = time.perf_counter()

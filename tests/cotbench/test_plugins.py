@@ -306,3 +306,37 @@ def test_a_learner_without_finite_predictions_ends_in_one_line_naming_it(dataset
     said = capsys.readouterr().err.strip().splitlines()
     assert ended.value.code == 2 and len(said) == 1 and "'nanlearner:Never'" in said[0] and "NaN" in said[0]
     assert not (tmp_path / "out" / "results.csv").exists()
+
+
+HANGS = '''
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Hangs:
+    name: str = "hangs"
+    dim: int = 1
+    needs_image: bool = False
+
+    def extract(self, context, centres):
+        while len(centres) > 5:  # the probe's five points pass; a walk's never return
+            time.sleep(0.05)
+        return np.zeros((len(centres), 1))
+
+
+HANGS = Hangs()
+'''
+
+
+def test_a_plugin_that_never_returns_ends_at_the_task_timeout_naming_it(dataset, tmp_path):
+    mods = _module(tmp_path / "mods", "stuck", HANGS)
+    proc = _cli("benchmark", str(dataset), "--scenario", "walk-to-walk", "--in-sample", "--learners", "mean",
+                "--features", "stuck:HANGS", "--out", str(tmp_path / "out"), "--workers", "1", "--task-timeout", "3",
+                pythonpath=mods)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert "stuck:HANGS" in lines[0] and "task timeout of 3 s" in lines[0], lines[0]
+    assert not (tmp_path / "out" / "results.csv").exists()
