@@ -44,6 +44,7 @@ HEIGHT = Height()
 '''
 
 BAD = '''
+import time
 import numpy as np
 from dataclasses import dataclass
 
@@ -59,6 +60,14 @@ class Feature:
         return np.full((len(centres), 2), self.values)
 
 
+class Hangs(Feature):
+    def extract(self, context, centres):
+        while len(centres) > 5:  # the probe's five points pass; a walk's never return
+            time.sleep(0.05)
+        return np.zeros((len(centres), self.dim))
+
+
+HANGS = Hangs("hangs", 1, 0.0)
 WRONG_DIM = Feature("wrong", 3, 1.0)
 NAN = Feature("nan", 2, float("nan"))
 
@@ -308,35 +317,12 @@ def test_a_learner_without_finite_predictions_ends_in_one_line_naming_it(dataset
     assert not (tmp_path / "out" / "results.csv").exists()
 
 
-HANGS = '''
-import time
-from dataclasses import dataclass
-
-import numpy as np
-
-
-@dataclass(frozen=True)
-class Hangs:
-    name: str = "hangs"
-    dim: int = 1
-    needs_image: bool = False
-
-    def extract(self, context, centres):
-        while len(centres) > 5:  # the probe's five points pass; a walk's never return
-            time.sleep(0.05)
-        return np.zeros((len(centres), 1))
-
-
-HANGS = Hangs()
-'''
-
-
 def test_a_plugin_that_never_returns_ends_at_the_task_timeout_naming_it(dataset, tmp_path):
-    mods = _module(tmp_path / "mods", "stuck", HANGS)
+    mods = _module(tmp_path / "mods", "badplug", BAD)
     proc = _cli("benchmark", str(dataset), "--scenario", "walk-to-walk", "--in-sample", "--learners", "mean",
-                "--features", "stuck:HANGS", "--out", str(tmp_path / "out"), "--workers", "1", "--task-timeout", "3",
+                "--features", "badplug:HANGS", "--out", str(tmp_path / "out"), "--workers", "1", "--task-timeout", "3",
                 pythonpath=mods)
     lines = proc.stderr.strip().splitlines()
     assert proc.returncode == 2 and len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
-    assert "stuck:HANGS" in lines[0] and "task timeout of 3 s" in lines[0], lines[0]
+    assert "badplug:HANGS" in lines[0] and "task timeout of 3 s" in lines[0], lines[0]
     assert not (tmp_path / "out" / "results.csv").exists()
