@@ -63,9 +63,9 @@ def _energy_per_m_cot(log: WalkLog, section: np.ndarray) -> float | None:
     the robot made none."""
     first, last = np.flatnonzero(section)[[0, -1]]
     t = log.power_time_s[first:last + 1]
-    ends = np.array([[np.interp(t[k], log.time_s, log.position_m[:, j]) for j in range(2)] for k in (0, -1)])
+    ends = np.column_stack([np.interp(t[[0, -1]], log.time_s, log.position_m[:, j]) for j in range(2)])
     distance = float(np.linalg.norm(ends[1] - ends[0]))
-    if t.size < 2 or distance <= 0.0:
+    if distance <= 0.0:  # one sample, or no progress
         return None
     return round(walk_cot(float(np.trapezoid(log.power_w[first:last + 1], t)), log.mass_kg, distance), 3)
 

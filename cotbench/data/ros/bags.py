@@ -529,13 +529,13 @@ def _import(bag: Path, dataset: Path, reader, tmp: Path, options: ImportOptions,
     terrain = options.terrain or held.get("terrain") or UNKNOWN_TERRAIN
     frames = np.flatnonzero(keep)
     _check_overlap(bag, (colour_t[frames[0]], colour_t[frames[-1]]), (power[0][0], power[-1][0]))
-    floor_z = _floor_z(tmp, depth_t[partner[frames]], camera, frames, _calibration(info, "k"))
+    k = _calibration(info, "k")
+    floor_z = _floor_z(tmp, depth_t[partner[frames]], camera, frames, k)
     ground_z = _check_floor(bag, floor_z, world, options.ground_z_m)
     camera, base = (Poses(p.position_m - [0.0, 0.0, ground_z], p.rotation, p.valid) for p in (camera, base))
     _write_lists(tmp, name, colour_t[frames], depth_t[partner[frames]], camera, base, frames, power)
     _write_joints(tmp / "joints.csv", colour_t[frames], read.joints)
     duration = colour_t[frames[-1]] - colour_t[frames[0]]
-    k = _calibration(info, "k")
     signs = read.current_signs
     battery = conns["power"].msgtype == "sensor_msgs/msg/BatteryState"
     sign = ("negative (discharging, ROS's convention)" if signs[0] and not signs[1] else
