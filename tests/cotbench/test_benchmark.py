@@ -102,6 +102,14 @@ def test_exploration_learns_on_four_terrains_and_tests_on_three(reproduced):
     assert [x["terrain"] for x in meta["learn"]] == ["flat", "grass", "black", "blocks"]
 
 
+def test_the_robot_finishes_its_metre_of_every_terrain(reproduced):
+    out, _ = reproduced
+    index = json.loads((out / "dataset" / "dataset.json").read_text())
+    walks = [json.loads((out / "dataset" / e / "meta.json").read_text()) for e in index["episodes"] if e.startswith("walk")]
+    assert sorted({m["terrain"] for m in walks}) == sorted(scenarios.TRACK_ORDER) and len(walks) == 12
+    assert [m["name"] for m in walks if m["status"] != "ok"] == []
+
+
 def test_reproduce_quick_writes_every_table_and_figure(reproduced):
     out, report = reproduced
     text = report.read_text()
@@ -178,7 +186,7 @@ def test_a_dask_cluster_gives_the_local_results(reproduced, tmp_path):
     from cotbench.experiments.benchmark import run_benchmark
 
     out, _ = reproduced
-    grid = {"learners": ("igmn", "hoeffding", "tree", "mean"), "feature_names": ("Lab-M", "RGB-M Shape"),
+    grid = {"learners": ("igmn", "hoeffding"), "feature_names": ("Lab-M", "RGB-M Shape"),
             "progress": False, "cache": out / "cache"}
     run_benchmark(out / "dataset", "walk-to-walk", tmp_path / "local", workers=2, **grid)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c:

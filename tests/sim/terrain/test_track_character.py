@@ -1,7 +1,9 @@
 """The thesis track's character comes out of the physics (nothing sets a CoT per terrain).
 
-The default tests assert what the deformable ground gives (turf costs what PVC costs,
-the blocks more); the thesis' ordering, on the statistic each of its sentences names
+Eighteen 3 m walks and five across a fabric-blocks boundary, so opt in: ``-m long``
+asserts what the deformable ground gives (turf costs what PVC costs, the blocks more;
+CI checks that every 1 m walk of its reproduce dataset finishes, ``test_benchmark``, and
+that soft ground takes energy, ``test_ground``); the thesis' ordering, on the statistic each of its sentences names
 (the black the costliest flat setup on the peaks, black_rough the costliest of the six
 on the peaks and the median), is checked by ``-m thesis_targets`` (see the README's
 terrain table for how far the simulation is from it).
@@ -38,12 +40,12 @@ def _median(track, terrain, key="cot_median"):
     return float(np.median([r[key] for r in track[terrain]]))
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_the_robot_finishes_3_m_of_every_terrain(track):
     assert all(r["status"] == "ok" for runs in track.values() for r in runs)
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_turf_costs_what_pvc_costs_and_rough_ground_costs_more(track):
     cot = {t: _median(track, t) for t in track}
     assert abs(cot["grass"] / cot["flat"] - 1) <= 0.10  # compliant blades: the stance legs do not lock
@@ -53,7 +55,7 @@ def test_turf_costs_what_pvc_costs_and_rough_ground_costs_more(track):
     assert iqr["blocks"] > iqr["flat"] and iqr["blocks"] > iqr["grass"]
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_soft_ground_leaves_prints_and_takes_energy(track):
     for terrain in ("grass", "black", "grass_rough", "black_rough"):
         for r in track[terrain]:
@@ -102,7 +104,7 @@ def _course_walk(job):
     return walk_summary(walk(WalkConfig(course=course, distance_m=None, seed=seed)))
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_no_walk_sticks_where_fabric_meets_blocks(tmp_path):
     """Fabric straight onto blocks and back (no flat strip between): where the stance feet
     slide on the sheet, the swing foot held by a block face is seen stalled over the ground,
