@@ -31,21 +31,21 @@ from __future__ import annotations
 
 import ast
 import hashlib
-import importlib
-import importlib.metadata
 import inspect
 import json
 import re
 import site
 import sys
 import sysconfig
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from sim.imports import ImportFailure, entry_point_path, import_attr, load_entry_point
 
 LEARNER_GROUP = "cotbench.learners"
 FEATURE_GROUP = "cotbench.features"
@@ -134,29 +134,17 @@ def split_combined(name: str) -> list[str]:
 
 
 def _entry_point(group: str, name: str) -> Any | None:
-    matches = [ep for ep in importlib.metadata.entry_points(group=group) if ep.name == name]
-    if not matches:
-        return None
     try:
-        return matches[0].load()
-    except Exception as exc:  # noqa: BLE001  a plug-in's import can fail in any way
-        raise PluginError(f"{name!r}: entry point {matches[0].value} of group {group} fails to load: "
-                          f"{type(exc).__name__}: {exc}") from None
+        return load_entry_point(group, name)
+    except ImportFailure as exc:
+        raise PluginError(str(exc)) from None
 
 
 def _import(path: str) -> Any:
-    module_name, _, attr = path.partition(":")
     try:
-        module = importlib.import_module(module_name)
-    except Exception as exc:  # noqa: BLE001
-        raise PluginError(f"{path!r}: cannot import {module_name}: {type(exc).__name__}: {exc}") from None
-    try:
-        obj = module
-        for part in attr.split("."):
-            obj = getattr(obj, part)
-    except AttributeError:
-        raise PluginError(f"{path!r}: module {module_name} has no attribute {attr!r}") from None
-    return obj
+        return import_attr(path)
+    except ImportFailure as exc:
+        raise PluginError(str(exc)) from None
 
 
 def locate(head: str, group: str, builtins: dict[str, Any]) -> Any:
@@ -173,12 +161,12 @@ def locate(head: str, group: str, builtins: dict[str, Any]) -> Any:
     return found
 
 
-def code_identity(obj: Any, params: dict[str, Any] | None = None) -> str:
-    """Hash of the source of the code that defines ``obj`` (its class, for an instance): its
-    module and every module it may import from its own package (:func:`_package_sources`),
-    the version it declares, and ``params``."""
+def code_identity(obj: Any, params: dict[str, Any] | None = None, module_name: str | None = None) -> str:
+    """Hash of the source of the code that defines ``obj`` (its class, for an instance, or
+    ``module_name``): that module and every module it may import from its own package
+    (:func:`_package_sources`), the version it declares, and ``params``."""
     target = obj if inspect.isclass(obj) or inspect.isfunction(obj) or inspect.ismethod(obj) else type(obj)
-    module = sys.modules.get(getattr(target, "__module__", ""), None)
+    module = sys.modules.get(module_name or getattr(target, "__module__", ""), None)
     digest = hashlib.sha1()
     digest.update(_module_source_hash(module).encode())
     for path in _package_sources(module):
@@ -186,6 +174,20 @@ def code_identity(obj: Any, params: dict[str, Any] | None = None) -> str:
     version = getattr(obj, "version", None) or getattr(module, "__version__", None)
     digest.update(json.dumps([str(version), params or {}], sort_keys=True, default=repr).encode())
     return digest.hexdigest()[:16]
+
+
+def terrain_identities(refs: Iterable[str]) -> dict[str, dict[str, Any]]:
+    """Each plug-in terrain among ``refs`` (built-ins have none): its name, label id and
+    code identity (its defining module's, as for a feature)."""
+    from sim.terrain.catalogue import TERRAIN_GROUP, is_builtin, terrain_type
+
+    out = {}
+    for ref in sorted(r for r in set(refs) if not is_builtin(r)):
+        kind = terrain_type(ref)
+        path = ref if ":" in ref else entry_point_path(TERRAIN_GROUP, ref)
+        out[ref] = {"name": kind.name, "label": kind.label,
+                    "code": code_identity(kind, module_name=path.partition(":")[0])}
+    return out
 
 
 def _module_source_hash(module: Any) -> str:

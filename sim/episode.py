@@ -21,7 +21,7 @@ from sim.kinematics import LegGeometry
 from sim.plant import Plant
 from sim.scene import START_X_M, EpisodeSeeds, robot_scene
 from sim.steering import Route
-from sim.terrain import TERRAIN_TYPES, Course, load_layout
+from sim.terrain import Course, load_layout, terrain_type
 from sim.terrain.layout import Layout, off_terrain
 
 SEGMENT_LENGTH_M = 3.0  # a terrain's track is one segment this long (the thesis' 3 m), or the walk's distance
@@ -59,8 +59,7 @@ class WalkConfig:
     path: tuple[tuple[float, float], ...] | None = None
 
     def __post_init__(self) -> None:
-        if self.terrain not in TERRAIN_TYPES:
-            raise ValueError(f"unknown terrain {self.terrain!r}; expected one of {', '.join(TERRAIN_TYPES)}")
+        terrain_type(self.terrain)  # a ValueError naming it if it names no terrain type
         if self.gait not in GAITS:
             raise ValueError(f"unknown gait {self.gait!r}; expected one of {', '.join(GAITS)}")
         if self.path is not None:

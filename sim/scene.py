@@ -19,7 +19,7 @@ import numpy as np
 
 from sim import limits
 from sim.robot import FOOT_GEOMS, N_JOINTS, ROBOT_XML, Hexapod
-from sim.terrain import TERRAIN_TYPES, Course, build_arena
+from sim.terrain import Course, build_arena, terrain_type
 from sim.terrain.ground import DeformableGround, show_soil
 from sim.terrain.layout import Layout
 
@@ -121,7 +121,7 @@ class ScenePool:
         least recently used dropped first (rebuilt alike from its seed when drawn again)."""
         key = (terrain, float(difficulty), int(index))
         if key not in self._scenes:
-            entropy = [self.seed, TERRAIN_TYPES.index(terrain), round(difficulty * 1_000_000), int(index)]
+            entropy = [self.seed, terrain_type(terrain).label, round(difficulty * 1_000_000), int(index)]
             course = Course.single(terrain, self.segment_length_m, difficulty)
             self._scenes[key] = robot_scene(course, np.random.SeedSequence(entropy))
             while len(self._scenes) > limits.SCENE_POOL_SCENES:

@@ -75,23 +75,31 @@ def _mapped_terrain(costmap: str) -> tuple[str, str | None, int]:
     from cotbench.data.dataset import DatasetError
     from cotbench.data.episode import Episode
     from cotbench.maps.costmap import Costmap
-    from sim.terrain import TERRAIN_TYPES
 
     made = Costmap.load(costmap).meta
     scan = Episode.open(Path(made["dataset"]) / made["aerial"]).meta
-    if scan.get("course") is None and scan["terrain"] not in TERRAIN_TYPES:
+    if scan.get("course") is None and not _names_a_terrain(scan["terrain"]):
         raise DatasetError(f"{Path(costmap) / 'costmap.json'}: its aerial scan names no terrain type or course")
     return (scan["terrain"] if scan.get("course") is None else "flat"), scan.get("course"), int(scan["terrain_seed"])
 
 
+def _names_a_terrain(ref: str) -> bool:
+    from sim.terrain import terrain_type
+
+    try:
+        terrain_type(ref)
+    except ValueError:
+        return False
+    return True
+
+
 def _layout(args: argparse.Namespace, parser: argparse.ArgumentParser):
-    from sim.terrain import TERRAIN_TYPES, Course, load_layout
+    from sim.terrain import Course, load_layout, terrain_type
 
     try:
         if args.course:
             return load_layout(recipes.resolve(args.course, "course"))
-        if args.terrain not in TERRAIN_TYPES:
-            parser.error(f"unknown terrain {args.terrain!r}; expected one of {', '.join(TERRAIN_TYPES)}")
+        terrain_type(args.terrain)
         return Course.single(args.terrain, args.length)
     except ValueError as exc:
         parser.error(str(exc))
@@ -400,7 +408,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("walk", help="walk the hexapod and print a summary")
     source = p.add_mutually_exclusive_group()
-    source.add_argument("--terrain", help="terrain type (default: flat)")
+    source.add_argument("--terrain", help="terrain type: a built-in name, package.module:attr or an entry point "
+                        "of the group cotbench.terrains (default: flat)")
     source.add_argument("--course", help="course or patch-map TOML file, or a bundled one: "
                         f"{', '.join(recipes.names('course'))} (instead of --terrain)")
     source.add_argument("--costmap", help="a costmap folder: walk the terrain it was built from (its aerial scan's "
@@ -420,7 +429,8 @@ def build_parser() -> argparse.ArgumentParser:
                                   ("labels", _cmd_terrain_labels, "write the terrain label map (PNG + JSON)")]:
         p = terrain.add_parser(name, help=help_text)
         source = p.add_mutually_exclusive_group(required=True)
-        source.add_argument("--terrain", help="one segment of this terrain type")
+        source.add_argument("--terrain", help="one segment of this terrain type (a name, package.module:attr or an "
+                        "entry point)")
         source.add_argument("--course", help="course or patch-map TOML file, or a bundled one")
         p.add_argument("--length", type=real(*limits.COURSE_LENGTH_M), default=3.0,
                        help="segment length with --terrain, m (default: 3)")

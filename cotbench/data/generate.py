@@ -30,6 +30,7 @@ from cotbench.data.dataset import (DEPTH_SCALE, FORMAT, UNITS, EpisodeWriter, is
 from cotbench.executors import ClusterError, run_jobs
 from cotbench.locks import output_lock
 from cotbench.data.recipe import EpisodeJob, Recipe
+from cotbench.plugins import terrain_identities
 from cotbench.versions import software
 
 
@@ -42,7 +43,19 @@ def job_sha1(job: EpisodeJob) -> str:
     fields = asdict(job)
     if job.course is not None:
         fields["course"] = hashlib.sha1(Path(job.course).read_bytes()).hexdigest()
+    plugins = terrain_identities(_terrains(job))
+    if plugins:  # an edited plug-in terrain makes another episode
+        fields["terrain_plugins"] = plugins
     return hashlib.sha1(json.dumps([fields, __version__], sort_keys=True).encode()).hexdigest()
+
+
+def _terrains(job: EpisodeJob) -> list[str]:
+    """The terrain references of every patch ``job`` lays."""
+    if job.course is None:
+        return [job.terrain]
+    from sim.terrain import load_layout
+
+    return [p.terrain for p in load_layout(job.course).patches()]
 
 
 def dataset_sha1(recipe: Recipe) -> str:
@@ -93,7 +106,7 @@ def run_episode(job: EpisodeJob, out: str) -> dict[str, Any]:
             extra = {"aerial": asdict(scan.path)}
         meta = {
             "kind": job.kind, "name": job.name, "seed": job.seed, "terrain_seed": job.terrain_seed,
-            "terrain": job.track, "course": job.course,
+            "terrain": job.terrain or job.track, "course": job.course,  # a terrain's reference, or the course
             "terrain_types": sorted({p.terrain for p in layout.patches()}),
             "camera": {**recording.camera.intrinsics(), "model": "ASUS Xtion Pro Live",
                        "min_range_m": recording.camera.min_range_m, "max_range_m": recording.camera.max_range_m},
@@ -102,6 +115,9 @@ def run_episode(job: EpisodeJob, out: str) -> dict[str, Any]:
             "localization": asdict(recording.drift), "status": status, "terrain_record": record,
             "software": software(), "provenance": {"job_sha1": job_sha1(job)}, **extra,
         }
+        plugins = terrain_identities(meta["terrain_types"])
+        if plugins:
+            meta["terrain_plugins"] = plugins  # name, label id and code identity of each plug-in terrain
         writer.finish(meta, labels_from=layout)
     except BaseException:
         writer.abort()

@@ -38,7 +38,7 @@ import numpy as np
 from sim import limits
 from sim.config import ConfigError, check_keys, key_error, number, read_toml
 from sim.gait import GAITS
-from sim.terrain import TERRAIN_TYPES
+from sim.terrain import terrain_type
 
 
 class RecipeError(ConfigError):
@@ -51,7 +51,7 @@ class EpisodeJob:
 
     name: str
     kind: str  # "walk" or "aerial"
-    track: str  # terrain type, or the course file's stem
+    track: str  # the terrain type's name, or the course file's stem
     terrain: str | None
     course: str | None  # absolute path of a course file
     seed: int
@@ -104,9 +104,10 @@ def _track(path: Path, prefix: str, entry: dict) -> tuple[str, str | None, str |
     if ("terrain" in entry) == ("course" in entry):
         raise _err(path, f"{prefix}.terrain", "exactly one of 'terrain' or 'course'")
     if "terrain" in entry:
-        if entry["terrain"] not in TERRAIN_TYPES:
-            raise _err(path, f"{prefix}.terrain", f"one of {', '.join(TERRAIN_TYPES)}", entry["terrain"])
-        return entry["terrain"], entry["terrain"], None
+        try:
+            return terrain_type(entry["terrain"]).name, entry["terrain"], None
+        except ValueError as exc:
+            raise RecipeError(f"{path}: key '{prefix}.terrain': {exc}") from None
     course = (path.parent / str(entry["course"])).resolve()
     from sim.terrain import load_layout
 
@@ -171,6 +172,7 @@ def load_recipe(path: str | Path, seed: int | None = None) -> Recipe:
     recording = {k: _number(path, f"recording.{k}", v, _RECORDING.get(k, float), positive=k not in _DRIFT)
                  for k, v in rec.items()}
     jobs: list[EpisodeJob] = []
+    sources: dict[str, str | None] = {}  # track -> its terrain reference or course file
     for kind, allowed in (("walk", _WALK), ("aerial", _AERIAL)):
         entries = raw.get(kind, [])
         if not isinstance(entries, list):
@@ -180,6 +182,9 @@ def load_recipe(path: str | Path, seed: int | None = None) -> Recipe:
             prefix = f"{kind}[{i}]"
             _keys(path, prefix, entry, allowed)
             track, terrain, course = _track(path, prefix, entry)
+            if sources.setdefault(track, terrain or course) != (terrain or course):
+                raise _err(path, f"{prefix}.{'terrain' if terrain else 'course'}",
+                           f"another track name than {sources[track]!r}'s ({track!r})", terrain or course)
             repeats = _number(path, f"{prefix}.repeats", entry.get("repeats", 1), int)
             gait = entry.get("gait", "adaptive")
             if gait not in GAITS:

@@ -20,9 +20,8 @@ from cotbench.experiments import replicates  # noqa: E402
 from cotbench.versions import LOCK, drift_line  # noqa: E402
 from cotbench.experiments.learners import label as learner_label  # noqa: E402
 from cotbench.plugins import file_name  # noqa: E402
+from sim.terrain import terrain_type  # noqa: E402
 
-TERRAIN_COLOURS = {"flat": "#d9d4c7", "grass": "#8fc97a", "black": "#555555", "blocks": "#d8a46a",
-                   "grass_rough": "#4f9a3a", "black_rough": "#222222", "none": "#ffffff"}
 PLOT_TOP_PER_TRUTH = 1.5  # trajectory figures: the CoT axis ends at 1.5 x the highest true CoT
 
 
@@ -60,6 +59,13 @@ def _predictions(out: Path) -> dict[tuple[str, str], dict[str, np.ndarray]]:
     return {k: {n: np.asarray(v) for n, v in s.items()} for k, s in series.items()}
 
 
+def _terrain_colour(ref: str) -> str:
+    try:
+        return terrain_type(ref).colour
+    except ValueError:  # "none" (off every patch), or a plug-in terrain this installation lacks
+        return "#ffffff"
+
+
 def _trajectory_figure(path: Path, title: str, curves: dict[str, np.ndarray], truth: np.ndarray,
                        terrain: np.ndarray, phase: np.ndarray) -> None:
     fig, ax = plt.subplots(figsize=(11, 3.6))
@@ -67,7 +73,7 @@ def _trajectory_figure(path: Path, title: str, curves: dict[str, np.ndarray], tr
     start = 0
     for i in range(1, len(terrain) + 1):  # shade runs of the same terrain
         if i == len(terrain) or terrain[i] != terrain[start]:
-            ax.axvspan(start, i, color=TERRAIN_COLOURS.get(str(terrain[start]), "#ffffff"), alpha=0.25, lw=0)
+            ax.axvspan(start, i, color=_terrain_colour(str(terrain[start])), alpha=0.25, lw=0)
             ax.text((start + i) / 2, 1.0, str(terrain[start]), transform=ax.get_xaxis_transform(), ha="center",
                     va="bottom", fontsize=7)
             start = i

@@ -39,8 +39,8 @@ from cotbench.data.episode import Episode
 from cotbench import plugins
 from cotbench.experiments import learners
 from cotbench.experiments.learners import Learner
+from sim.terrain import TERRAIN_TYPES
 
-TRACK_ORDER = ("flat", "grass", "black", "blocks", "grass_rough", "black_rough")
 EXPLORATION_LEARN = ("flat", "grass", "black", "blocks")
 EXPLORATION_INFER = ("grass_rough", "black_rough", "flat")
 
@@ -88,7 +88,7 @@ def plan(root: str | Path, scenario: str, in_sample: bool = False) -> Plan:
     root = Path(root)
     eps = _episodes(root)
     named = [key.split(":", 1)[1] for key in eps]  # the thesis' tracks in their order, then any other terrain
-    terrains = [*TRACK_ORDER, *(t for t in dict.fromkeys(named) if t not in TRACK_ORDER)]
+    terrains = [*TERRAIN_TYPES, *(t for t in dict.fromkeys(named) if t not in TERRAIN_TYPES)]
     walks = {t: eps.get(f"walk:{t}", []) for t in terrains}
     aerials = {t: eps.get(f"aerial:{t}", []) for t in terrains}
     flight_learn = scenario in ("flight-to-flight", "exploration-flight")

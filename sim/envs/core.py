@@ -18,7 +18,7 @@ from sim.kinematics import LegGeometry
 from sim.plant import Plant
 from sim.robot import N_JOINTS, Hexapod
 from sim.scene import ScenePool, robot_scene
-from sim.terrain import TERRAIN_TYPES, Course
+from sim.terrain import Course, terrain_type
 from sim.terrain.layout import off_terrain
 
 STATE_SIZE = 2 * N_JOINTS + 4 + 3 + 3 + 1  # positions, loads, quaternion, gyro, velocity, power
@@ -45,9 +45,10 @@ class TaskConfig:
     def __post_init__(self) -> None:
         if isinstance(self.terrains, str) or not isinstance(self.terrains, tuple | list):
             raise ValueError(f"terrains must be a tuple of terrain names, got {self.terrains!r}")
-        unknown = [t for t in self.terrains if t not in TERRAIN_TYPES]
-        if unknown or not self.terrains:
-            raise ValueError(f"unknown terrain {unknown[:1]}; expected some of {', '.join(TERRAIN_TYPES)}")
+        if not self.terrains:
+            raise ValueError("terrains is empty; expected one or more terrains")
+        for terrain in self.terrains:
+            terrain_type(terrain)  # a ValueError naming it if it names no terrain type
         if self.action_type not in ("joints", "gait"):
             raise ValueError(f"unknown action_type {self.action_type!r}; expected 'joints' or 'gait'")
         if self.terrain_probs is not None:

@@ -13,8 +13,7 @@ from sim.envs.core import STATE_SIZE, HexapodTask, TaskConfig, check_number
 from sim.envs.height_scan import HeightScan
 from sim.render import offscreen_renderer
 from sim.terrain.build import arena_timestep_s
-
-DEFAULT_TERRAINS = ("flat", "grass", "black", "blocks", "grass_rough", "black_rough")
+from sim.terrain.catalogue import TERRAIN_TYPES
 
 
 class HexapodTerrainEnv(gym.Env):
@@ -97,7 +96,7 @@ class HexapodTerrainEnv(gym.Env):
 
     def __init__(
         self,
-        terrains: tuple[str, ...] = DEFAULT_TERRAINS,
+        terrains: tuple[str, ...] = TERRAIN_TYPES,
         terrain_probs: tuple[float, ...] | None = None,
         segment_length_m: float = 3.0,
         action_type: str = "joints",

@@ -1,8 +1,8 @@
-"""Procedural terrains of the thesis' track: specs, geometry, layouts, scene building."""
+"""Procedural terrains: the catalogue of types, their specs, geometry, layouts, scene building."""
 
 from sim.terrain.build import build_arena
+from sim.terrain.catalogue import TERRAIN_TYPES, TerrainType, spec_for, terrain_type
 from sim.terrain.layout import Course, LayoutError, PatchMap, Segment, load_layout
-from sim.terrain.spec import SPECS, TERRAIN_TYPES, spec_for
 
-__all__ = ["build_arena", "Course", "PatchMap", "Segment", "LayoutError", "load_layout", "SPECS",
-           "TERRAIN_TYPES", "spec_for"]
+__all__ = ["build_arena", "Course", "PatchMap", "Segment", "LayoutError", "load_layout", "TERRAIN_TYPES",
+           "TerrainType", "spec_for", "terrain_type"]

@@ -27,7 +27,8 @@ from sim.terrain.ground import SHOWN_BASE_M, Soil, SoilGrid
 from sim.terrain.sheet import Sheet, SheetMechanics
 from sim.terrain.layout import Course, Layout, Patch
 from sim.terrain.lighting import Lighting
-from sim.terrain.spec import Look, spec_for
+from sim.terrain.catalogue import spec_for
+from sim.terrain.spec import Look
 from sim.terrain.textures import SIZE_PX, texture
 
 ARENA_XML = Path(__file__).resolve().parent / "arena.xml"

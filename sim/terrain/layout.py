@@ -27,7 +27,7 @@ import numpy as np
 
 from sim import limits
 from sim.config import ConfigError, check_keys, key_error, number, read_toml
-from sim.terrain.spec import TERRAIN_TYPES
+from sim.terrain.catalogue import EXPECTED, TERRAIN_TYPES, terrain_type
 
 
 class LayoutError(ConfigError):
@@ -128,8 +128,10 @@ def _positive(path: Path, key: str, table: dict, default: float, bounds: tuple[f
 
 
 def _terrain(path: Path, key: str, value: Any) -> str:
-    if value not in TERRAIN_TYPES:
-        raise key_error(LayoutError, path, key, f"one of {', '.join(TERRAIN_TYPES)}", value)
+    try:
+        terrain_type(value)
+    except ValueError as exc:
+        raise LayoutError(f"{path}: key '{key}': {exc}") from None
     return value
 
 
@@ -163,7 +165,7 @@ def _load_course(path: Path, table: dict) -> Course:
         prefix = f"course.segment[{i}]"
         check_keys(LayoutError, path, prefix, seg, {"terrain", "length_m", "difficulty"})
         if "terrain" not in seg:
-            raise key_error(LayoutError, path, f"{prefix}.terrain", f"one of {', '.join(TERRAIN_TYPES)} (missing)")
+            raise key_error(LayoutError, path, f"{prefix}.terrain", f"{EXPECTED} (missing)")
         parsed.append(Segment(_terrain(path, f"{prefix}.terrain", seg["terrain"]),
                               _positive(path, f"{prefix}.length_m", seg, 3.0, limits.COURSE_LENGTH_M),
                               _difficulty(path, f"{prefix}.difficulty", seg)))
@@ -206,6 +208,17 @@ LABEL_RESOLUTION_M = 0.01
 NO_TERRAIN = 255  # label outside every patch
 
 
+def _classes(layout: Layout) -> dict[str, str]:
+    """Label id -> terrain: every built-in type, then the plug-in types ``layout`` lays
+    (two of which may not share an id)."""
+    classes = {str(terrain_type(t).label): t for t in TERRAIN_TYPES}
+    for ref in dict.fromkeys(p.terrain for p in layout.patches()):
+        label = str(terrain_type(ref).label)
+        if classes.setdefault(label, ref) != ref:
+            raise ValueError(f"terrains {classes[label]!r} and {ref!r} both take label {label}")
+    return classes
+
+
 def label_map(layout: Layout, resolution_m: float = LABEL_RESOLUTION_M) -> tuple[np.ndarray, dict[str, Any]]:
     """Terrain id per cell (uint8, row 0 at the lowest y) and its georeference."""
     (x0, x1), (y0, y1) = layout.bounds_m
@@ -214,14 +227,14 @@ def label_map(layout: Layout, resolution_m: float = LABEL_RESOLUTION_M) -> tuple
     for p in layout.patches():
         i0, i1 = (np.round((np.array(p.x_m) - x0) / resolution_m)).astype(int)
         j0, j1 = (np.round((np.array(p.y_m) - y0) / resolution_m)).astype(int)
-        labels[j0:j1, i0:i1] = TERRAIN_TYPES.index(p.terrain)
+        labels[j0:j1, i0:i1] = terrain_type(p.terrain).label
     georef = {
         "origin_m": [x0, y0],
         "resolution_m": resolution_m,
         "shape": [ny, nx],
         "row_axis": "+y",
         "column_axis": "+x",
-        "classes": {str(i): name for i, name in enumerate(TERRAIN_TYPES)},
+        "classes": _classes(layout),
         "no_terrain": NO_TERRAIN,
     }
     return labels, georef

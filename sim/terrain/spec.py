@@ -1,4 +1,4 @@
-"""Typed, seeded specifications of the six thesis terrains.
+"""Typed, seeded specifications of terrains: what a terrain type is made of and shaped like.
 
 A :class:`TerrainSpec` holds *ranges* (every one with its unit); :meth:`TerrainSpec.draw`
 turns them into concrete values with a passed ``np.random.Generator``. Rigid surfaces
@@ -7,21 +7,8 @@ ratio) / ``solimp`` = (dmin, dmax, width m). Soft layers (turf, fabric, their co
 deformable ground (``sim.terrain.ground``): a :class:`SoilSpec` per material, over a
 rigid surface whose friction is that of the layer's underside on it.
 
-Physics per type (see ``sim/terrain/README.md`` for sources and the reasoning):
-
-- ``flat``   PVC floor: rigid, rubber-on-PVC friction.
-- ``grass``  turf carpet on the floor: a firm deformable layer, high shear strength,
-  shear-compliant blades.
-- ``black``  soft fabric on the floor: a thin deformable layer that sinks to the floor,
-  low shear strength, lying in random folds of loose sheet that slides and stretches
-  over the floor (:class:`SheetSpec`).
-- ``blocks`` 10 x 10 cm wooden blocks, random heights and top slopes, plateaus and
-  rugged areas.
-- ``grass_rough`` blocks under turf resting on the highest block at each corner: it
-  bridges the gaps and steps and carries the robot over them.
-- ``black_rough`` blocks under fabric resting the same way, a loose sheet: it hides the
-  gaps and steps but hangs over them, gives way until the feet reach the blocks, and
-  slides over the wood.
+The built-in types are in ``sim.terrain.catalogue``, their materials at the end of this
+module; sources and reasoning for every value in ``sim/terrain/README.md``.
 """
 
 from __future__ import annotations
@@ -30,8 +17,6 @@ from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
-
-TERRAIN_TYPES: tuple[str, ...] = ("flat", "grass", "black", "blocks", "grass_rough", "black_rough")
 
 
 @dataclass(frozen=True)
@@ -241,48 +226,16 @@ def _toward(contact: Contact, bare: Contact, weight: float) -> Contact:
     return replace(contact, friction=contact.friction.toward(bare.friction, weight))
 
 
-# Sources and reasoning for every value: sim/terrain/README.md ("Deformable ground").
-_TURF = SoilSpec(bekker_kphi=Range(3.5e7, 4.5e7), bekker_n=1.0, elastic_k_pa_m=5.0e7, damping_pa_s_m=2.0e4,
-                 cohesion_pa=1.0e3, friction_deg=Range(40.0, 44.0), janosi_m=0.006)
-_FABRIC = SoilSpec(bekker_kphi=Range(3.5e6, 4.5e6), bekker_n=1.0, elastic_k_pa_m=1.0e7, damping_pa_s_m=2.0e4,
-                   cohesion_pa=0.0, friction_deg=Range(15.0, 19.0), janosi_m=0.002)
-_FABRIC_SHEET = SheetSpec(membrane_n_m=Range(800.0, 2500.0), areal_density_kg_m2=0.1, stick_m=5e-4)
-_TURF_ON_PVC = Contact(friction=Range(0.6, 0.7))  # latex turf backing on PVC
-_FABRIC_ON_PVC = Contact(friction=Range(0.3, 0.4))
-_FABRIC_ON_WOOD = Contact(friction=Range(0.3, 0.4))
-_TURF_ON_WOOD = Contact(friction=Range(0.6, 0.7))
-_TURF_LOOK = Look((0.18, 0.45, 0.12), "turf")
-_FABRIC_LOOK = Look((0.05, 0.05, 0.06), "fabric", alpha=0.85)
-
-SPECS: dict[str, TerrainSpec] = {
-    "flat": TerrainSpec("flat"),
-    "grass": TerrainSpec("grass", layer=Layer(0.008, _TURF, _TURF_ON_PVC, _TURF_LOOK)),
-    "black": TerrainSpec(
-        "black",
-        layer=Layer(
-            0.005,
-            _FABRIC,
-            _FABRIC_ON_PVC,
-            _FABRIC_LOOK,
-            fold_count_per_m2=Range(3.0, 6.0),
-            fold_height_m=Range(0.008, 0.02),
-            sheet=_FABRIC_SHEET,
-        ),
-    ),
-    "blocks": TerrainSpec("blocks", blocks=Blocks()),
-    "grass_rough": TerrainSpec("grass_rough", blocks=Blocks(), cover=Cover(0.008, _TURF, _TURF_ON_WOOD, _TURF_LOOK)),
-    "black_rough": TerrainSpec(
-        "black_rough",
-        blocks=Blocks(),
-        cover=Cover(0.006, _FABRIC, _FABRIC_ON_WOOD, _FABRIC_LOOK, sheet=_FABRIC_SHEET),
-    ),
-}
-
-
-def spec_for(name: str, difficulty: float = 1.0) -> TerrainSpec:
-    """The spec of terrain type ``name`` at ``difficulty`` (:meth:`TerrainSpec.at_difficulty`)."""
-    try:
-        spec = SPECS[name]
-    except KeyError:
-        raise ValueError(f"unknown terrain {name!r}; expected one of {', '.join(TERRAIN_TYPES)}") from None
-    return spec if difficulty == 1.0 else spec.at_difficulty(difficulty)
+# The materials of the built-in terrains (``sim.terrain.catalogue``). Sources and reasoning
+# for every value: sim/terrain/README.md ("Deformable ground").
+TURF = SoilSpec(bekker_kphi=Range(3.5e7, 4.5e7), bekker_n=1.0, elastic_k_pa_m=5.0e7, damping_pa_s_m=2.0e4,
+                cohesion_pa=1.0e3, friction_deg=Range(40.0, 44.0), janosi_m=0.006)
+FABRIC = SoilSpec(bekker_kphi=Range(3.5e6, 4.5e6), bekker_n=1.0, elastic_k_pa_m=1.0e7, damping_pa_s_m=2.0e4,
+                  cohesion_pa=0.0, friction_deg=Range(15.0, 19.0), janosi_m=0.002)
+FABRIC_SHEET = SheetSpec(membrane_n_m=Range(800.0, 2500.0), areal_density_kg_m2=0.1, stick_m=5e-4)
+TURF_ON_PVC = Contact(friction=Range(0.6, 0.7))  # latex turf backing on PVC
+FABRIC_ON_PVC = Contact(friction=Range(0.3, 0.4))
+FABRIC_ON_WOOD = Contact(friction=Range(0.3, 0.4))
+TURF_ON_WOOD = Contact(friction=Range(0.6, 0.7))
+TURF_LOOK = Look((0.18, 0.45, 0.12), "turf")
+FABRIC_LOOK = Look((0.05, 0.05, 0.06), "fabric", alpha=0.85)

@@ -10,6 +10,7 @@ from cotbench.experiments.learners import Learner
 from cotbench.experiments.reproduce import reproduce
 from cotbench.experiments.scenarios import plan, run_protocol
 from cotbench.perception.storage import FeatureStore
+from sim.terrain import TERRAIN_TYPES
 
 # the merge gates (10 mm) need about this resolution: coarser clouds are all "outliers"
 CI_RECIPE = """[dataset]
@@ -106,7 +107,7 @@ def test_the_robot_finishes_its_metre_of_every_terrain(reproduced):
     out, _ = reproduced
     index = json.loads((out / "dataset" / "dataset.json").read_text())
     walks = [json.loads((out / "dataset" / e / "meta.json").read_text()) for e in index["episodes"] if e.startswith("walk")]
-    assert sorted({m["terrain"] for m in walks}) == sorted(scenarios.TRACK_ORDER) and len(walks) == 12
+    assert sorted({m["terrain"] for m in walks}) == sorted(TERRAIN_TYPES) and len(walks) == 12
     assert [m["name"] for m in walks if m["status"] != "ok"] == []
 
 

@@ -326,3 +326,65 @@ def test_a_plugin_that_never_returns_ends_at_the_task_timeout_naming_it(dataset,
     assert proc.returncode == 2 and len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
     assert "badplug:HANGS" in lines[0] and "task timeout of 3 s" in lines[0], lines[0]
     assert not (tmp_path / "out" / "results.csv").exists()
+
+
+GRAVEL = "cotbench_example_plugin.gravel:GRAVEL"
+
+
+def test_a_plugin_terrain_is_drawn_labelled_recorded_and_benchmarked_beside_a_builtin(tmp_path):
+    """The example package's gravel by import path, from outside the tree: a walk and an
+    aerial scan generate, validate and benchmark walk-to-walk beside flat ones; the same
+    package in a renamed folder changes no episode, no cell and no number."""
+    import json
+    import shutil
+
+    from tests.recipes import PAIRING_RECORDING
+
+    first, renamed = tmp_path / "a" / "site", tmp_path / "b" / "elsewhere"
+    for folder in (first, renamed):
+        shutil.copytree(ROOT / "examples" / "plugin" / "cotbench_example_plugin", folder / "cotbench_example_plugin")
+    recipe = tmp_path / "gravel.toml"
+    recipe.write_text(f'[dataset]\nname = "gravel"\nseed = 1\n{PAIRING_RECORDING}'
+                      + "".join(f'[[walk]]\nterrain = "{t}"\ndistance_m = 1.0\ngait = "tripod"\n' for t in ("flat", GRAVEL))
+                      + f'[[aerial]]\nterrain = "{GRAVEL}"\n')
+    data, out = tmp_path / "dataset", tmp_path / "out"
+    bench = ("benchmark", str(data), "--scenario", "walk-to-walk", "--in-sample", "--learners", "mean", "igmn",
+             "--features", "Lab-M", "--out", str(out), "--workers", "2")
+    for folder in (first, renamed):
+        made = _cli("generate", str(recipe), "--out", str(data), "--workers", "2", pythonpath=folder)
+        assert made.returncode == 0, made.stderr
+        assert _cli("validate", str(data), pythonpath=folder).returncode == 0
+        ran = _cli(*bench, pythonpath=folder)
+        assert ran.returncode == 0, ran.stderr
+        if folder == first:
+            rows, stamps = _rows(out), {p.name: p.stat().st_mtime_ns for p in (out / "cells").glob("*.json")}
+    assert "0 episodes generated" in made.stdout + made.stderr  # the renamed folder: the same episodes
+    assert _rows(out) == rows and {p.name: p.stat().st_mtime_ns for p in (out / "cells").glob("*.json")} == stamps
+    assert [r.split(",")[:2] for r in rows[1:]] == [["igmn", "Lab-M"], ["mean", "Lab-M"]]
+    meta = json.loads((data / "walk-gravel-0" / "meta.json").read_text())
+    assert meta["terrain"] == GRAVEL and meta["status"] == "ok" and GRAVEL in meta["terrain_types"]
+    assert meta["terrain_plugins"][GRAVEL]["label"] == 64 and len(meta["terrain_plugins"][GRAVEL]["code"]) == 16
+    assert "terrain_plugins" not in json.loads((data / "walk-flat-0" / "meta.json").read_text())
+    labels = json.loads((data / "aerial-gravel-0" / "meta.json").read_text())
+    assert GRAVEL in json.dumps(labels)
+
+
+def test_a_plugin_terrain_may_not_take_a_builtin_name_or_label(tmp_path):
+    from sim.terrain import terrain_type
+
+    _module(tmp_path, "bad_terrains", """
+        from dataclasses import replace
+        from sim.terrain import TerrainType, terrain_type
+
+        GRASS = terrain_type("grass")
+        LOW = replace(GRASS, name="low", label=7, spec=replace(GRASS.spec, name="low"))
+        NOT_A_TERRAIN = 3
+    """)
+    sys.path.insert(0, str(tmp_path))
+    try:
+        for attr, says in (("GRASS", "built-in terrain's"), ("LOW", "64-254"), ("NOT_A_TERRAIN", "TerrainType"),
+                           ("MISSING", "no attribute")):
+            with pytest.raises(ValueError, match=says):
+                terrain_type(f"bad_terrains:{attr}")
+    finally:
+        sys.path.remove(str(tmp_path))
