@@ -19,6 +19,7 @@ from sim.footing import FootingMonitor
 from sim.gait import GAITS, AdaptiveGait, make_gait
 from sim.kinematics import LegGeometry
 from sim.plant import Plant
+from sim.power import PowerSpec
 from sim.scene import START_X_M, EpisodeSeeds, robot_scene
 from sim.steering import Route
 from sim.terrain import Course, load_layout, terrain_type
@@ -57,6 +58,7 @@ class WalkConfig:
     deformable_ground: bool = True
     sheet_mechanics: bool = True
     path: tuple[tuple[float, float], ...] | None = None
+    power: PowerSpec = PowerSpec()  # the robot's electrics
 
     def __post_init__(self) -> None:
         terrain_type(self.terrain)  # a ValueError naming it if it names no terrain type
@@ -173,7 +175,7 @@ class Walk:
                                 config.deformable_ground, start, config.sheet_mechanics)
         self.robot, self.ground = scene.robot, scene.ground
         self.terrain_record = {**scene.record, "episode_seeds": self.seeds.record()}
-        self.plant = Plant(self.robot, self.seeds.rng("plant"), ground=self.ground)
+        self.plant = Plant(self.robot, self.seeds.rng("plant"), ground=self.ground, power=config.power)
         self.gait = make_gait(config.gait, LegGeometry.from_model(self.robot.model))
         self.footing = FootingMonitor(self.robot, self.ground)
         self._detects_touchdown = isinstance(self.gait, AdaptiveGait)  # the footing's touch-down delays

@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 
 from sim.energy import EnergyBudget
-from sim.power import PowerSystem
+from sim.power import PowerSpec, PowerSystem
 from sim.proprioception import Proprioception
 from sim.robot import N_JOINTS, Hexapod
 from sim.servo import AX12A, ServoBank
@@ -30,14 +30,15 @@ class Plant:
     rng : seeds the servo spread and the sensor noise (split internally).
     servo : servo type.
     ground : the scene's deformable ground (soft layers under the feet), if any.
+    power : the electrics: battery, constant loads, current sensor.
     """
 
     def __init__(self, robot: Hexapod, rng: np.random.Generator, servo: AX12A = AX12A(),
-                 ground: DeformableGround | None = None) -> None:
+                 ground: DeformableGround | None = None, power: PowerSpec = PowerSpec()) -> None:
         servo_rng, power_rng = rng.spawn(2)
         self.robot = robot
         self.servos = ServoBank(N_JOINTS, servo, SERVO_RESISTANCE_SPREAD, servo_rng)
-        self.power = PowerSystem(power_rng)
+        self.power = PowerSystem(power_rng, power)
         self.ground = ground
         self.energy = EnergyBudget(self.power.electronics.battery_power_w, N_JOINTS * servo.standby_current_a,
                                    self.servos.resistance_ohm)

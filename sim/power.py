@@ -8,7 +8,7 @@ hall-effect current sensor and a voltage divider on the battery line are sampled
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -65,6 +65,21 @@ class CurrentSensor:
         return self.voltage_full_scale_v / 2**self.adc_bits
 
 
+@dataclass(frozen=True)
+class PowerSpec:
+    """The robot's electrics, chosen per walk as the servo type is: the battery, the
+    constant loads behind it and the battery-line sensor."""
+
+    battery: Battery = Battery()
+    electronics: Electronics = Electronics()
+    sensor: CurrentSensor = CurrentSensor()
+
+    def replaced(self, values: dict[str, dict[str, float]]) -> PowerSpec:
+        """This spec with ``values`` (part -> field -> value, e.g. ``{"battery":
+        {"capacity_ah": 5.0}}``) in place of its own."""
+        return replace(self, **{part: replace(getattr(self, part), **fields) for part, fields in values.items()})
+
+
 @dataclass
 class PowerLog:
     """Samples of the current sensor: time (s), battery voltage (V), current (A)."""
@@ -86,14 +101,10 @@ class PowerSystem:
     at the sensor rate (it moves by millivolts per minute).
     """
 
-    def __init__(
-        self,
-        rng: np.random.Generator,
-        battery: Battery = Battery(),
-        electronics: Electronics = Electronics(),
-        sensor: CurrentSensor = CurrentSensor(),
-    ) -> None:
-        self.battery, self.electronics, self.sensor = battery, electronics, sensor
+    def __init__(self, rng: np.random.Generator, spec: PowerSpec = PowerSpec()) -> None:
+        self.spec = spec
+        battery, electronics, sensor = self.battery, self.electronics, self.sensor = (spec.battery, spec.electronics,
+                                                                                       spec.sensor)
         self._rng = rng
         self.soc = battery.initial_soc
         self._ocv_v = battery.open_circuit_v(self.soc)

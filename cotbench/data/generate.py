@@ -41,6 +41,8 @@ class GenerateError(RuntimeError):
 def job_sha1(job: EpisodeJob) -> str:
     """The hash of everything that makes an episode (a moved recipe folder keeps it)."""
     fields = asdict(job)
+    if not job.power:  # the default electrics: the hash of the episodes made before they could be chosen
+        del fields["power"]
     if job.course is not None:
         fields["course"] = hashlib.sha1(Path(job.course).read_bytes()).hexdigest()
     plugins = terrain_identities(_terrains(job))
@@ -76,6 +78,7 @@ def _recording(job: EpisodeJob):
 def run_episode(job: EpisodeJob, out: str) -> dict[str, Any]:
     """Record one episode into ``out`` (runs in a worker). Returns a short summary."""
     from sim.episode import WalkConfig
+    from sim.power import PowerSpec
     from sim.recording import AerialPath, AerialScan, WalkScan
     from sim.servo import AX12A
     from sim.terrain import Course, load_layout
@@ -85,16 +88,15 @@ def run_episode(job: EpisodeJob, out: str) -> dict[str, Any]:
     try:
         if job.kind == "walk":
             config = WalkConfig(terrain=job.terrain or "flat", course=job.course, distance_m=job.distance_m,
-                                seed=job.seed, gait=job.gait, terrain_seed=job.terrain_seed, path=job.path)
+                                seed=job.seed, gait=job.gait, terrain_seed=job.terrain_seed, path=job.path,
+                                power=PowerSpec().replaced(job.power))
             scan = WalkScan(config, recording)
             for frame in scan:
                 writer.write(frame)
             writer.write_power(scan.power_after_last_frame())  # the whole log, to the walk's end
             layout, record, status = scan.walk.layout, scan.walk.terrain_record, scan.walk.status
-            power = scan.walk.plant.power  # what this walk's electrics were
             extra = {"robot": {"mass_kg": scan.walk.robot.mass_kg, "servo": asdict(AX12A()),
-                               "power": {part: asdict(getattr(power, part))
-                                         for part in ("battery", "electronics", "sensor")}},
+                               "power": asdict(scan.walk.plant.power.spec)},  # what this walk's electrics were
                      "walk": {"gait": job.gait, "distance_m": scan.walk.distance_m,
                               "path_m": [list(p) for p in job.path] if job.path else None}}
         else:

@@ -12,6 +12,8 @@
     [[walk]]                      # one or more walk scans
     terrain = "flat"              # or: course = "courses/thesis-track.toml" (relative to the recipe)
     distance_m = 1.0
+    # [walk.power.battery]        # optional: the robot's electrics (sim.power.PowerSpec), any field
+    # capacity_ah = 5.0
     repeats = 2                   # walks of this entry (same track, different walks)
     gait = "adaptive"
     # path = [[-0.3, 0.8], [2.1, 0.8]]  # instead of distance_m: waypoints (x, y) m to follow
@@ -61,6 +63,7 @@ class EpisodeJob:
     gait: str
     recording: dict[str, Any]
     aerial: dict[str, Any]
+    power: dict[str, dict[str, float]]  # the walk's electrics where not the default (``PowerSpec.replaced``)
 
 
 @dataclass(frozen=True)
@@ -76,7 +79,7 @@ class Recipe:
 _TOP = {"dataset", "recording", "walk", "aerial"}
 _RECORDING = {"rate_hz": float, "width_px": int, "height_px": int, "depth_noise": bool}
 _DRIFT = {"drift_m_per_m", "yaw_drift_rad_per_m", "jitter_m"}
-_WALK = {"terrain", "course", "distance_m", "repeats", "gait", "path"}
+_WALK = {"terrain", "course", "distance_m", "repeats", "gait", "path", "power"}
 _AERIAL = {"terrain", "course", "repeats", "height_m", "speed_m_s", "pitch_deg", "lane_spacing_m"}
 
 
@@ -116,6 +119,27 @@ def _track(path: Path, prefix: str, entry: dict) -> tuple[str, str | None, str |
     except ValueError as exc:
         raise _err(path, f"{prefix}.course", f"a valid course file ({exc})") from None
     return course.stem, None, str(course)
+
+
+def _power(path: Path, key: str, value: Any) -> dict[str, dict[str, float]]:
+    """A walk's ``power`` table: part -> field -> a finite positive number (``initial_soc``
+    and ``converter_efficiency`` at most 1, ``cells`` and ``adc_bits`` whole numbers)."""
+    from dataclasses import fields
+
+    from sim.power import PowerSpec
+
+    spec = PowerSpec()
+    _keys(path, key, value, {f.name for f in fields(spec)})
+    out = {}
+    for part, table in value.items():
+        numbers = {f.name: f.type for f in fields(getattr(spec, part)) if f.type in ("int", "float")}
+        _keys(path, f"{key}.{part}", table, set(numbers))
+        for name, given in table.items():
+            kind = int if numbers[name] == "int" else float
+            bounds = (0.0, 1.0) if name in ("initial_soc", "converter_efficiency") else None
+            table[name] = number(RecipeError, path, f"{key}.{part}.{name}", given, kind, True, bounds)
+        out[part] = dict(sorted(table.items()))
+    return dict(sorted(out.items()))
 
 
 def _waypoints(path: Path, key: str, value: Any) -> tuple[tuple[float, float], ...]:
@@ -197,6 +221,7 @@ def load_recipe(path: str | Path, seed: int | None = None) -> Recipe:
             distance = entry.get("distance_m", 3.0 if terrain and waypoints is None else None)
             if distance is not None:
                 distance = _number(path, f"{prefix}.distance_m", distance)
+            power = _power(path, f"{prefix}.power", entry["power"]) if "power" in entry else {}
             aerial = {k: _number(path, f"{prefix}.{k}", entry[k])
                       for k in ("height_m", "speed_m_s", "pitch_deg", "lane_spacing_m") if k in entry}
             if kind == "aerial":
@@ -207,7 +232,7 @@ def load_recipe(path: str | Path, seed: int | None = None) -> Recipe:
                 jobs.append(EpisodeJob(
                     name=f"{kind}-{track}-{k}", kind=kind, track=track, terrain=terrain, course=course,
                     seed=_seed(seed, len(jobs)), terrain_seed=_seed(seed, 1 << 20, zlib.crc32(track.encode())),
-                    distance_m=distance, path=waypoints, gait=gait, recording=recording, aerial=aerial))
+                    distance_m=distance, path=waypoints, gait=gait, recording=recording, aerial=aerial, power=power))
     if not jobs:
         raise _err(path, "walk", "at least one [[walk]] or [[aerial]] entry (missing)")
     return Recipe(path, name, seed, recording, tuple(jobs), raw)

@@ -16,6 +16,7 @@ from sim.energy import G_M_S2, TERMS, cost_of_transport
 from sim.gait import TRIPOD, PeriodicGait
 from sim.kinematics import LegGeometry
 from sim.plant import Plant
+from sim.power import PowerSpec
 from sim.robot import N_JOINTS, Hexapod
 from sim.scene import ScenePool, robot_scene
 from sim.terrain import Course, terrain_type
@@ -38,6 +39,7 @@ class TaskConfig:
     healthy_reward: float = 0.01
     max_tilt_deg: float = 60.0
     reset_noise_scale: float = 0.02  # rad, uniform noise on the initial joint angles
+    power: PowerSpec = PowerSpec()  # the robot's electrics
     difficulty: float = 1.0  # the terrain's, in [0, 1] (``TerrainSpec.at_difficulty``); a curriculum moves it
     scene_pool_size: int = 0  # > 0: that many scenes per (terrain, difficulty), built once, restarted in place
     scene_pool_seed: int = 0
@@ -109,7 +111,7 @@ class HexapodTask:
             scene = self._pool.scene(self.terrain, self.difficulty, index)
         scene.restart(rng, c.reset_noise_scale)
         self.robot, self.terrain_record, self.layout = scene.robot, scene.record, scene.layout
-        self.plant = Plant(self.robot, np.random.default_rng(int(plant_seed)), ground=scene.ground)
+        self.plant = Plant(self.robot, np.random.default_rng(int(plant_seed)), ground=scene.ground, power=c.power)
         self._lo, self._hi = self.robot.model.jnt_range[1:].T
         self._gait = PeriodicGait(LegGeometry.from_model(self.robot.model), TRIPOD, name="tripod")
         self._velocity = np.zeros(3)

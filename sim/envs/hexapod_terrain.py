@@ -11,6 +11,7 @@ from gymnasium import spaces
 
 from sim.envs.core import STATE_SIZE, HexapodTask, TaskConfig, check_number
 from sim.envs.height_scan import HeightScan
+from sim.power import PowerSpec
 from sim.render import offscreen_renderer
 from sim.terrain.build import arena_timestep_s
 from sim.terrain.catalogue import TERRAIN_TYPES
@@ -86,7 +87,10 @@ class HexapodTerrainEnv(gym.Env):
     ``max_tilt_deg``, ``reset_noise_scale``, ``difficulty``, ``scene_pool_size``,
     ``scene_pool_seed``, ``height_scan``, ``depth_observation``, ``camera_width``,
     ``camera_height``, ``depth_max_m``, ``render_mode`` (``rgb_array`` from a tracking
-    camera, ``depth_array`` from the onboard camera).
+    camera, ``depth_array`` from the onboard camera), ``power`` (the robot's electrics,
+    ``sim.power.PowerSpec``). A terrain is a built-in name, an import path
+    ``package.module:attr`` of a ``sim.terrain.TerrainType`` or an entry point of the group
+    ``cotbench.terrains``.
 
     ## Version History
     - v0: initial version.
@@ -115,13 +119,14 @@ class HexapodTerrainEnv(gym.Env):
         camera_height: int = 120,
         depth_max_m: float = 3.5,
         render_mode: str | None = None,
+        power: PowerSpec = PowerSpec(),
     ) -> None:
         self.task = HexapodTask(TaskConfig(
             terrains=terrains if isinstance(terrains, str) else tuple(terrains), terrain_probs=terrain_probs, segment_length_m=segment_length_m,
             action_type=action_type, frame_skip=frame_skip, forward_reward_weight=forward_reward_weight,
             energy_cost_weight=energy_cost_weight, healthy_reward=healthy_reward, max_tilt_deg=max_tilt_deg,
             reset_noise_scale=reset_noise_scale, difficulty=difficulty, scene_pool_size=scene_pool_size,
-            scene_pool_seed=scene_pool_seed))
+            scene_pool_seed=scene_pool_seed, power=power))
         for name, value in (("camera_width", camera_width), ("camera_height", camera_height)):
             if isinstance(value, bool) or not isinstance(value, int) or not 16 <= value <= 4096:
                 raise ValueError(f"{name} must be an integer number of pixels in [16, 4096], got {value!r}")

@@ -49,6 +49,7 @@ from sim.energy import cost_of_transport
 from sim.envs.core import check_number
 from sim.envs.height_scan import HeightScan
 from sim.plant import Plant
+from sim.power import PowerSpec
 from sim.robot import N_JOINTS
 from sim.scene import EpisodeSeeds, RobotScene, robot_scene
 from sim.terrain import Course
@@ -77,9 +78,9 @@ class Physics(mujoco.Physics):
     Build it with :meth:`of_scene`."""
 
     @classmethod
-    def of_scene(cls, scene: RobotScene) -> Physics:
+    def of_scene(cls, scene: RobotScene, power: PowerSpec = PowerSpec()) -> Physics:
         physics = cls(wrapper.MjData(scene.robot.data))
-        physics.scene, physics.robot = scene, scene.robot
+        physics.scene, physics.robot, physics.power = scene, scene.robot, power
         physics._episode = None  # an _Episode from the first start_episode on
         return physics
 
@@ -87,7 +88,7 @@ class Physics(mujoco.Physics):
         """The scene restarted (``RobotScene.restart``) and a fresh plant."""
         robot = self.robot
         self.scene.restart(rng, joint_noise_rad)
-        self._episode = _Episode(Plant(robot, rng, ground=self.scene.ground), robot.home_joint_angles_rad,
+        self._episode = _Episode(Plant(robot, rng, ground=self.scene.ground, power=self.power), robot.home_joint_angles_rad,
                                  float(robot.torso_position_m[0]))
 
     @property
@@ -253,40 +254,41 @@ class WalkEfficient(Walk):
 
 
 def _environment(task: Walk, terrain: str, difficulty: float, segment_length_m: float,
-                 environment_kwargs: dict | None) -> control.Environment:
+                 environment_kwargs: dict | None, power: PowerSpec) -> control.Environment:
     low, high = limits.COURSE_LENGTH_M
     if not isinstance(segment_length_m, int | float) or not low <= segment_length_m <= high:
         raise ValueError(f"segment_length_m must be a number of metres in [{low:g}, {high:g}], got "
                          f"{segment_length_m!r}")
     seeds = EpisodeSeeds.from_seed(int(task.random.randint(2**31)))
     course = Course.single(terrain, segment_length_m, difficulty)
-    physics = Physics.of_scene(robot_scene(course, seeds.terrain))
+    physics = Physics.of_scene(robot_scene(course, seeds.terrain), power)
     kwargs = {"time_limit": TIME_LIMIT_S, "control_timestep": CONTROL_TIMESTEP_S, **(environment_kwargs or {})}
     return control.Environment(physics, task, legacy_step=False, **kwargs)
 
 
 @SUITE.add("benchmarking")
 def walk(terrain: str = "flat", difficulty: float = 1.0, segment_length_m: float = 3.0, random=None,
-         environment_kwargs=None, **task_kwargs) -> control.Environment:
+         environment_kwargs=None, power: PowerSpec = PowerSpec(), **task_kwargs) -> control.Environment:
     """Walk along +x over one ``terrain`` segment."""
     return _environment(Walk(random=random, **task_kwargs), terrain, difficulty, segment_length_m,
-                        environment_kwargs)
+                        environment_kwargs, power)
 
 
 @SUITE.add("benchmarking")
 def walk_efficient(terrain: str = "flat", difficulty: float = 1.0, segment_length_m: float = 3.0, random=None,
-                   environment_kwargs=None, **task_kwargs) -> control.Environment:
+                   environment_kwargs=None, power: PowerSpec = PowerSpec(), **task_kwargs) -> control.Environment:
     """Walk along +x over one ``terrain`` segment at a low Cost of Transport."""
     return _environment(WalkEfficient(random=random, **task_kwargs), terrain, difficulty, segment_length_m,
-                        environment_kwargs)
+                        environment_kwargs, power)
 
 
 def load(task_name: str, terrain: str = "flat", difficulty: float = 1.0, random=None, environment_kwargs=None,
-         **task_kwargs) -> control.Environment:
+         power: PowerSpec = PowerSpec(), **task_kwargs) -> control.Environment:
     """The task ``task_name`` of ``SUITE`` on ``terrain`` at ``difficulty`` in [0, 1]
-    (``random``: seed or RandomState for the terrain and the episodes; ``task_kwargs``:
-    the task's arguments)."""
+    (``random``: seed or RandomState for the terrain and the episodes; ``power``: the
+    robot's electrics; ``task_kwargs``: the task's arguments). A terrain is a built-in
+    name, an import path ``package.module:attr`` or an entry point of ``cotbench.terrains``."""
     if task_name not in SUITE:
         raise ValueError(f"unknown task {task_name!r}; expected one of {', '.join(SUITE)}")
     return SUITE[task_name](terrain=terrain, difficulty=difficulty, random=random,
-                            environment_kwargs=environment_kwargs, **task_kwargs)
+                            environment_kwargs=environment_kwargs, power=power, **task_kwargs)

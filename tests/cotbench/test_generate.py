@@ -111,6 +111,9 @@ def test_dask_local_cluster(tiny_recipe, tmp_path):
     ('[[walk]]\nterrain = "lava"\n', "walk[0].terrain"),
     ('[recording]\nrate_hz = -1\n[[walk]]\nterrain = "flat"\n', "recording.rate_hz"),
     ('[dataset]\nname = "x"\n', "walk"),
+    ('[[walk]]\nterrain = "flat"\n[walk.power.battery]\ncapacity_ah = -1\n', "walk[0].power.battery.capacity_ah"),
+    ('[[walk]]\nterrain = "flat"\n[walk.power.motor]\nr = 1\n', "walk[0].power.motor"),
+    ('[[walk]]\nterrain = "flat"\n[walk.power.battery]\ninitial_soc = 1.5\n', "walk[0].power.battery.initial_soc"),
     ('[recording]\nrate_hz = 30.0\n[[aerial]]\nterrain = "flat"\nspeed_m_s = 0.01\nlane_spacing_m = 0.1\n', "aerial[0]"),
 ])
 def test_bad_recipes_fail_with_one_clear_message_and_write_nothing(tmp_path, text, key):
@@ -380,6 +383,25 @@ def test_the_power_log_is_written_to_the_walks_end(tmp_path):
     t = np.loadtxt(episode / "power.csv", delimiter=",", skiprows=1, ndmin=2)[:, 0]
     assert t[-1] > 1.0  # the walk lasted seconds after its one frame
     assert np.diff(t).max() <= 1 / 62 + 0.002 + 1e-9  # no sample missing: one each 62 Hz period, on a 2 ms step
+
+
+def test_a_walks_electrics_are_chosen_in_its_recipe_and_recorded(tmp_path):
+    """A bigger battery and a hungrier computer for one walk: recorded in its meta.json, and
+    its power log draws the 5 W more (behind the 85 % converter); the other walk keeps the
+    defaults."""
+    recipe = tmp_path / "power.toml"
+    recipe.write_text('[dataset]\nname = "power"\nseed = 0\n[recording]\nrate_hz = 0.05\nwidth_px = 80\n'
+                      'height_px = 60\n[[walk]]\nterrain = "flat"\ndistance_m = 0.04\n'
+                      '[[walk]]\nterrain = "flat"\ndistance_m = 0.04\n[walk.power.battery]\ncapacity_ah = 5.0\n'
+                      '[walk.power.electronics]\ncomputer_w = 7.5\n')
+    generate(load_recipe(recipe), tmp_path / "out", workers=2, progress=False)
+    metas = [json.loads((tmp_path / "out" / f"walk-flat-{k}" / "meta.json").read_text()) for k in (0, 1)]
+    assert [m["robot"]["power"]["battery"]["capacity_ah"] for m in metas] == [2.2, 5.0]
+    assert [m["robot"]["power"]["electronics"]["computer_w"] for m in metas] == [2.5, 7.5]
+    power = [np.loadtxt(tmp_path / "out" / f"walk-flat-{k}" / "power.csv", delimiter=",", skiprows=1)
+             for k in (0, 1)]
+    mean_w = [float(np.mean(p[:, 1] * p[:, 2])) for p in power]
+    assert 4.5 < mean_w[1] - mean_w[0] < 7.5  # 5 W / 0.85, give or take the two walks' motions
 
 
 def test_a_walk_on_a_loose_sheet_records_its_displacement_per_frame(tmp_path):
