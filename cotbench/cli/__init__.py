@@ -106,7 +106,7 @@ def _layout(args: argparse.Namespace, parser: argparse.ArgumentParser):
 
 
 def _cmd_terrain_preview(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    from sim.terrain.preview import render_preview
+    from sim.preview import render_preview
 
     layout = _layout(args, parser)
     try:

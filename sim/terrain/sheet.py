@@ -40,9 +40,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.energy import G_M_S2
-from sim.terrain.ground import (NODE_COLUMNS, SHEET_AX, SHEET_AY, SHEET_FX, SHEET_FY, SHEET_LOAD, SHEET_MOVED,
-                                SHEET_SX, SHEET_SY, SHEET_UX, SHEET_UY, SHEET_WORK, sheet_geometry, sheet_node,
-                                sweep_sheet)
+from sim.terrain.kernels import (NODE_COLUMNS, SHEET_AX, SHEET_AY, SHEET_FX, SHEET_FY, SHEET_LOAD, SHEET_MOVED,
+                                 SHEET_SX, SHEET_SY, SHEET_UX, SHEET_UY, SHEET_WORK, sheet_geometry, sheet_node,
+                                 sweep_sheet)
 
 
 @dataclass(frozen=True)
@@ -134,7 +134,7 @@ class Sheet:
         self.totals[:] = 0.0
 
     def relax(self, window: np.ndarray | None = None, backward: bool = False) -> None:
-        """One Gauss-Seidel pass under the present loads (``sim.terrain.ground.sweep_sheet``); the whole sheet by default."""
+        """One Gauss-Seidel pass under the present loads (``sim.terrain.kernels.sweep_sheet``); the whole sheet by default."""
         whole = np.array([0, self.nx - 1, 0, self.ny - 1])
         self.nodes[:, SHEET_SX:SHEET_SY + 1] = self.u_m
         sweep_sheet(self.nodes, self.geometry, self.totals, whole if window is None else window, backward)
