@@ -15,6 +15,11 @@ class RunningMeanRegressor(RegressorMixin, BaseEstimator):
     Attributes
     ----------
     mean_ : running mean of the targets.  n_samples_seen_ : number of targets.
+
+    Examples
+    --------
+    >>> RunningMeanRegressor().partial_fit([[0.0], [1.0]], [2.0, 4.0]).predict([[5.0]])
+    array([3.])
     """
 
     def fit(self, X, y) -> RunningMeanRegressor:

@@ -18,7 +18,15 @@ SVR_CACHE_MB = 1000  # libsvm's kernel cache: 1 GB fits ~14k pairs 20 % faster t
 
 
 def make_svr(C: float = 1.0, epsilon: float = 0.1, gamma: str | float = "scale") -> TransformedTargetRegressor:
-    """RBF support vector regression on standardised inputs and targets."""
+    """RBF support vector regression on standardised inputs and targets.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> X = np.linspace(0.0, 1.0, 40).reshape(-1, 1)  # CoT = 3 x + 1
+    >>> make_svr().fit(X, 3.0 * X.ravel() + 1.0).predict([[0.1], [0.9]]).round(3)
+    array([1.277, 3.723])
+    """
     return TransformedTargetRegressor(
         regressor=make_pipeline(StandardScaler(), SVR(kernel="rbf", C=C, epsilon=epsilon, gamma=gamma,
                                                       cache_size=SVR_CACHE_MB)),
@@ -27,7 +35,15 @@ def make_svr(C: float = 1.0, epsilon: float = 0.1, gamma: str | float = "scale")
 
 
 def make_tree(min_samples_leaf: int = 5, max_depth: int | None = None, random_state: int = 0) -> Pipeline:
-    """CART regression tree."""
+    """CART regression tree.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> X = np.linspace(0.0, 1.0, 40).reshape(-1, 1)  # CoT = 3 x + 1
+    >>> make_tree().fit(X, 3.0 * X.ravel() + 1.0).predict([[0.1], [0.9]]).round(3)
+    array([1.154, 3.846])
+    """
     return make_pipeline(
         StandardScaler(),
         DecisionTreeRegressor(min_samples_leaf=min_samples_leaf, max_depth=max_depth, random_state=random_state),
@@ -35,7 +51,15 @@ def make_tree(min_samples_leaf: int = 5, max_depth: int | None = None, random_st
 
 
 def make_forest(n_estimators: int = 100, min_samples_leaf: int = 5, random_state: int = 0) -> Pipeline:
-    """Random forest of regression trees."""
+    """Random forest of regression trees.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> X = np.linspace(0.0, 1.0, 40).reshape(-1, 1)  # CoT = 3 x + 1
+    >>> make_forest().fit(X, 3.0 * X.ravel() + 1.0).predict([[0.1], [0.9]]).round(3)
+    array([1.35 , 3.634])
+    """
     return make_pipeline(
         StandardScaler(),
         RandomForestRegressor(n_estimators=n_estimators, min_samples_leaf=min_samples_leaf,
@@ -44,7 +68,15 @@ def make_forest(n_estimators: int = 100, min_samples_leaf: int = 5, random_state
 
 
 def make_hgb(max_iter: int = 200, learning_rate: float = 0.1, random_state: int = 0) -> Pipeline:
-    """Histogram gradient boosting."""
+    """Histogram gradient boosting.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> X = np.linspace(0.0, 1.0, 40).reshape(-1, 1)  # CoT = 3 x + 1
+    >>> make_hgb().fit(X, 3.0 * X.ravel() + 1.0).predict([[0.1], [0.9]]).round(3)
+    array([1.731, 3.269])
+    """
     return make_pipeline(
         StandardScaler(),
         HistGradientBoostingRegressor(max_iter=max_iter, learning_rate=learning_rate, random_state=random_state),

@@ -87,6 +87,14 @@ class BinnedHoeffdingTreeRegressor(_RiverRegressor):
 
     A class predicts the centre of its interval; the overflow class predicts the mean of
     the targets it has seen (``high + width / 2`` before any).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> X = np.linspace(0.0, 1.0, 40).reshape(-1, 1)  # CoT = 3 x + 1
+    >>> model = BinnedHoeffdingTreeRegressor(n_bins=4, target_bounds=(1.0, 4.0))
+    >>> model.partial_fit(X, 3.0 * X.ravel() + 1.0).predict([[0.1], [0.9]])
+    array([1.5, 3.5])
     """
 
     def __init__(
@@ -152,6 +160,14 @@ class HoeffdingTreeRegressor(_RiverRegressor):
     adaptive : use ``HoeffdingAdaptiveTreeRegressor`` (drift detection, alternate trees).
     grace_period, delta, tau, leaf_prediction : river's tree parameters.
     random_state : seed of the adaptive variant's bootstrap sampling.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> X = np.linspace(0.0, 1.0, 40).reshape(-1, 1)  # CoT = 3 x + 1
+    >>> model = HoeffdingTreeRegressor(grace_period=10).partial_fit(X, 3.0 * X.ravel() + 1.0)
+    >>> model.predict([[0.1], [0.9]]).round(3)
+    array([1.346, 3.654])
     """
 
     def __init__(

@@ -74,6 +74,14 @@ class FastIGMNRegressor(RegressorMixin, BaseEstimator):
     log_dets_ : (K,) log-determinants of the covariances.
     sp_ : (K,) accumulated posteriors.  v_ : (K,) ages.
     n_components_ : K.  n_features_in_ : D_in.  n_samples_seen_ : samples learned.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> X = np.linspace(0.0, 1.0, 40).reshape(-1, 1)  # CoT = 3 x + 1
+    >>> model = FastIGMNRegressor().partial_fit(X, 3.0 * X.ravel() + 1.0)
+    >>> round(float(model.predict([[0.5]])[0]), 3), model.n_components_
+    (2.499, 1)
     """
 
     def __init__(
