@@ -58,7 +58,9 @@ def _cmd_walk(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     try:
         path = read_waypoints(args.path) if args.path else None
         course = str(recipes.resolve(args.course, "course")) if args.course else None
-        terrain, terrain_seed = args.terrain or "flat", None
+        terrain, terrain_seed = args.terrain or "flat", args.terrain_seed
+        if args.costmap and args.terrain_seed is not None:
+            parser.error("--terrain-seed: the costmap's aerial scan sets the terrain seed")
         if args.costmap:  # the terrain the costmap was built from: its aerial scan's layout and terrain seed
             terrain, course, terrain_seed = _mapped_terrain(args.costmap)
         walk = Walk(WalkConfig(terrain=terrain, gait=args.gait, distance_m=distance, seed=args.seed,
@@ -110,7 +112,7 @@ def _cmd_terrain_preview(args: argparse.Namespace, parser: argparse.ArgumentPars
 
     layout = _layout(args, parser)
     try:
-        path = render_preview(layout, args.seed, args.out)
+        path = render_preview(layout, args.terrain_seed, args.out)
     except OSError as exc:
         parser.error(str(exc))
     print(path)
@@ -419,7 +421,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="distance along +x, m (default: 1.0; the whole course)")
     p.add_argument("--path", help="waypoints CSV (x_m,y_m, as `cotbench plan` writes): start on the first, "
                    "follow them (instead of --distance)")
-    p.add_argument("--seed", type=SEED, default=0, help="root seed (default: 0)")
+    p.add_argument("--seed", type=SEED, default=0, help="root seed: the walk's every stream (default: 0)")
+    p.add_argument("--terrain-seed", type=SEED, help="terrain seed, as `terrain preview --terrain-seed` (default: "
+                   "derived from --seed)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_walk, parser=p)
 
@@ -434,7 +438,9 @@ def build_parser() -> argparse.ArgumentParser:
         source.add_argument("--course", help="course or patch-map TOML file, or a bundled one")
         p.add_argument("--length", type=real(*limits.COURSE_LENGTH_M), default=3.0,
                        help="segment length with --terrain, m (default: 3)")
-        p.add_argument("--seed", type=SEED, default=0, help="terrain seed (default: 0)")
+        if name == "preview":  # the label map is the layout's alone
+            p.add_argument("--terrain-seed", type=SEED, default=0,
+                           help="terrain seed, as `walk --terrain-seed` (default: 0)")
         p.add_argument("--out", type=out_file(".png"), required=True, help="output PNG")
         p.set_defaults(func=func, parser=p)
 
@@ -563,7 +569,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_import_rosbag, parser=p)
 
-    p = sub.add_parser("bench", help="performance benchmark")
+    p = sub.add_parser("perf", aliases=["bench"], help="performance benchmark (alias: bench); the benchmark of "
+                       "learners and features is `benchmark`")
     p.add_argument("--only", help="comma-separated sections (default: all)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_bench, parser=p)

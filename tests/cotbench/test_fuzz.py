@@ -44,10 +44,11 @@ def _paths(tmp: Path) -> dict[str, str]:
 
 
 COMMANDS = {  # argument -> values drawn from; every combination must end cleanly
-    "walk": {"distance": NASTY_NUMBERS[:9] + ["0.05"], "--seed": NASTY_NUMBERS, "--terrain": ["flat", "lava", ""],
+    "walk": {"distance": NASTY_NUMBERS[:9] + ["0.05"], "--seed": NASTY_NUMBERS, "--terrain-seed": NASTY_NUMBERS,
+             "--terrain": ["flat", "lava", ""],
              "--gait": ["tripod", "moonwalk"], "--course": ["@file", "@dir", "@missing"],
              "--path": ["@file", "@dir", "@missing"]},
-    "terrain labels": {"--length": NASTY_NUMBERS, "--seed": NASTY_NUMBERS, "--terrain": ["flat", "lava"],
+    "terrain labels": {"--length": NASTY_NUMBERS, "--terrain": ["flat", "lava"],
                        "--out": ["@png", "@jpg", "@dir", "@under_file"]},
     "generate": {"recipe": ["@file", "@dir", "@missing", "nonexistent"], "--workers": NASTY_NUMBERS,
                  "--out": ["@dir", "@file", "@under_file"]},

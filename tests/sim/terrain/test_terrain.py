@@ -158,3 +158,10 @@ def test_a_course_file_takes_a_difficulty_per_segment(tmp_path):
     path.write_text('[course]\n[[course.segment]]\nterrain = "blocks"\ndifficulty = 2\n')
     with pytest.raises(LayoutError, match=r"course.segment\[0\].difficulty': expected a number in \[0, 1\], got 2"):
         load_layout(path)
+
+
+def test_a_walks_terrain_seed_is_the_previews():
+    """`walk --terrain-seed 5` walks the terrain `terrain preview --terrain-seed 5` shows."""
+    walked = Walk(WalkConfig(terrain="blocks", terrain_seed=5, distance_m=0.1, seed=9)).terrain_record
+    shown = build_arena(Course.single("blocks", 3.0), 5)[1]
+    assert walked["patches"] == shown["patches"] and walked["seed_entropy"] == shown["seed_entropy"]
