@@ -223,8 +223,9 @@ def plan_grid(dataset: str | Path, scenario: str, cache: str | Path, learners: t
         if twice := sorted({n for n in given_names if given_names.count(n) > 1}):
             raise ValueError(f"{what} {twice[0]!r} given twice; each {what} once (a grid's rows would repeat)")
     for name in names:
-        features.probe(name, given)  # unknown names, bad plug-ins fail here
-        if features.needs_image(name, given) and not p.uses_images:
+        chosen = features.feature_set(name, given)  # unknown names fail here
+        features.probe(chosen)  # and bad plug-ins
+        if chosen.needs_image and not p.uses_images:
             raise ValueError(f"feature {name!r} needs walk-scan images; scenario {scenario} uses aerial scans")
     episodes = sorted({e for part in p.learn + p.infer for e in (part.walk, part.aerial) if e})
     opened = {e: Episode.open(e) for e in episodes}  # damaged data fails here, in one line, before any work

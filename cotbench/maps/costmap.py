@@ -176,8 +176,8 @@ def build_costmap(dataset: str | Path, walks: list[str] | None = None, aerial: s
     cloud of the aerial scan ``aerial`` (default: the dataset's only aerial scan)."""
     dataset = Path(dataset)
     learner = learners.resolve(learner)  # an unknown name or a bad plug-in fails before any work
-    features.parse(feature)
-    if features.needs_image(feature):
+    chosen = features.feature_set(feature)
+    if chosen.needs_image:
         raise ValueError(f"feature {feature!r} needs walk-scan images; a costmap is predicted from an aerial cloud")
     if not cell_m > 0 or not np.isfinite(cell_m):
         raise ValueError(f"cell size must be a positive number of metres, got {cell_m}")
@@ -223,7 +223,7 @@ def build_costmap(dataset: str | Path, walks: list[str] | None = None, aerial: s
         centres = np.column_stack([grid.centres_m(rc), height[rc[:, 0], rc[:, 1]]])
         ctx.cache.clear()
         ctx.centre_colours = colour[rc[:, 0], rc[:, 1]]
-        X = features.extract(feature, ctx, centres)
+        X = features.extract(chosen, ctx, centres)
         if std is None:
             cot[rc[:, 0], rc[:, 1]] = model.predict(X)
         else:

@@ -77,12 +77,13 @@ def episode_descriptors(episode: str | Path, names: Sequence[str], seed: int = 0
     view_episode = Episode.open(views) if views is not None else None
     meta = episode.meta
     walk = episode.kind == "walk" and views is None
-    for name in names:
-        if features.needs_image(name, given) and not walk:
-            raise ValueError(f"feature {name!r} needs walk-scan images; {episode} gives none here")
+    chosen = [features.feature_set(n, given) for n in names]  # resolved once: the steps parse nothing
+    for one in chosen:
+        if one.needs_image and not walk:
+            raise ValueError(f"feature {one.name!r} needs walk-scan images; {episode} gives none here")
     # separate streams: which points are sampled does not depend on which features are asked
     rng, feature_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
-    plugin_rngs = {p: plugins.stream(seed, p) for n in names for p in features.plugin_parts(n)}
+    plugin_rngs = {p: plugins.stream(seed, p) for one in chosen for p in one.plugin_parts}
     intrinsics = meta["camera"]
     view_intrinsics = view_episode.meta["camera"] if view_episode is not None else intrinsics
     subset = None  # the features see these points of the cloud (None: all)
@@ -101,9 +102,9 @@ def episode_descriptors(episode: str | Path, names: Sequence[str], seed: int = 0
         index = sample_in_view(points, subset, p, q, view_intrinsics, samples, rng)
         if len(index) == 0:
             continue
-        chosen = points[index]
+        centres = points[index]
         ctx = FeatureContext(points, colours, feature_rng, ground=TRACK_GROUND, image=rgb if walk else None,
-                             pixels=_pixels(chosen, p, q, view_intrinsics) if walk else None,
+                             pixels=_pixels(centres, p, q, view_intrinsics) if walk else None,
                              centre_colours=colours[index], subset=subset)
-        yield StepDescriptors(t, k, p, chosen, {n: features.extract(n, ctx, chosen, given, plugin_rngs)
-                                                   for n in names})
+        yield StepDescriptors(t, k, p, centres, {one.name: features.extract(one, ctx, centres, plugin_rngs=plugin_rngs)
+                                                    for one in chosen})

@@ -2,7 +2,7 @@ import cv2
 import numpy as np
 import pytest
 
-from cotbench.perception.features import FEATURES, FeatureContext, GroundFrame, dimension, extract, needs_image, parse
+from cotbench.perception.features import FEATURES, FeatureContext, GroundFrame, extract, feature_set
 from cotbench.perception.features.image import wavelet_energy_maps
 
 RNG = np.random.default_rng(0)
@@ -96,11 +96,11 @@ def test_degenerate_neighbourhoods_give_finite_documented_fallbacks():
 
 
 def test_registry_names_dimensions_and_errors():
-    assert dimension("Set") == 11 and dimension("Lab-M Ori") == 6 and dimension("RGB-M Shape") == 7
-    assert needs_image("Wave") and not needs_image("Lab-M Ori")
-    assert [f.name for f in parse("Lab-M Ori")] == ["Lab-M", "Ori"]
+    assert feature_set("Set").dim == 11 and feature_set("Lab-M Ori").dim == 6 and feature_set("RGB-M Shape").dim == 7
+    assert feature_set("Wave").needs_image and not feature_set("Lab-M Ori").needs_image
+    assert [f.name for f in feature_set("Lab-M Ori").features] == ["Lab-M", "Ori"]
     with pytest.raises(ValueError, match="Lab-M"):
-        parse("Lab-X")
+        feature_set("Lab-X")
     with pytest.raises(ValueError, match="image"):
         extract("Lab-S", _ctx(_plane(1000)), CENTRE)
     assert set(FEATURES) >= {"RGB-S", "Lab-S", "ab-S", "Wave", "RGB-P", "Lab-P", "RGB-M", "Lab-M", "Height",

@@ -1,6 +1,8 @@
 """Terrain descriptors by name, as in the thesis' tables: ``extract("Lab-M Ori", ctx, points)``.
 
-A name is one feature or several separated by spaces (concatenated in order); a part is a
+A name is one feature or several separated by spaces (concatenated in order), resolved
+once into a :class:`FeatureSet` (``feature_set``) where a run starts; the per-step path
+takes that object and parses nothing. A part is a
 built-in name or a plug-in spec (``package.module:attr``, an entry point of the group
 ``cotbench.features``: :mod:`cotbench.plugins`). Each feature declares its dimension and
 what it needs: the point cloud, or also the step's image (walk scans only). Within one
@@ -35,6 +37,11 @@ class Feature:
     extract: Callable[[FeatureContext, np.ndarray], np.ndarray]
 
 
+def _set_values(ctx: FeatureContext, centres: np.ndarray) -> np.ndarray:
+    """``Set``: Shape, Height and Ori side by side."""
+    return _values(_SET, ctx, centres, None)
+
+
 FEATURES: dict[str, Feature] = {f.name: f for f in [
     Feature("RGB-S", 3, True, image.rgb_s),
     Feature("Lab-S", 3, True, image.lab_s),
@@ -47,8 +54,51 @@ FEATURES: dict[str, Feature] = {f.name: f for f in [
     Feature("Height", 4, False, geometric.height),
     Feature("Shape", 4, False, geometric.shape),
     Feature("Ori", 3, False, geometric.orientation),
-    Feature("Set", 11, False, lambda ctx, centres: _values("Shape Height Ori", ctx, centres, None, None)),
+    Feature("Set", 11, False, _set_values),
 ]}
+
+
+@dataclass(frozen=True)
+class FeatureSet:
+    """A (combined) feature name resolved: its parts and the feature object of each.
+
+    Parameters
+    ----------
+    name : the name as given (results, caches and tables use it).
+    parts : the name's parts, in order.
+    features : each part's feature (built-in, given from Python, or a plug-in).
+    """
+
+    name: str
+    parts: tuple[str, ...]
+    features: tuple[Any, ...]
+
+    @property
+    def dim(self) -> int:
+        """Columns of the descriptor."""
+        return sum(f.dim for f in self.features)
+
+    @property
+    def needs_image(self) -> bool:
+        """Whether a part needs the step's image (walk scans only)."""
+        return any(f.needs_image for f in self.features)
+
+    @property
+    def plugin_parts(self) -> tuple[str, ...]:
+        """The parts that are not built in."""
+        return tuple(p for p in self.parts if p not in FEATURES)
+
+
+def feature_set(name: str | FeatureSet, given: dict[str, Any] | None = None) -> FeatureSet:
+    """``name`` resolved once; an unknown part raises listing the known ones (a
+    :class:`FeatureSet` passes through)."""
+    if isinstance(name, FeatureSet):
+        return name
+    parts = plugins.split_combined(name)
+    if not parts:
+        raise ValueError(f"unknown feature {name!r}; expected names among {', '.join(FEATURES)} (combine with "
+                         "spaces, e.g. 'Lab-M Ori')")
+    return FeatureSet(name, tuple(parts), tuple(resolve(p, given) for p in parts))
 
 
 def _check(feature: Any, spec: str) -> Any:
@@ -91,15 +141,6 @@ def is_builtin(name: str) -> bool:
     return not plugin_parts(name)
 
 
-def parse(name: str, given: dict[str, Any] | None = None) -> list[Feature]:
-    """The features of a (combined) name; an unknown part raises listing the known ones."""
-    parts = plugins.split_combined(name)
-    if not parts:
-        raise ValueError(f"unknown feature {name!r}; expected names among {', '.join(FEATURES)} (combine with "
-                         "spaces, e.g. 'Lab-M Ori')")
-    return [resolve(p, given) for p in parts]
-
-
 def plugin_parts(name: str) -> list[str]:
     """The parts of a name that are plug-ins (not built in)."""
     return [p for p in plugins.split_combined(name) if p not in FEATURES]
@@ -110,19 +151,11 @@ def identity(part: str, given: dict[str, Any] | None = None) -> str:
     return plugins.code_identity(resolve(part, given), plugins.split_params(part)[1] if part not in (given or {}) else {})
 
 
-def dimension(name: str, given: dict[str, Any] | None = None) -> int:
-    return sum(f.dim for f in parse(name, given))
-
-
-def needs_image(name: str, given: dict[str, Any] | None = None) -> bool:
-    return any(f.needs_image for f in parse(name, given))
-
-
-def _values(name: str, ctx: FeatureContext, centres: np.ndarray, given: dict[str, Any] | None,
+def _values(chosen: FeatureSet, ctx: FeatureContext, centres: np.ndarray,
             plugin_rngs: dict[str, np.random.Generator] | None) -> np.ndarray:
     """The features side by side, each computed once per context and point set."""
     out = []
-    for part, f in zip(plugins.split_combined(name), parse(name, given)):
+    for part, f in zip(chosen.parts, chosen.features):
         key = ("feature", part, centres.tobytes())
         if key not in ctx.cache:
             ctx.cache[key] = f.extract(ctx, centres) if part in FEATURES else _plugin_values(
@@ -158,11 +191,11 @@ def _read_only_copy(array: np.ndarray) -> np.ndarray:
 PROBE_POINTS, PROBE_CENTRES = 2000, 5  # a synthetic patch every plug-in is tried on before any work
 
 
-def probe(name: str, given: dict[str, Any] | None = None) -> None:
+def probe(name: str | FeatureSet, given: dict[str, Any] | None = None) -> None:
     """Resolve ``name`` and, for a plug-in, try it on a synthetic patch of ground (a seeded
     random cloud, and an image where it needs one): its output is checked as in a run."""
-    parse(name, given)
-    if is_builtin(name):
+    chosen = feature_set(name, given)
+    if not chosen.plugin_parts:
         return
     rng = np.random.default_rng(0)
     points = np.column_stack([rng.uniform(0, 0.5, (PROBE_POINTS, 2)), rng.normal(0, 0.005, PROBE_POINTS)])
@@ -170,19 +203,22 @@ def probe(name: str, given: dict[str, Any] | None = None) -> None:
     ctx = FeatureContext(points, rng.uniform(0, 1, (PROBE_POINTS, 3)), rng, ground=None,
                          image=rng.integers(0, 256, (48, 64, 3), dtype=np.uint8),
                          pixels=rng.uniform(8, 40, (PROBE_CENTRES, 2)), centre_colours=rng.uniform(0, 1, (PROBE_CENTRES, 3)))
-    extract(name, ctx, centres, given, {})
+    extract(chosen, ctx, centres, plugin_rngs={})
 
 
-def extract(name: str, ctx: FeatureContext, centres: np.ndarray, given: dict[str, Any] | None = None,
+def extract(chosen: FeatureSet | str, ctx: FeatureContext, centres: np.ndarray, given: dict[str, Any] | None = None,
             plugin_rngs: dict[str, np.random.Generator] | None = None) -> np.ndarray:
-    """(k, dimension(name)) descriptors of the points ``centres`` (k, 3); always finite
-    (a built-in's NaN is 0; a plug-in's is an error)."""
-    features = parse(name, given)
-    if any(f.needs_image for f in features) and (ctx.image is None or ctx.pixels is None):
-        raise ValueError(f"feature {name!r} needs the walk scan's image, and this data has none")
-    out = _values(name, ctx, np.asarray(centres, float), given, plugin_rngs)
+    """(k, ``chosen.dim``) descriptors of the points ``centres`` (k, 3); always finite (a
+    built-in's NaN is 0; a plug-in's is an error). A name is resolved here: a run resolves
+    it once (:func:`feature_set`) and passes the set."""
+    chosen = feature_set(chosen, given)
+    if chosen.needs_image and (ctx.image is None or ctx.pixels is None):
+        raise ValueError(f"feature {chosen.name!r} needs the walk scan's image, and this data has none")
+    out = _values(chosen, ctx, np.asarray(centres, float), plugin_rngs)
     return np.nan_to_num(out, nan=0.0, posinf=0.0, neginf=0.0)
 
 
-__all__ = ["FEATURES", "Feature", "FeatureContext", "GroundFrame", "parse", "resolve", "is_builtin", "plugin_parts",
-           "identity", "dimension", "needs_image", "extract"]
+_SET = feature_set("Shape Height Ori")  # what ``Set`` stands for
+
+__all__ = ["FEATURES", "Feature", "FeatureContext", "FeatureSet", "GroundFrame", "feature_set", "resolve",
+           "is_builtin", "plugin_parts", "identity", "extract"]

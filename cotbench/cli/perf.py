@@ -1,4 +1,4 @@
-"""``cotbench bench``: performance benchmark, one section per subsystem.
+"""``cotbench perf`` (alias ``bench``): the performance benchmark, one section per subsystem.
 
 Each section is a function returning a flat dict of measurements. Sections run in this
 process, on one core (set the BLAS/llvmpipe thread variables yourself to pin threads).
@@ -6,6 +6,7 @@ process, on one core (set the BLAS/llvmpipe thread variables yourself to pin thr
 
 from __future__ import annotations
 
+import argparse
 import functools
 import os
 import platform
@@ -15,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from cotbench.cli.common import print_result
 from sim.episode import Walk, WalkConfig
 
 PHYSICS_SIM_S = 20.0  # simulated seconds per measured walk
@@ -378,8 +380,9 @@ def bench_features(cloud_points: int = 500_000, warm_frames: int = 30, frames: i
     out["context_ms"] = round(1000 * (time.perf_counter() - start), 1)
     total = out["merge_frame_ms"] + out["sample_30_in_view_ms"] + out["context_ms"]
     for name in ("RGB-P", "Lab-P", "RGB-M", "Lab-M", "Height", "Shape", "Ori"):
+        chosen = features.feature_set(name)
         start = time.perf_counter()
-        features.extract(name, ctx, points[index])
+        features.extract(chosen, ctx, points[index])
         out[f"{name}_ms"] = round(1000 * (time.perf_counter() - start), 1)
         total += out[f"{name}_ms"]
     out["step_ms_merge_sampling_all_cloud_features"] = round(total, 1)
@@ -446,9 +449,28 @@ def machine() -> dict[str, Any]:
     return {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(), **software()}
 
 
-def run(only: list[str] | None = None) -> dict[str, Any]:
+def measure(only: list[str] | None = None) -> dict[str, Any]:
+    """The machine and each section's figures (``only``: those sections)."""
     names = only or list(SECTIONS)
     unknown = [n for n in names if n not in SECTIONS]
     if unknown:
         raise ValueError(f"unknown bench section {unknown[0]!r}; expected one of {', '.join(SECTIONS)}")
     return {"machine": machine(), **{name: SECTIONS[name]() for name in names}}
+
+
+def add(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("perf", aliases=["bench"], help="performance benchmark (alias: bench); the benchmark of "
+                       "learners and features is `benchmark`")
+    p.add_argument("--only", help="comma-separated sections (default: all)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=handle, parser=p)
+
+
+def handle(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    only = [s.strip() for s in args.only.split(",")] if args.only else None
+    try:
+        result = measure(only)
+    except ValueError as exc:
+        parser.error(str(exc))
+    print_result(result, args.json)
+    return 0
