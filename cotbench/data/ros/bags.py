@@ -435,8 +435,69 @@ def import_bag(bag: str | Path, dataset: str | Path, options: ImportOptions = Im
 
 
 def _import(bag: Path, dataset: Path, reader, tmp: Path, options: ImportOptions, progress: bool) -> dict[str, Any]:
+    """Read, associate and write one bag's walk into ``tmp``; then into ``dataset``."""
     connections = reader.connections
     held = _episode_message(reader, connections)
+    conns, info_conn = _topics(bag, connections, options)
+    info = next(iter(reader.messages(connections=[info_conn])))[2]
+    try:
+        undistort = _Undistort(info)
+    except ValueError as exc:
+        raise _fail(bag, f"{info_conn.topic}: {exc}", connections) from None
+    mass = options.mass_kg if options.mass_kg is not None else (held.get("robot") or {}).get("mass_kg")
+    if not isinstance(mass, int | float) or not mass > 0:
+        raise _fail(bag, "the robot's mass is not known (a CoT needs it): give --mass-kg", None)
+    name = _episode_name(bag, held, options)
+    index = _index(dataset, name)
+    try:
+        read = _read_bag(bag, reader, conns, tmp, undistort, progress)
+    except ValueError as exc:
+        raise _fail(bag, str(exc), None) from None
+    camera_frame = _camera_frame(bag, read, conns, info, connections)
+    walk = _associate(bag, read, options, camera_frame, connections)
+    power = _power_samples(bag, read, conns, connections)
+    colour_t, depth_t, partner, keep = walk.colour_t, walk.depth_t, walk.partner, walk.keep
+    used_depth = set(partner[keep].tolist())
+    for k in np.flatnonzero(~keep):
+        (tmp / "rgb" / f"{stamp(colour_t[k])}.png").unlink()
+    for k in set(range(len(depth_t))) - used_depth:
+        (tmp / "depth" / f"{stamp(depth_t[k])}.png").unlink()
+    frames = np.flatnonzero(keep)
+    _check_overlap(bag, (colour_t[frames[0]], colour_t[frames[-1]]), (power[0][0], power[-1][0]))
+    k = _calibration(info, "k")
+    floor_z = _floor_z(tmp, depth_t[partner[frames]], walk.camera, frames, k)
+    ground_z = _check_floor(bag, floor_z, walk.world, options.ground_z_m)
+    camera, base = (Poses(p.position_m - [0.0, 0.0, ground_z], p.rotation, p.valid) for p in (walk.camera, walk.base))
+    _write_lists(tmp, name, colour_t[frames], depth_t[partner[frames]], camera, base, frames, power)
+    _write_joints(tmp / "joints.csv", colour_t[frames], read.joints)
+    duration = colour_t[frames[-1]] - colour_t[frames[0]]
+    meta = {
+        "kind": "walk", "name": name, "seed": None,
+        "terrain": options.terrain or held.get("terrain") or UNKNOWN_TERRAIN, "source": "recorded",
+        "camera": {"width": int(info.width), "height": int(info.height), "fx": k[0], "fy": k[4], "cx": k[2],
+                   "cy": k[5]},
+        "depth_scale": DEPTH_SCALE, "rate_hz": (len(frames) - 1) / duration if duration > 0 else 1.0,
+        "units": UNITS, "status": "ok", "robot": {"mass_kg": float(mass)},
+        "bag": {"path": str(bag.resolve()), "sha256": bag_sha256(bag), "storage": _storage(bag),
+                "topics": {role: c.topic for role, c in conns.items()} | {"camera_info": info_conn.topic},
+                "frames": {"world": walk.world, "camera": camera_frame, "base": options.base_frame},
+                "camera_pose": "tf chain" if options.camera_pose == "tf" else "base pose + static tf",
+                "base_pose": (conns["base"].topic if "base" in conns
+                              else f"tf chain {walk.world} -> {options.base_frame}"),
+                "depth_encoding": conns["depth"].msgtype.rsplit("/", 1)[-1],
+                "undistorted": undistort.model if undistort.maps is not None else None,
+                "power": _power_source(conns["power"].msgtype, read.current_signs),
+                "colour_frames": len(colour_t), "depth_frames": len(depth_t), "dropped": walk.dropped,
+                "depth_beyond_16_bit_px": read.far_depth, "max_dt_s": options.max_dt_s,
+                "ground_z_m": ground_z, "floor_z_m": None if np.isnan(floor_z) else round(floor_z - ground_z, 4)},
+        "software": software(), "frames": int(len(frames)),
+    }
+    return _finish(dataset, index, tmp, name, meta)
+
+
+def _topics(bag: Path, connections, options: ImportOptions) -> tuple[dict[str, Any], Any]:
+    """The connection of each role (colour, depth, power; base and joints where the bag has
+    them) and the camera info's."""
     conns = {
         "colour": _pick(bag, connections, options.colour_topic, ros.COLOUR_TOPICS, IMAGE, "colour", "--rgb-topic"),
         "depth": _pick(bag, connections, options.depth_topic, ros.DEPTH_TOPICS, IMAGE, "depth", "--depth-topic"),
@@ -452,20 +513,11 @@ def _import(bag: Path, dataset: Path, reader, tmp: Path, options: ImportOptions,
         conns["joints"] = joints_conn
     info_conn = _pick(bag, connections, options.camera_info_topic, ros.CAMERA_INFO_TOPICS,
                       ("sensor_msgs/msg/CameraInfo",), "camera info", "--camera-info-topic")
-    info = next(iter(reader.messages(connections=[info_conn])))[2]
-    try:
-        undistort = _Undistort(info)
-    except ValueError as exc:
-        raise _fail(bag, f"{info_conn.topic}: {exc}", connections) from None
-    mass = options.mass_kg if options.mass_kg is not None else (held.get("robot") or {}).get("mass_kg")
-    if not isinstance(mass, int | float) or not mass > 0:
-        raise _fail(bag, "the robot's mass is not known (a CoT needs it): give --mass-kg", None)
-    name = _episode_name(bag, held, options)
-    index = _index(dataset, name)
-    try:
-        read = _read_bag(bag, reader, conns, tmp, undistort, progress)
-    except ValueError as exc:
-        raise _fail(bag, str(exc), None) from None
+    return conns, info_conn
+
+
+def _camera_frame(bag: Path, read: _Read, conns: dict[str, Any], info, connections) -> str:
+    """The colour camera's frame, with depth registered to it (one frame, one size)."""
     if not read.colour:
         raise _fail(bag, f"no colour frames on {conns['colour'].topic}", connections)
     colour_frames = {f for _, f, _ in read.colour}
@@ -480,7 +532,27 @@ def _import(bag: Path, dataset: Path, reader, tmp: Path, options: ImportOptions,
     if len(sizes) > 1:
         raise _fail(bag, f"colour, depth and camera info differ in size ({', '.join(f'{w} x {h}' for h, w in sizes)})"
                          f": depth not registered to the colour camera: {REGISTERED_HINT}", None)
+    return camera_frame
 
+
+@dataclass(frozen=True)
+class _Associated:
+    """The colour frames that make the walk: each one's depth partner (-1: none), which are
+    kept, why the others were dropped, and the camera's and the base's world poses."""
+
+    colour_t: np.ndarray
+    depth_t: np.ndarray
+    partner: np.ndarray
+    keep: np.ndarray
+    dropped: dict[str, int]
+    world: str
+    camera: Poses
+    base: Poses
+
+
+def _associate(bag: Path, read: _Read, options: ImportOptions, camera_frame: str, connections) -> _Associated:
+    """Colour to depth within ``max_dt_s`` (TUM's rule), poses from tf or the base topic,
+    thinned to ``rate_hz``; at least two frames, or one line saying what was dropped."""
     colour_t = np.array([t for t, _, _ in read.colour])
     depth_t = np.array([t for t, _, _ in read.depth])
     partner = match_times(colour_t, depth_t, options.max_dt_s) if len(depth_t) else np.full(len(colour_t), -1)
@@ -515,53 +587,27 @@ def _import(bag: Path, dataset: Path, reader, tmp: Path, options: ImportOptions,
                          f"pose, a walk needs 2 ({len(colour_t)} colour, {len(depth_t)} depth frames; dropped: "
                          f"{dropped['without_depth']} without depth, {dropped['without_pose']} without a pose, "
                          f"{dropped['duplicate_stamps']} duplicate stamps)", None)
+    return _Associated(colour_t, depth_t, partner, keep, dropped, world, camera, base)
+
+
+def _power_samples(bag: Path, read: _Read, conns: dict[str, Any], connections) -> list[tuple[float, ...]]:
+    """The power samples in time order, one per stamp; at least two."""
     power = sorted(read.power)
     power = [p for k, p in enumerate(power) if k == 0 or p[0] > power[k - 1][0]]
     if len(power) < 2:
         raise _fail(bag, f"no power: {conns['power'].topic} has {len(power)} sample(s); a walk's CoT needs them",
                     connections)
+    return power
 
-    used_depth = set(partner[keep].tolist())
-    for k in np.flatnonzero(~keep):
-        (tmp / "rgb" / f"{stamp(colour_t[k])}.png").unlink()
-    for k in set(range(len(depth_t))) - used_depth:
-        (tmp / "depth" / f"{stamp(depth_t[k])}.png").unlink()
-    terrain = options.terrain or held.get("terrain") or UNKNOWN_TERRAIN
-    frames = np.flatnonzero(keep)
-    _check_overlap(bag, (colour_t[frames[0]], colour_t[frames[-1]]), (power[0][0], power[-1][0]))
-    k = _calibration(info, "k")
-    floor_z = _floor_z(tmp, depth_t[partner[frames]], camera, frames, k)
-    ground_z = _check_floor(bag, floor_z, world, options.ground_z_m)
-    camera, base = (Poses(p.position_m - [0.0, 0.0, ground_z], p.rotation, p.valid) for p in (camera, base))
-    _write_lists(tmp, name, colour_t[frames], depth_t[partner[frames]], camera, base, frames, power)
-    _write_joints(tmp / "joints.csv", colour_t[frames], read.joints)
-    duration = colour_t[frames[-1]] - colour_t[frames[0]]
-    signs = read.current_signs
-    battery = conns["power"].msgtype == "sensor_msgs/msg/BatteryState"
+
+def _power_source(msgtype: str, signs: tuple[int, int]) -> str:
+    """What the power column was made from, for ``meta.json``."""
+    if msgtype != "sensor_msgs/msg/BatteryState":
+        return f"{msgtype}: W, stamped when recorded"
     sign = ("negative (discharging, ROS's convention)" if signs[0] and not signs[1] else
             "positive" if signs[1] and not signs[0] else
             f"mixed ({signs[0]} negative, {signs[1]} positive)" if signs[0] else "zero")
-    meta = {
-        "kind": "walk", "name": name, "seed": None, "terrain": terrain, "source": "recorded",
-        "camera": {"width": int(info.width), "height": int(info.height), "fx": k[0], "fy": k[4], "cx": k[2],
-                   "cy": k[5]},
-        "depth_scale": DEPTH_SCALE, "rate_hz": (len(frames) - 1) / duration if duration > 0 else 1.0,
-        "units": UNITS, "status": "ok", "robot": {"mass_kg": float(mass)},
-        "bag": {"path": str(bag.resolve()), "sha256": bag_sha256(bag), "storage": _storage(bag),
-                "topics": {role: c.topic for role, c in conns.items()} | {"camera_info": info_conn.topic},
-                "frames": {"world": world, "camera": camera_frame, "base": options.base_frame},
-                "camera_pose": "tf chain" if options.camera_pose == "tf" else "base pose + static tf",
-                "base_pose": conns["base"].topic if "base" in conns else f"tf chain {world} -> {options.base_frame}",
-                "depth_encoding": conns["depth"].msgtype.rsplit("/", 1)[-1],
-                "undistorted": undistort.model if undistort.maps is not None else None,
-                "power": ("BatteryState: voltage x |current|, current " + sign) if battery else
-                         f"{conns['power'].msgtype}: W, stamped when recorded",
-                "colour_frames": len(colour_t), "depth_frames": len(depth_t), "dropped": dropped,
-                "depth_beyond_16_bit_px": read.far_depth, "max_dt_s": options.max_dt_s,
-                "ground_z_m": ground_z, "floor_z_m": None if np.isnan(floor_z) else round(floor_z - ground_z, 4)},
-        "software": software(), "frames": int(len(frames)),
-    }
-    return _finish(dataset, index, tmp, name, meta)
+    return "BatteryState: voltage x |current|, current " + sign
 
 
 MIN_POWER_OVERLAP = 0.5  # of the frames' span: a walk's CoT needs its power along the walk

@@ -48,7 +48,71 @@ def robot_camera_mount() -> tuple[np.ndarray, np.ndarray]:
     return position, quat
 
 
+class _Messages:
+    """The ROS 2 messages an export writes, built from the typestore's types."""
+
+    def __init__(self, types: dict) -> None:
+        self.T = types
+
+    def header(self, t: float, frame: str):
+        ns = ros.to_ns(t)
+        T = self.T
+        return T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=ns // 1_000_000_000,
+                                                                             nanosec=ns % 1_000_000_000),
+                                        frame_id=frame)
+
+    def quaternion(self, q):
+        return self.T["geometry_msgs/msg/Quaternion"](x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3]))
+
+    def pose(self, t: float, values: list[str], frame: str):
+        T, p = self.T, [float(v) for v in values]
+        return T["geometry_msgs/msg/PoseStamped"](header=self.header(t, frame), pose=T["geometry_msgs/msg/Pose"](
+            position=T["geometry_msgs/msg/Point"](x=p[0], y=p[1], z=p[2]), orientation=self.quaternion(p[3:])))
+
+    def transform(self, t: float, parent: str, child: str, position, quat):
+        T = self.T
+        return T["geometry_msgs/msg/TransformStamped"](
+            header=self.header(t, parent), child_frame_id=child,
+            transform=T["geometry_msgs/msg/Transform"](translation=T["geometry_msgs/msg/Vector3"](
+                x=float(position[0]), y=float(position[1]), z=float(position[2])), rotation=self.quaternion(quat)))
+
+    def camera_info(self, cam: dict) -> dict:
+        """CameraInfo's fields but its header: the pinhole of ``meta.json``'s camera."""
+        return dict(height=cam["height"], width=cam["width"], distortion_model="plumb_bob", d=np.zeros(5),
+                    k=np.array([cam["fx"], 0, cam["cx"], 0, cam["fy"], cam["cy"], 0, 0, 1.0]), r=np.eye(3).ravel(),
+                    p=np.array([cam["fx"], 0, cam["cx"], 0, 0, cam["fy"], cam["cy"], 0, 0, 0, 1, 0.0]),
+                    binning_x=0, binning_y=0, roi=self.T["sensor_msgs/msg/RegionOfInterest"](
+                        x_offset=0, y_offset=0, height=0, width=0, do_rectify=False))
+
+    def battery(self, t: float, row: dict, design_capacity_ah: float):
+        return self.T["sensor_msgs/msg/BatteryState"](
+            header=self.header(t, ros.BASE_FRAME), voltage=float(row["voltage_v"]), temperature=float("nan"),
+            current=-float(row["current_a"]), charge=float("nan"), capacity=float("nan"),
+            design_capacity=design_capacity_ah, percentage=float("nan"), power_supply_status=2,
+            power_supply_health=0, power_supply_technology=3, present=True,
+            cell_voltage=np.zeros(0, np.float32), cell_temperature=np.zeros(0, np.float32),
+            location="battery", serial_number="")
+
+    def image(self, t: float, pixels: np.ndarray, encoding: str):
+        h, w = pixels.shape[:2]
+        return self.T["sensor_msgs/msg/Image"](header=self.header(t, ros.CAMERA_FRAME), height=h, width=w,
+                                               encoding=encoding, is_bigendian=0, step=pixels.itemsize * w
+                                               * (pixels.shape[2] if pixels.ndim == 3 else 1),
+                                               data=np.ascontiguousarray(pixels).view(np.uint8).ravel())
+
+
+TOPICS = [(ros.COLOUR_TOPIC, "sensor_msgs/msg/Image"), (ros.DEPTH_TOPIC, "sensor_msgs/msg/Image"),
+          (ros.CAMERA_INFO_TOPIC, "sensor_msgs/msg/CameraInfo"), ("/tf", "tf2_msgs/msg/TFMessage"),
+          ("/tf_static", "tf2_msgs/msg/TFMessage"), (ros.CAMERA_POSE_TOPIC, "geometry_msgs/msg/PoseStamped"),
+          (ros.BASE_POSE_TOPIC, "geometry_msgs/msg/PoseStamped"),
+          (ros.BASE_ESTIMATE_TOPIC, "geometry_msgs/msg/PoseStamped"),
+          (ros.BATTERY_TOPIC, "sensor_msgs/msg/BatteryState"), (ros.JOINTS_TOPIC, "sensor_msgs/msg/JointState"),
+          (ros.EPISODE_TOPIC, "std_msgs/msg/String")]  # every topic an export writes, in this order
+
+
 def export_episode(episode: str | Path, bag: str | Path) -> Path:
+    """The episode at ``episode`` as a new ROS 2 bag at ``bag`` (its path); ``RosError``
+    (one line) where the episode is damaged or the bag exists, with no half bag left."""
     ros.need_rosbags("export-rosbag")
     from rosbags.rosbag2 import Writer
     from rosbags.typesys import Stores, get_typestore
@@ -56,115 +120,78 @@ def export_episode(episode: str | Path, bag: str | Path) -> Path:
     episode, bag = Path(episode), Path(bag)
     try:
         opened = Episode.open(episode)
-        meta = opened.meta
     except DatasetError as exc:
         raise ros.RosError(str(exc)) from None
     if bag.exists():
         raise ros.RosError(f"{bag}: exists already")
     ts = get_typestore(Stores.ROS2_HUMBLE)
-    T = ts.types
-    Time, Header = T["builtin_interfaces/msg/Time"], T["std_msgs/msg/Header"]
-    Vector3, Quaternion = T["geometry_msgs/msg/Vector3"], T["geometry_msgs/msg/Quaternion"]
-
-    def header(t: float, frame: str):
-        ns = ros.to_ns(t)
-        return Header(stamp=Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id=frame)
-
-    def quaternion(q) -> object:
-        return Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3]))
-
-    def pose(t: float, values: list[str], frame: str):
-        p = [float(v) for v in values]
-        return T["geometry_msgs/msg/PoseStamped"](header=header(t, frame), pose=T["geometry_msgs/msg/Pose"](
-            position=T["geometry_msgs/msg/Point"](x=p[0], y=p[1], z=p[2]), orientation=quaternion(p[3:])))
-
-    def transform(t: float, parent: str, child: str, position, quat):
-        return T["geometry_msgs/msg/TransformStamped"](
-            header=header(t, parent), child_frame_id=child,
-            transform=T["geometry_msgs/msg/Transform"](translation=Vector3(x=float(position[0]), y=float(position[1]),
-                                                                           z=float(position[2])),
-                                                       rotation=quaternion(quat)))
-
-    cam = meta["camera"]
-    info = dict(height=cam["height"], width=cam["width"], distortion_model="plumb_bob", d=np.zeros(5),
-                k=np.array([cam["fx"], 0, cam["cx"], 0, cam["fy"], cam["cy"], 0, 0, 1.0]),
-                r=np.eye(3).ravel(), p=np.array([cam["fx"], 0, cam["cx"], 0, 0, cam["fy"], cam["cy"], 0, 0, 0, 1, 0.0]),
-                binning_x=0, binning_y=0,
-                roi=T["sensor_msgs/msg/RegionOfInterest"](x_offset=0, y_offset=0, height=0, width=0, do_rectify=False))
-    walk = meta["kind"] == "walk"
-    battery = ((meta.get("robot") or {}).get("power") or {}).get("battery") or {}
-    design_capacity_ah = float(battery.get("capacity_ah", float("nan")))  # BatteryState: NaN if unmeasured
-    if walk:
-        mount_p, mount_q = robot_camera_mount()
-        base_in_camera = Poses(mount_p[None], Rotation.from_quat(mount_q[None]), np.ones(1, bool)).inverse()
+    msgs = _Messages(ts.types)
     try:
         with Writer(bag, version=9) as writer:
-            topics = {name: writer.add_connection(name, kind, typestore=ts) for name, kind in [
-                (ros.COLOUR_TOPIC, "sensor_msgs/msg/Image"), (ros.DEPTH_TOPIC, "sensor_msgs/msg/Image"),
-                (ros.CAMERA_INFO_TOPIC, "sensor_msgs/msg/CameraInfo"), ("/tf", "tf2_msgs/msg/TFMessage"),
-                ("/tf_static", "tf2_msgs/msg/TFMessage"),
-                (ros.CAMERA_POSE_TOPIC, "geometry_msgs/msg/PoseStamped"),
-                (ros.BASE_POSE_TOPIC, "geometry_msgs/msg/PoseStamped"),
-                (ros.BASE_ESTIMATE_TOPIC, "geometry_msgs/msg/PoseStamped"),
-                (ros.BATTERY_TOPIC, "sensor_msgs/msg/BatteryState"), (ros.JOINTS_TOPIC, "sensor_msgs/msg/JointState"),
-                (ros.EPISODE_TOPIC, "std_msgs/msg/String")]}
+            topics = {name: writer.add_connection(name, kind, typestore=ts) for name, kind in TOPICS}
 
             def put(topic: str, t: float, msg) -> None:
                 writer.write(topics[topic], ros.to_ns(t), ts.serialize_cdr(msg, msg.__msgtype__))
 
-            first = True
-            for t, rgb, depth_m, cam_p, cam_q in opened.frames():  # each image checked as it is read
-                if first:
-                    robot = {"mass_kg": meta["robot"]["mass_kg"]} if walk else None
-                    put(ros.EPISODE_TOPIC, t, T["std_msgs/msg/String"](data=json.dumps(
-                        {"name": meta["name"], "kind": meta["kind"], "terrain": meta["terrain"], "robot": robot})))
-                    if walk:
-                        put("/tf_static", t, T["tf2_msgs/msg/TFMessage"](transforms=[
-                            transform(t, ros.BASE_FRAME, ros.CAMERA_FRAME, mount_p, mount_q)]))
-                    first = False
-                if walk:  # the base as the camera's true pose less the mount
-                    camera = Poses(cam_p[None], Rotation.from_quat(cam_q[None]), np.ones(1, bool))
-                    base = camera.compose(base_in_camera)
-                    moving = transform(t, ros.WORLD_FRAME, ros.BASE_FRAME, base.position_m[0], base.quat_xyzw[0])
-                else:
-                    moving = transform(t, ros.WORLD_FRAME, ros.CAMERA_FRAME, cam_p, cam_q)
-                put("/tf", t, T["tf2_msgs/msg/TFMessage"](transforms=[moving]))
-                depth = np.where(depth_m > 0, depth_m, np.nan).astype("<f4")  # REP 118: NaN where no data
-                h, w = rgb.shape[:2]
-                put(ros.COLOUR_TOPIC, t, T["sensor_msgs/msg/Image"](
-                    header=header(t, ros.CAMERA_FRAME), height=h, width=w, encoding="rgb8", is_bigendian=0,
-                    step=3 * w, data=np.ascontiguousarray(rgb).ravel()))
-                put(ros.DEPTH_TOPIC, t, T["sensor_msgs/msg/Image"](
-                    header=header(t, ros.CAMERA_FRAME), height=h, width=w, encoding="32FC1", is_bigendian=0,
-                    step=4 * w, data=depth.view(np.uint8).ravel()))
-                put(ros.CAMERA_INFO_TOPIC, t, T["sensor_msgs/msg/CameraInfo"](
-                    header=header(t, ros.CAMERA_FRAME), **info))
-            for topic, name in [(ros.CAMERA_POSE_TOPIC, "groundtruth.txt"), (ros.BASE_POSE_TOPIC, "base_groundtruth.txt"),
-                                (ros.BASE_ESTIMATE_TOPIC, "trajectory.txt")]:
-                if (episode / name).is_file():  # a recorded episode has no ground-truth base
-                    for t, values in read_tum_list(episode / name):
-                        put(topic, t, pose(t, values, ros.WORLD_FRAME))
-            with open(episode / "power.csv") as f:
-                for row in csv.DictReader(f):
-                    t = float(row["t"])
-                    put(ros.BATTERY_TOPIC, t, T["sensor_msgs/msg/BatteryState"](
-                        header=header(t, ros.BASE_FRAME), voltage=float(row["voltage_v"]), temperature=float("nan"),
-                        current=-float(row["current_a"]), charge=float("nan"), capacity=float("nan"),
-                        design_capacity=design_capacity_ah, percentage=float("nan"), power_supply_status=2,
-                        power_supply_health=0, power_supply_technology=3, present=True,
-                        cell_voltage=np.zeros(0, np.float32), cell_temperature=np.zeros(0, np.float32),
-                        location="battery", serial_number=""))
-            joints = episode / "joints.csv"
-            if joints.is_file() and joints.stat().st_size > 0:
-                with open(joints) as f:
-                    reader = csv.reader(f)
-                    names = [n.removesuffix("_rad") for n in next(reader)[1:]]
-                    for row in reader:
-                        t = float(row[0])
-                        put(ros.JOINTS_TOPIC, t, T["sensor_msgs/msg/JointState"](
-                            header=header(t, ros.BASE_FRAME), name=names, position=np.array(row[1:], float),
-                            velocity=np.zeros(0), effort=np.zeros(0)))
+            _put_frames(put, msgs, opened)
+            _put_lists(put, msgs, episode, opened.meta)
     except DatasetError as exc:  # an image or file found damaged while exporting: no half bag stays
         shutil.rmtree(bag, ignore_errors=True)
         raise ros.RosError(str(exc)) from None
     return bag
+
+
+def _put_frames(put, msgs: _Messages, opened: Episode) -> None:
+    """The episode message, the camera mount, then each frame's tf, images and camera info."""
+    meta, T = opened.meta, msgs.T
+    walk = meta["kind"] == "walk"
+    info = msgs.camera_info(meta["camera"])
+    if walk:
+        mount_p, mount_q = robot_camera_mount()
+        base_in_camera = Poses(mount_p[None], Rotation.from_quat(mount_q[None]), np.ones(1, bool)).inverse()
+    first = True
+    for t, rgb, depth_m, cam_p, cam_q in opened.frames():  # each image checked as it is read
+        if first:
+            robot = {"mass_kg": meta["robot"]["mass_kg"]} if walk else None
+            put(ros.EPISODE_TOPIC, t, T["std_msgs/msg/String"](data=json.dumps(
+                {"name": meta["name"], "kind": meta["kind"], "terrain": meta["terrain"], "robot": robot})))
+            if walk:
+                put("/tf_static", t, T["tf2_msgs/msg/TFMessage"](transforms=[
+                    msgs.transform(t, ros.BASE_FRAME, ros.CAMERA_FRAME, mount_p, mount_q)]))
+            first = False
+        if walk:  # the base as the camera's true pose less the mount
+            camera = Poses(cam_p[None], Rotation.from_quat(cam_q[None]), np.ones(1, bool))
+            base = camera.compose(base_in_camera)
+            moving = msgs.transform(t, ros.WORLD_FRAME, ros.BASE_FRAME, base.position_m[0], base.quat_xyzw[0])
+        else:
+            moving = msgs.transform(t, ros.WORLD_FRAME, ros.CAMERA_FRAME, cam_p, cam_q)
+        put("/tf", t, T["tf2_msgs/msg/TFMessage"](transforms=[moving]))
+        put(ros.COLOUR_TOPIC, t, msgs.image(t, rgb, "rgb8"))
+        put(ros.DEPTH_TOPIC, t, msgs.image(t, np.where(depth_m > 0, depth_m, np.nan).astype("<f4"),
+                                           "32FC1"))  # REP 118: NaN where no data
+        put(ros.CAMERA_INFO_TOPIC, t, T["sensor_msgs/msg/CameraInfo"](header=msgs.header(t, ros.CAMERA_FRAME), **info))
+
+
+def _put_lists(put, msgs: _Messages, episode: Path, meta: dict) -> None:
+    """The episode's pose lists, power log and joint angles."""
+    for topic, name in [(ros.CAMERA_POSE_TOPIC, "groundtruth.txt"), (ros.BASE_POSE_TOPIC, "base_groundtruth.txt"),
+                        (ros.BASE_ESTIMATE_TOPIC, "trajectory.txt")]:
+        if (episode / name).is_file():  # a recorded episode has no ground-truth base
+            for t, values in read_tum_list(episode / name):
+                put(topic, t, msgs.pose(t, values, ros.WORLD_FRAME))
+    battery = ((meta.get("robot") or {}).get("power") or {}).get("battery") or {}
+    design_capacity_ah = float(battery.get("capacity_ah", float("nan")))  # BatteryState: NaN if unmeasured
+    with open(episode / "power.csv") as f:
+        for row in csv.DictReader(f):
+            t = float(row["t"])
+            put(ros.BATTERY_TOPIC, t, msgs.battery(t, row, design_capacity_ah))
+    joints = episode / "joints.csv"
+    if joints.is_file() and joints.stat().st_size > 0:
+        with open(joints) as f:
+            reader = csv.reader(f)
+            names = [n.removesuffix("_rad") for n in next(reader)[1:]]
+            for row in reader:
+                t = float(row[0])
+                put(ros.JOINTS_TOPIC, t, msgs.T["sensor_msgs/msg/JointState"](
+                    header=msgs.header(t, ros.BASE_FRAME), name=names, position=np.array(row[1:], float),
+                    velocity=np.zeros(0), effort=np.zeros(0)))
