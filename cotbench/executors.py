@@ -31,6 +31,8 @@ from typing import Any
 
 PARENT_POLL_S = 0.5  # how often a worker checks that its parent is alive
 SCHEDULER_TIMEOUT_S = 60.0  # how long a run waits for a Dask worker to join, by default
+SCHEDULER_TIMEOUT_RANGE_S = (1.0, 86_400.0)  # what it may be told: a second at least, a day at most
+WORKERS = (1, 1024)  # local worker processes a run may be given
 
 
 @dataclass(frozen=True)

@@ -68,7 +68,7 @@ def write_inputs(folder: Path, seed: int, rows: list[list[str]]) -> Path:
 
 def measured_cot_by_terrain(dataset: Path) -> dict[str, float]:
     """Median valid CoT per terrain under the robot over the dataset's walks."""
-    from cotbench.data.cot import cost_of_transport
+    from cotbench.data.cot import cot_series
     from cotbench.data.dataset import episode_names
     from cotbench.data.episode import Episode
 
@@ -79,7 +79,7 @@ def measured_cot_by_terrain(dataset: Path) -> dict[str, float]:
             continue
         t, p, _ = walk.poses("trajectory")
         pt, power_w = walk.power()
-        cot = cost_of_transport(pt, power_w, t, p[:, :2], walk.meta["robot"]["mass_kg"])
+        cot = cot_series(pt, power_w, t, p[:, :2], walk.meta["robot"]["mass_kg"])
         xy = np.column_stack([np.interp(pt, t, p[:, k]) for k in range(2)])
         for terrain, c, ok in zip(walk.terrain_at(xy), cot.cot, cot.valid):
             if ok:
@@ -115,13 +115,13 @@ def walk_path(job: tuple[str, int, int, list]) -> dict:
 
 def costmap_error(costmap, walks: list[dict]) -> float:
     """Mean absolute error of the predicted CoT at the robot's cell against the CoT walked."""
-    from cotbench.data.cot import cost_of_transport
+    from cotbench.data.cot import cot_series
 
     errors = []
     for w in walks:
         tr = w["track"]
         t, xy = np.array(tr["t"]), np.array(tr["xy"])
-        cot = cost_of_transport(np.array(tr["power_t"]), np.array(tr["power_w"]), t, xy, tr["mass_kg"])
+        cot = cot_series(np.array(tr["power_t"]), np.array(tr["power_w"]), t, xy, tr["mass_kg"])
         at = np.column_stack([np.interp(cot.time_s, t, xy[:, k]) for k in range(2)])
         rc = costmap.grid.cell_of(at)
         inside = costmap.grid.contains(rc)

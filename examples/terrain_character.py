@@ -28,7 +28,7 @@ STATISTICS = {"cot_energy_per_m": "energy per metre", "cot_p90": "peaks (90th pc
 PAIRS = (("black", "flat"), ("black_rough", "blocks"), ("black_rough", "flat"), ("blocks", "flat"), ("grass", "flat"),
          ("grass_rough", "flat"))
 RATIOS = tuple((top, bottom, figure) for top, bottom in PAIRS for figure in STATISTICS) + (
-    ("black", "flat", "mean_speed_mps"),)
+    ("black", "flat", "mean_speed_m_s"),)
 
 
 def _one(job: tuple[str, int, float]) -> dict:
@@ -65,7 +65,7 @@ def main() -> None:
         ok = np.mean([r["status"] == "ok" for r in rs])
         cot = " | ".join(f"{np.median([r[k] for r in rs if r[k] is not None]):.1f}" for k in STATISTICS)
         iqr = np.median([r["cot_iqr"] for r in rs])
-        speed = np.mean([r["mean_speed_mps"] for r in rs])
+        speed = np.mean([r["mean_speed_m_s"] for r in rs])
         power = np.mean([r["mean_power_w"] for r in rs])
         foot = {k: np.nanmean([np.nan if r["footing"][k] is None else r["footing"][k] for r in rs])
                 for k in ("sinkage_per_stance_mm", "stance_slip_mm", "touchdown_delay_s")}

@@ -1,7 +1,8 @@
-"""Learners by name: ``make("igmn", delta=1.0)``, ``names()``, ``is_incremental(name)``.
+"""Learners by name: ``make("igmn", delta=1.0)``, ``names()``, ``label(name)``.
 
-Incremental learners have ``partial_fit`` and follow predict-then-learn; batch learners
-are fitted once on the learning part of a scenario.
+What a learner can do decides how it learns (``partial_fit``: incremental,
+predict-then-learn; else batch, fitted once on the learning part of a scenario), never
+its name (``cotbench.experiments.learners.is_incremental``).
 """
 
 from __future__ import annotations
@@ -21,9 +22,8 @@ from models.igmn import FastIGMNRegressor
 
 
 @dataclass(frozen=True)
-class Learner:
+class RegisteredLearner:
     factory: Callable[..., Any]
-    incremental: bool
     label: str  # as in the thesis' tables
 
 
@@ -31,16 +31,16 @@ def _adaptive_hoeffding(**params: Any) -> HoeffdingTreeRegressor:
     return HoeffdingTreeRegressor(adaptive=True, **params)
 
 
-LEARNERS: dict[str, Learner] = {
-    "igmn": Learner(FastIGMNRegressor, True, "IGMN"),
-    "hoeffding": Learner(BinnedHoeffdingTreeRegressor, True, "Hoeffding"),
-    "hoeffding-regressor": Learner(HoeffdingTreeRegressor, True, "HT regressor"),
-    "hoeffding-adaptive": Learner(_adaptive_hoeffding, True, "HAT regressor"),
-    "mean": Learner(RunningMeanRegressor, True, "Mean"),
-    "svr": Learner(make_svr, False, "SVR"),
-    "tree": Learner(make_tree, False, "Reg Tree"),
-    "forest": Learner(make_forest, False, "Random forest"),
-    "hgb": Learner(make_hgb, False, "Gradient boosting"),
+LEARNERS: dict[str, RegisteredLearner] = {
+    "igmn": RegisteredLearner(FastIGMNRegressor, "IGMN"),
+    "hoeffding": RegisteredLearner(BinnedHoeffdingTreeRegressor, "Hoeffding"),
+    "hoeffding-regressor": RegisteredLearner(HoeffdingTreeRegressor, "HT regressor"),
+    "hoeffding-adaptive": RegisteredLearner(_adaptive_hoeffding, "HAT regressor"),
+    "mean": RegisteredLearner(RunningMeanRegressor, "Mean"),
+    "svr": RegisteredLearner(make_svr, "SVR"),
+    "tree": RegisteredLearner(make_tree, "Reg Tree"),
+    "forest": RegisteredLearner(make_forest, "Random forest"),
+    "hgb": RegisteredLearner(make_hgb, "Gradient boosting"),
 }
 
 
@@ -48,7 +48,7 @@ def names() -> list[str]:
     return list(LEARNERS)
 
 
-def _get(name: str) -> Learner:
+def _get(name: str) -> RegisteredLearner:
     try:
         return LEARNERS[name]
     except KeyError:
@@ -58,10 +58,6 @@ def _get(name: str) -> Learner:
 def make(name: str, **params: Any) -> Any:
     """A new, unfitted learner ``name`` with ``params``."""
     return _get(name).factory(**params)
-
-
-def is_incremental(name: str) -> bool:
-    return _get(name).incremental
 
 
 def n_leaves(model: Any) -> float | None:

@@ -25,7 +25,7 @@ TERMS = ("electronics", "standby", "holding", "motion", "ground", "sheet")
 G_M_S2 = 9.81  # standard gravity in every Cost of Transport, m/s^2
 
 
-def cost_of_transport(energy_j: float, mass_kg: float, distance_m: float) -> float:
+def walk_cot(energy_j: float, mass_kg: float, distance_m: float) -> float:
     """E / (m g d); inf before any progress (equally P / (m g v) from a power and a speed)."""
     return energy_j / (mass_kg * G_M_S2 * distance_m) if distance_m > 0 else float("inf")
 

@@ -37,13 +37,7 @@ EPISODE_FRAMES = 100_000
 # an env's scene pool: scenes kept across (terrain, difficulty) pairs, least recently used
 # dropped first; a 3 m blocks scene holds ~1.3 MB, so the pool stays within ~130 MB
 SCENE_POOL_SCENES = 96
-REPEATS = (1, 1000)
-# replicate datasets of one run: a full thesis replicate is ~25 min on 2 cores
-REPLICATES = (1, 1000)
 SEED = (0, 2**63 - 1)
-WORKERS = (1, 1024)
-# waiting for a Dask worker: a second at least, a day at most
-SCHEDULER_TIMEOUT_S = (1.0, 86_400.0)
 # a robot's record (a generated or imported walk): a legged robot that carries a camera and
 # its battery, from a 50 g micro-hexapod to a 1 t walking machine
 ROBOT_MASS_KG = (0.05, 1000.0)

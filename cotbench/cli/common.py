@@ -8,11 +8,13 @@ import json
 from typing import Any, NoReturn
 
 from cotbench.cli.arguments import integer, real, seeds
+from cotbench import executors
 from cotbench.executors import SCHEDULER_TIMEOUT_S, Scheduler
+from cotbench.experiments.replicates import REPLICATES
 from sim import limits
 
 SEED = integer(*limits.SEED)
-WORKERS = integer(*limits.WORKERS)
+WORKERS = integer(*executors.WORKERS)
 TASK_TIMEOUT_S = (0.0, 7 * 24 * 3600.0)  # (exclusive, inclusive): up to a week, s
 
 
@@ -42,14 +44,15 @@ def where_arguments(p: argparse.ArgumentParser) -> None:
     """Where a long run works: local processes, or a Dask cluster."""
     p.add_argument("--workers", type=WORKERS, help="local worker processes (default: all cores)")
     p.add_argument("--scheduler", help="Dask scheduler address (needs the [dask] extra)")
-    p.add_argument("--scheduler-timeout", type=real(*limits.SCHEDULER_TIMEOUT_S), default=SCHEDULER_TIMEOUT_S,
+    p.add_argument("--scheduler-timeout", type=real(*executors.SCHEDULER_TIMEOUT_RANGE_S),
+                   default=SCHEDULER_TIMEOUT_S,
                    help=f"seconds to wait for a Dask worker to join (default: {SCHEDULER_TIMEOUT_S:g})")
 
 
 def replicate_arguments(p: argparse.ArgumentParser, what: str) -> None:
     """Replicates: the recipe again under other dataset seeds, each in OUT/seed-<s>."""
     group = p.add_mutually_exclusive_group()
-    group.add_argument("--replicates", type=integer(*limits.REPLICATES), metavar="N",
+    group.add_argument("--replicates", type=integer(*REPLICATES), metavar="N",
                        help=f"{what} replicates 0 .. N-1 (the recipe with [dataset] seed = s), each in OUT/seed-<s>")
     group.add_argument("--seeds", type=seeds, metavar="S,S", help="replicates of these seeds, e.g. 3,7")
 

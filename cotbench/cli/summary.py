@@ -7,8 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from cotbench.data.cot import cost_of_transport
-from sim.energy import cost_of_transport as walk_cot
+from cotbench.data.cot import cot_series
+from sim.energy import walk_cot
 from sim.episode import WalkLog
 from sim.steering import Route
 
@@ -21,7 +21,7 @@ def walk_summary(log: WalkLog) -> dict[str, Any]:
     E / (m g d) with d the distance made good there (what a planner pays)."""
     c = log.config
     sim_time = float(log.time_s[-1] - log.time_s[0])
-    cot = cost_of_transport(log.power_time_s, log.power_w, log.time_s, log.position_m[:, :2], log.mass_kg)
+    cot = cot_series(log.power_time_s, log.power_w, log.time_s, log.position_m[:, :2], log.mass_kg)
     x_at_power = np.interp(log.power_time_s, log.time_s, log.position_m[:, 0])
     course = (x_at_power >= 0.0) & (c.path is None)
     on_course = cot.valid & course
@@ -42,7 +42,7 @@ def walk_summary(log: WalkLog) -> dict[str, Any]:
         "real_time_factor": round(sim_time / log.wall_time_s, 1),
         "energy_j": round(sum(log.energy_j.values()), 2),
         "mean_power_w": round(float(np.mean(log.power_w)), 3),
-        "mean_speed_mps": round(log.distance_m / sim_time, 4),
+        "mean_speed_m_s": round(log.distance_m / sim_time, 4),
         "cot_median": round(float(median), 3) if values.size else None,
         "cot_iqr": round(float(q3 - q1), 3) if values.size else None,
         "cot_p90": round(float(peaks), 3) if values.size else None,

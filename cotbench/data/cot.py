@@ -2,7 +2,7 @@
 
 ``P = V I`` comes from the 62 Hz current sensor, ``v`` from the (estimated) trajectory as
 the planar displacement over a centred window of ``speed_window_s`` seconds. Where the
-robot is (nearly) not moving, ``v < min_speed_mps``, CoT is undefined: those samples are
+robot is (nearly) not moving, ``v < min_speed_m_s``, CoT is undefined: those samples are
 marked invalid (``valid`` False, ``cot`` NaN) instead of becoming huge or infinite. The
 valid CoT is then median-filtered over ``median_window_s`` (about one stride period, as
 in the thesis) to remove the periodicity of the gait.
@@ -22,9 +22,9 @@ from sim.energy import G_M_S2
 class CotSeries:
     time_s: np.ndarray  # (n,) at the power samples
     power_w: np.ndarray  # (n,)
-    speed_mps: np.ndarray  # (n,)
+    speed_m_s: np.ndarray  # (n,)
     cot: np.ndarray  # (n,) smoothed, dimensionless; NaN where not valid
-    valid: np.ndarray  # (n,) bool: speed above min_speed_mps
+    valid: np.ndarray  # (n,) bool: speed above min_speed_m_s
 
     @property
     def median(self) -> float:
@@ -43,7 +43,7 @@ def planar_speed(time_s: np.ndarray, xy_m: np.ndarray, at_s: np.ndarray, window_
     return np.linalg.norm(p_hi - p_lo, axis=1) / span
 
 
-def cost_of_transport(
+def cot_series(
     power_time_s: np.ndarray,
     power_w: np.ndarray,
     pose_time_s: np.ndarray,
@@ -51,11 +51,11 @@ def cost_of_transport(
     mass_kg: float,
     speed_window_s: float = 2.0,
     median_window_s: float = 6.0,
-    min_speed_mps: float = 0.002,
+    min_speed_m_s: float = 0.002,
 ) -> CotSeries:
     """CoT along a walk (see module docstring). Arrays are 1-D except ``xy_m`` (n, 2)."""
     speed = planar_speed(pose_time_s, xy_m, power_time_s, speed_window_s)
-    valid = speed >= min_speed_mps
+    valid = speed >= min_speed_m_s
     raw = np.full(power_w.shape, np.nan)
     raw[valid] = power_w[valid] / (mass_kg * G_M_S2 * speed[valid])
     return CotSeries(power_time_s, power_w, speed, _nan_median_filter(power_time_s, raw, median_window_s), valid)

@@ -43,6 +43,9 @@ from sim.gait import GAITS
 from sim.terrain import terrain_type
 
 
+REPEATS = (1, 1000)  # walks of one [[walk]] entry
+
+
 class RecipeError(ConfigError):
     """A recipe is wrong; the message names the file, the key and what was expected."""
 
@@ -93,7 +96,7 @@ def _keys(path: Path, prefix: str, table: Any, allowed: set[str]) -> None:
 
 _BOUNDS = {"rate_hz": limits.FRAME_RATE_HZ, "width_px": limits.IMAGE_WIDTH_PX, "height_px": limits.IMAGE_HEIGHT_PX,
            "drift_m_per_m": limits.DRIFT_M_PER_M, "yaw_drift_rad_per_m": limits.YAW_DRIFT_RAD_PER_M,
-           "jitter_m": limits.JITTER_M, "seed": limits.SEED, "repeats": limits.REPEATS,
+           "jitter_m": limits.JITTER_M, "seed": limits.SEED, "repeats": REPEATS,
            "distance_m": limits.WALK_DISTANCE_M, "height_m": limits.AERIAL_HEIGHT_M,
            "speed_m_s": limits.AERIAL_SPEED_M_S, "pitch_deg": limits.AERIAL_PITCH_DEG,
            "lane_spacing_m": limits.LANE_SPACING_M}  # sim.limits, by the key's last part

@@ -13,6 +13,7 @@ import re
 from pathlib import Path
 
 _FOLDER = re.compile(r"seed-(\d+)")
+REPLICATES = (1, 1000)  # replicate datasets of one run (a full thesis replicate is ~25 min on 2 cores)
 
 
 def folder(root: str | Path, seed: int) -> Path:

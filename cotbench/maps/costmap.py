@@ -44,7 +44,7 @@ LAYERS = ("cot", "std", "count", "elevation")
 
 
 @dataclass(frozen=True)
-class Grid:
+class CellGrid:
     """Square cells of ``cell_m``; ``origin_m`` is the lower-left corner of cell (0, 0)."""
 
     origin_m: tuple[float, float]
@@ -52,7 +52,7 @@ class Grid:
     shape: tuple[int, int]  # rows (along +y), columns (along +x)
 
     @classmethod
-    def covering(cls, bounds_m: tuple[tuple[float, float], tuple[float, float]], cell_m: float) -> Grid:
+    def covering(cls, bounds_m: tuple[tuple[float, float], tuple[float, float]], cell_m: float) -> CellGrid:
         (x0, x1), (y0, y1) = bounds_m
         return cls((float(x0), float(y0)), float(cell_m),
                    (int(np.ceil((y1 - y0) / cell_m - 1e-9)), int(np.ceil((x1 - x0) / cell_m - 1e-9))))
@@ -80,7 +80,7 @@ class Grid:
 
 @dataclass
 class Costmap:
-    grid: Grid
+    grid: CellGrid
     cot: np.ndarray  # (rows, cols) float32, NaN where unknown
     std: np.ndarray | None  # (rows, cols) float32, NaN where unknown; None: the learner gives none
     count: np.ndarray  # (rows, cols) int32
@@ -117,7 +117,7 @@ class Costmap:
         path = folder / "costmap.json"
         try:
             doc = json.loads(path.read_text())
-            grid = Grid(tuple(doc["origin_m"]), float(doc["cell_m"]), tuple(doc["shape"]))
+            grid = CellGrid(tuple(doc["origin_m"]), float(doc["cell_m"]), tuple(doc["shape"]))
             with np.load(folder / "layers.npz") as z:
                 layers = {k: z[k] for k in z.files}
         except FileNotFoundError as exc:
@@ -141,7 +141,7 @@ class Costmap:
         return cls(grid, layers["cot"], layers.get("std"), layers["count"], layers["elevation"], layers["rgb"], meta)
 
 
-def cloud_cells(grid: Grid, points: np.ndarray, colours: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def cloud_cells(grid: CellGrid, points: np.ndarray, colours: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per cell: point count (rows, cols), mean height (NaN if empty) and mean colour (rows, cols, 3)."""
     rc = grid.cell_of(points[:, :2])
     inside = grid.contains(rc)
@@ -209,7 +209,7 @@ def build_costmap(dataset: str | Path, walks: list[str] | None = None, aerial: s
     points, colours = scan_cloud(dataset / aerial, cloud_rng)
     _, georef = read_label_map(dataset / aerial)
     (x0, y0), res, (ny, nx) = georef["origin_m"], georef["resolution_m"], georef["shape"]
-    grid = Grid.covering(((x0, x0 + nx * res), (y0, y0 + ny * res)), cell_m)
+    grid = CellGrid.covering(((x0, x0 + nx * res), (y0, y0 + ny * res)), cell_m)
     count, height, colour = cloud_cells(grid, points, colours)
     cells = np.argwhere(count >= min_points)
     if not len(cells):  # nothing would be known: refused before any file is written

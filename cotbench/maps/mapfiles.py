@@ -26,7 +26,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from cotbench.maps.costmap import Costmap, Grid
+from cotbench.maps.costmap import Costmap, CellGrid
 
 NAV2_LEVELS = 100  # CoT maps onto 0..99; 100 is lethal
 NODATA = -9999.0
@@ -64,7 +64,7 @@ def _gray(level: np.ndarray) -> np.ndarray:
     return np.rint(255.0 * (NAV2_LEVELS - level) / NAV2_LEVELS).astype(np.uint8)
 
 
-def _nav2_yaml(image: str, grid: Grid, scale: CostScale, unknown: str) -> str:
+def _nav2_yaml(image: str, grid: CellGrid, scale: CostScale, unknown: str) -> str:
     return (f"# cotbench costmap: predicted Cost of Transport as nav2 occupancy levels (mode: scale)\n"
             f"# level = rint(99 * (CoT - {scale.low:.6g}) / ({scale.high:.6g} - {scale.low:.6g})), clipped to 0..99;\n"
             f"# CoT = {scale.low:.6g} + level * {scale.level_width:.6g}; {unknown}\n"

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from cotbench.data.cot import cost_of_transport
+from cotbench.data.cot import cot_series
 from cotbench.data.episode import Episode
 from cotbench.perception.descriptors import episode_descriptors
 from cotbench.perception.storage import FeatureStore
@@ -56,7 +56,7 @@ def walk_pairs(walk: str | Path, names: list[str], views_from: str | Path | None
     walk = Episode.open(walk)
     t_traj, p_traj, _ = walk.poses("trajectory")
     pt, power_w = walk.power()
-    cot = cost_of_transport(pt, power_w, t_traj, p_traj[:, :2], walk.meta["robot"]["mass_kg"])
+    cot = cot_series(pt, power_w, t_traj, p_traj[:, :2], walk.meta["robot"]["mass_kg"])
     store: FeatureStore | None = None  # one store for all features: they are paired (and pruned) together
     dims: dict[str, int] = {}
     out: dict[str, list] = {k: [] for k in ("y", "t", "robot", "pos", "values")}

@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from sim import limits
-from sim.energy import G_M_S2, TERMS, cost_of_transport
+from sim.energy import G_M_S2, TERMS, walk_cot
 from sim.gait import TRIPOD, PeriodicGait
 from sim.kinematics import LegGeometry
 from sim.plant import Plant
@@ -169,7 +169,7 @@ class HexapodTask:
         energy = float(sum(budget.values()))
         distance = float(self.robot.torso_position_m[0]) - self._start_x_m
         return {"episode_energy_j": energy, "episode_distance_m": distance,
-                "episode_cot": cost_of_transport(energy, self.robot.mass_kg, distance),
+                "episode_cot": walk_cot(energy, self.robot.mass_kg, distance),
                 **{f"energy_{term}_j": budget[term] for term in TERMS}}
 
     @property

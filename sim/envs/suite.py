@@ -45,7 +45,7 @@ from dm_control.utils import containers, rewards
 from dm_env import specs
 
 from sim import limits
-from sim.energy import cost_of_transport
+from sim.energy import walk_cot
 from sim.envs.core import check_number
 from sim.envs.height_scan import HeightScan
 from sim.plant import Plant
@@ -88,8 +88,8 @@ class Physics(mujoco.Physics):
         """The scene restarted (``RobotScene.restart``) and a fresh plant."""
         robot = self.robot
         self.scene.restart(rng, joint_noise_rad)
-        self._episode = _Episode(Plant(robot, rng, ground=self.scene.ground, power=self.power), robot.home_joint_angles_rad,
-                                 float(robot.torso_position_m[0]))
+        self._episode = _Episode(Plant(robot, rng, ground=self.scene.ground, power=self.power),
+                                 robot.home_joint_angles_rad, float(robot.torso_position_m[0]))
 
     @property
     def episode(self) -> _Episode:
@@ -161,7 +161,7 @@ class Physics(mujoco.Physics):
 
     def cot(self) -> float:
         """Cost of Transport over the episode so far, E / (m g d) (inf before any progress)."""
-        return cost_of_transport(self.energy(), self.robot.mass_kg, self.distance())
+        return walk_cot(self.energy(), self.robot.mass_kg, self.distance())
 
     def step_power(self) -> float:
         """The battery's mean power over the last control step, W (its energy over the step)."""
@@ -170,7 +170,7 @@ class Physics(mujoco.Physics):
     def step_cot(self) -> float:
         """Cost of Transport over the last control step, P / (m g v) with the step's mean
         power (inf without progress)."""
-        return cost_of_transport(self.step_power(), self.robot.mass_kg, self.forward_velocity())
+        return walk_cot(self.step_power(), self.robot.mass_kg, self.forward_velocity())
 
     def height_scan(self, scan: HeightScan) -> np.ndarray:
         r = self.robot
@@ -190,7 +190,7 @@ def random_state(random: int | np.random.RandomState | None) -> np.random.Random
     return np.random.RandomState([(random >> (32 * k)) & 0xFFFFFFFF for k in range((random.bit_length() + 31) // 32)])
 
 
-class Walk(base.Task):
+class WalkTask(base.Task):
     """Walk along +x at ``speed_m_s`` or faster, upright (see the module docstring)."""
 
     def __init__(self, speed_m_s: float = 0.03, joint_noise_rad: float = 0.02, height_scan: bool = False,
@@ -239,7 +239,7 @@ class Walk(base.Task):
         return 1.0 if physics.off_terrain() else None
 
 
-class WalkEfficient(Walk):
+class WalkEfficientTask(WalkTask):
     """The walk, times ``min(1, cot / CoT)`` of the last control step."""
 
     def __init__(self, cot: float = 50.0, **kwargs) -> None:
@@ -253,7 +253,7 @@ class WalkEfficient(Walk):
         return super().get_reward(physics) * efficiency
 
 
-def _environment(task: Walk, terrain: str, difficulty: float, segment_length_m: float,
+def _environment(task: WalkTask, terrain: str, difficulty: float, segment_length_m: float,
                  environment_kwargs: dict | None, power: PowerSpec) -> control.Environment:
     low, high = limits.COURSE_LENGTH_M
     if not isinstance(segment_length_m, int | float) or not low <= segment_length_m <= high:
@@ -270,7 +270,7 @@ def _environment(task: Walk, terrain: str, difficulty: float, segment_length_m: 
 def walk(terrain: str = "flat", difficulty: float = 1.0, segment_length_m: float = 3.0, random=None,
          environment_kwargs=None, power: PowerSpec = PowerSpec(), **task_kwargs) -> control.Environment:
     """Walk along +x over one ``terrain`` segment."""
-    return _environment(Walk(random=random, **task_kwargs), terrain, difficulty, segment_length_m,
+    return _environment(WalkTask(random=random, **task_kwargs), terrain, difficulty, segment_length_m,
                         environment_kwargs, power)
 
 
@@ -278,7 +278,7 @@ def walk(terrain: str = "flat", difficulty: float = 1.0, segment_length_m: float
 def walk_efficient(terrain: str = "flat", difficulty: float = 1.0, segment_length_m: float = 3.0, random=None,
                    environment_kwargs=None, power: PowerSpec = PowerSpec(), **task_kwargs) -> control.Environment:
     """Walk along +x over one ``terrain`` segment at a low Cost of Transport."""
-    return _environment(WalkEfficient(random=random, **task_kwargs), terrain, difficulty, segment_length_m,
+    return _environment(WalkEfficientTask(random=random, **task_kwargs), terrain, difficulty, segment_length_m,
                         environment_kwargs, power)
 
 

@@ -8,7 +8,7 @@ import pytest
 from cotbench.cli import main
 
 KEYS = {"terrain", "gait", "seed", "distance_m", "sim_time_s", "wall_time_s", "mean_power_w",
-        "mean_speed_mps", "cot_median", "status"}
+        "mean_speed_m_s", "cot_median", "status"}
 
 
 def test_walk_prints_one_json_object(capsys):
@@ -20,7 +20,7 @@ def test_walk_prints_one_json_object(capsys):
 
 def test_a_walk_gives_its_cot_on_three_statistics():
     from cotbench.cli.summary import walk_summary
-    from sim.energy import cost_of_transport
+    from sim.energy import walk_cot
     from sim.episode import WalkConfig, walk
 
     log = walk(WalkConfig(terrain="flat", distance_m=0.8, gait="tripod", seed=1))
@@ -29,7 +29,7 @@ def test_a_walk_gives_its_cot_on_three_statistics():
     on = np.interp(log.power_time_s, log.time_s, log.position_m[:, 0]) >= 0.0
     t, watts = log.power_time_s[on], log.power_w[on]
     made_good = np.interp(t[-1], log.time_s, log.position_m[:, 0]) - np.interp(t[0], log.time_s, log.position_m[:, 0])
-    mean_power_cot = cost_of_transport(float(np.mean(watts)) * (t[-1] - t[0]), log.mass_kg, made_good)
+    mean_power_cot = walk_cot(float(np.mean(watts)) * (t[-1] - t[0]), log.mass_kg, made_good)
     assert s["cot_energy_per_m"] == pytest.approx(mean_power_cot, rel=0.02)  # E / (m g d) over the course proper
 
 

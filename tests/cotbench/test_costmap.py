@@ -12,7 +12,7 @@ import yaml
 
 from cotbench.data.dataset import DatasetError
 from cotbench.maps import mapfiles
-from cotbench.maps.costmap import Costmap, Grid
+from cotbench.maps.costmap import Costmap, CellGrid
 from cotbench.maps.planning import PlanError, plan_path, read_waypoints, write_waypoints
 from tests.recipes import PAIRING_RECORDING
 
@@ -24,7 +24,7 @@ def synthetic(shape=(12, 16), cell_m=0.05, origin=(-0.6, -0.3), seed=0, unknown=
     std = np.where(np.isfinite(cot), rng.uniform(1, 5, shape), np.nan).astype(np.float32)
     count = np.where(np.isfinite(cot), 50, 3).astype(np.int32)
     elevation = rng.uniform(0, 0.1, shape).astype(np.float32)
-    return Costmap(Grid(origin, cell_m, shape), cot, std, count, elevation, np.ones((*shape, 3), np.float32),
+    return Costmap(CellGrid(origin, cell_m, shape), cot, std, count, elevation, np.ones((*shape, 3), np.float32),
                    {"learner": "igmn"})
 
 
@@ -80,7 +80,7 @@ def corridor() -> Costmap:
     """Three rows: the middle one (start and goal) costs 5, the top one 1, the bottom 9."""
     cot = np.array([[9.0] * 21, [5.0] * 21, [1.0] * 21], np.float32)
     shape = cot.shape
-    return Costmap(Grid((0.0, 0.0), 0.1, shape), cot, None, np.full(shape, 50, np.int32),
+    return Costmap(CellGrid((0.0, 0.0), 0.1, shape), cot, None, np.full(shape, 50, np.int32),
                    np.zeros(shape, np.float32), np.ones((*shape, 3), np.float32))
 
 

@@ -10,7 +10,7 @@ def test_every_learner_learns_a_line():
     y = 20.0 + 30.0 * X[:, 0]
     for name in registry.names():
         model = registry.make(name)
-        if registry.is_incremental(name):
+        if hasattr(model, "partial_fit"):
             model.partial_fit(X[:300], y[:300]).partial_fit(X[300:], y[300:])
         else:
             model.fit(X, y)
@@ -21,7 +21,7 @@ def test_every_learner_learns_a_line():
 
 def test_parameters_pass_through():
     assert registry.make("igmn", delta=0.7).delta == 0.7
-    assert registry.is_incremental("igmn") and not registry.is_incremental("svr")
+    assert hasattr(registry.make("igmn"), "partial_fit") and not hasattr(registry.make("svr"), "partial_fit")
     assert registry.label("tree") == "Reg Tree"
 
 

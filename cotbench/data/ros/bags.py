@@ -427,14 +427,14 @@ def import_bag(bag: str | Path, dataset: str | Path, options: ImportOptions = Im
         try:
             (tmp / "rgb").mkdir()
             (tmp / "depth").mkdir()
-            summary = _import(bag, dataset, reader, tmp, options, progress)
+            summary = _import_walk(bag, dataset, reader, tmp, options, progress)
         except BaseException:
             shutil.rmtree(dataset if made else tmp, ignore_errors=True)
             raise
     return summary
 
 
-def _import(bag: Path, dataset: Path, reader, tmp: Path, options: ImportOptions, progress: bool) -> dict[str, Any]:
+def _import_walk(bag: Path, dataset: Path, reader, tmp: Path, options: ImportOptions, progress: bool) -> dict[str, Any]:
     """Read, associate and write one bag's walk into ``tmp``; then into ``dataset``."""
     connections = reader.connections
     held = _episode_message(reader, connections)
