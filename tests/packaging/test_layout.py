@@ -34,3 +34,50 @@ def test_sim_and_models_import_nothing_of_cotbench():
         for path in (ROOT / folder).rglob("*.py"):
             text = path.read_text()
             assert "import cotbench" not in text and "from cotbench" not in text, path
+
+
+def _module_imports() -> dict[str, set[str]]:
+    """Each module of sim, models and cotbench -> the modules of theirs it imports where it
+    is loaded (module level, ``TYPE_CHECKING`` blocks included; imports inside functions
+    are lazy and left out)."""
+    import ast
+
+    files = {}
+    for root in ("sim", "models", "cotbench"):
+        for path in (ROOT / root).rglob("*.py"):
+            parts = path.relative_to(ROOT).with_suffix("").parts
+            files[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    graph = {}
+    for name, path in files.items():
+        found = set()
+        for node in ast.parse(path.read_text()).body:
+            for n in [node, *(node.body if isinstance(node, ast.If) else [])]:
+                if isinstance(n, ast.Import):
+                    found |= {a.name for a in n.names}
+                elif isinstance(n, ast.ImportFrom) and n.module and not n.level:
+                    found |= {n.module, *(f"{n.module}.{a.name}" for a in n.names)}
+        graph[name] = {m for m in found if m in files and m != name}
+    return graph
+
+
+def _unit(module: str) -> str:
+    """A module's unit of layering: its subpackage (``sim.terrain``), or itself."""
+    head = ".".join(module.split(".")[:2])
+    return head if module.count(".") >= 2 or (ROOT / head.replace(".", "/") / "__init__.py").is_file() else module
+
+
+def test_no_import_circle_between_modules_or_subpackages():
+    """Drawn from the code: ``sim.terrain`` once held a circle (ground <-> sheet) and ran
+    back up to ``sim.scene`` (its preview)."""
+    from graphlib import CycleError, TopologicalSorter
+
+    modules = _module_imports()
+    units: dict[str, set[str]] = {}
+    for module, imported in modules.items():
+        units.setdefault(_unit(module), set()).update(_unit(m) for m in imported if _unit(m) != _unit(module))
+    for graph in (modules, units):
+        try:
+            tuple(TopologicalSorter(graph).static_order())
+        except CycleError as exc:
+            raise AssertionError(f"an import circle: {' -> '.join(exc.args[1])}") from None
+    assert len(modules) > 80 and {"sim.terrain", "sim.scene", "cotbench.data"} <= set(units)
