@@ -7,6 +7,7 @@ gait's parameters, and computes observations and reward terms.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -22,7 +23,12 @@ from sim.scene import ScenePool, robot_scene
 from sim.terrain import Course, terrain_type
 from sim.terrain.layout import off_terrain
 
-STATE_SIZE = 2 * N_JOINTS + 4 + 3 + 3 + 1  # positions, loads, quaternion, gyro, velocity, power
+# the state vector, in order: each part's name (with its unit) and size
+STATE_PARTS = (("joint_positions_rad", N_JOINTS), ("servo_loads", N_JOINTS), ("imu_quat_wxyz", 4),
+               ("imu_gyro_rad_s", 3), ("torso_velocity_m_s", 3), ("battery_power_w", 1))
+_STARTS = (0, *itertools.accumulate(size for _, size in STATE_PARTS))
+STATE_SLICES = {name: slice(a, b) for (name, _), a, b in zip(STATE_PARTS, _STARTS, _STARTS[1:])}  # name -> slice
+STATE_SIZE = _STARTS[-1]
 # gait action: [stride, lift, period] in [-1, 1] -> these ranges
 GAIT_RANGES = {"stride_m": (0.02, 0.10), "lift_m": (0.015, 0.06), "period_s": (0.6, 2.0)}
 

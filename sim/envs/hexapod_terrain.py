@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from sim.envs.core import STATE_SIZE, HexapodTask, TaskConfig, check_number
+from sim.envs.core import STATE_SIZE, STATE_SLICES, HexapodTask, TaskConfig, check_number
 from sim.envs.height_scan import HeightScan
 from sim.power import PowerSpec
 from sim.render import offscreen_renderer
@@ -37,7 +37,9 @@ class HexapodTerrainEnv(gym.Env):
     ``Box(-inf, inf, (47,), float64)``: servo position registers (18, rad, 0.29 deg
     steps), servo load registers (18, PWM duty -1..1), IMU orientation quaternion (4,
     w x y z), IMU angular velocity (3, rad/s), torso velocity from the localization (3,
-    m/s, world frame), battery power from the 62 Hz current sensor (1, W).
+    m/s, world frame), battery power from the 62 Hz current sensor (1, W); by name:
+    ``HexapodTerrainEnv.state_slices`` (``sim.envs.core.STATE_SLICES``), e.g.
+    ``obs[env.unwrapped.state_slices["imu_quat_wxyz"]]``.
     With ``height_scan=True`` or ``depth_observation=True`` a ``Dict`` of ``"state"`` (the
     above) and ``"height_scan"`` (11 x 11 float64, m: terrain height minus torso height on
     a 4 cm grid around the torso, heading-aligned, from ray casts; see
@@ -97,6 +99,7 @@ class HexapodTerrainEnv(gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 50}
+    state_slices = STATE_SLICES  # the state vector's parts by name
 
     def __init__(
         self,

@@ -142,3 +142,16 @@ def test_a_bad_curriculum_is_refused_at_construction(kwargs, word):
 
     with pytest.raises(ValueError, match=word):
         TerrainCurriculum(gym.make("HexapodTerrain-v0", terrains=("flat",)), **kwargs)
+
+
+def test_the_state_reads_by_name():
+    env = gym.make("HexapodTerrain-v0", terrains=("flat",))
+    obs, _ = env.reset(seed=0)
+    slices, task = env.unwrapped.state_slices, env.unwrapped.task
+    assert sum(s.stop - s.start for s in slices.values()) == obs.shape[0] == 47
+    joints = task.plant.servos.quantise(task.robot.joint_angles_rad)
+    np.testing.assert_array_equal(obs[slices["joint_positions_rad"]], joints)
+    assert abs(np.linalg.norm(obs[slices["imu_quat_wxyz"]]) - 1.0) < 1e-9
+    obs, *_ = env.step(env.action_space.sample())
+    assert obs[slices["battery_power_w"]][0] == task.sensed_power_w > 0
+    env.close()
