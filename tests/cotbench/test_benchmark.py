@@ -182,6 +182,7 @@ def test_scenario_without_aerial_scans_is_refused(tmp_path, reproduced):
         plan(walks_only, "walk-to-flight")
 
 
+@pytest.mark.long  # CI: test_replicates' Dask run of the same grids, test_plugins' of plug-ins
 def test_a_dask_cluster_gives_the_local_results(reproduced, tmp_path):
     distributed = pytest.importorskip("distributed")
     from cotbench.experiments.benchmark import run_benchmark
@@ -304,6 +305,7 @@ def test_one_walk_per_terrain_is_refused_unless_in_sample(reproduced, tmp_path):
     assert proc.returncode == 2 and "--in-sample" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.long  # CI: test_replicates' killed benchmark, test_generate's killed generation
 def test_a_killed_benchmark_takes_its_workers_and_the_rerun_matches_a_clean_run(reproduced, tmp_path):
     import os
     import signal
