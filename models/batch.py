@@ -20,6 +20,12 @@ SVR_CACHE_MB = 1000  # libsvm's kernel cache: 1 GB fits ~14k pairs 20 % faster t
 def make_svr(C: float = 1.0, epsilon: float = 0.1, gamma: str | float = "scale") -> TransformedTargetRegressor:
     """RBF support vector regression on standardised inputs and targets.
 
+    Parameters
+    ----------
+    C : regularisation (scikit-learn's ``SVR``), on standardised targets.
+    epsilon : width of the loss' insensitive tube, in target standard deviations.
+    gamma : RBF kernel coefficient, or ``"scale"`` (1 / (features x input variance)).
+
     Examples
     --------
     >>> import numpy as np
@@ -37,6 +43,12 @@ def make_svr(C: float = 1.0, epsilon: float = 0.1, gamma: str | float = "scale")
 def make_tree(min_samples_leaf: int = 5, max_depth: int | None = None, random_state: int = 0) -> Pipeline:
     """CART regression tree.
 
+    Parameters
+    ----------
+    min_samples_leaf : fewest training pairs in a leaf.
+    max_depth : deepest split; None: grown until the leaves are that small.
+    random_state : seed of the tie-breaking between equal splits.
+
     Examples
     --------
     >>> import numpy as np
@@ -52,6 +64,12 @@ def make_tree(min_samples_leaf: int = 5, max_depth: int | None = None, random_st
 
 def make_forest(n_estimators: int = 100, min_samples_leaf: int = 5, random_state: int = 0) -> Pipeline:
     """Random forest of regression trees.
+
+    Parameters
+    ----------
+    n_estimators : trees.
+    min_samples_leaf : fewest training pairs in a leaf.
+    random_state : seed of the bootstrap samples and the features each split tries.
 
     Examples
     --------
@@ -69,6 +87,12 @@ def make_forest(n_estimators: int = 100, min_samples_leaf: int = 5, random_state
 
 def make_hgb(max_iter: int = 200, learning_rate: float = 0.1, random_state: int = 0) -> Pipeline:
     """Histogram gradient boosting.
+
+    Parameters
+    ----------
+    max_iter : boosting rounds.
+    learning_rate : shrinkage of each round's tree.
+    random_state : seed of the binning's subsample and of early stopping's split.
 
     Examples
     --------

@@ -49,6 +49,15 @@ def where_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"seconds to wait for a Dask worker to join (default: {SCHEDULER_TIMEOUT_S:g})")
 
 
+def long_run_arguments(p: argparse.ArgumentParser, what: str, dataset: str) -> None:
+    """What a run that generates a dataset takes: where it works, its replicates, and
+    whether it replaces another dataset's episodes found in ``dataset``."""
+    p.add_argument("--overwrite", action="store_true",
+                   help=f"replace the episodes of another dataset found in {dataset} (default: refuse)")
+    where_arguments(p)
+    replicate_arguments(p, what)
+
+
 def replicate_arguments(p: argparse.ArgumentParser, what: str) -> None:
     """Replicates: the recipe again under other dataset seeds, each in OUT/seed-<s>."""
     group = p.add_mutually_exclusive_group()

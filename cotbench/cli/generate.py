@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from cotbench.cli.arguments import out_folder
-from cotbench.cli.common import chosen_replicates, replicate_arguments, scheduler_of, where_arguments
+from cotbench.cli.common import chosen_replicates, long_run_arguments, scheduler_of
 from cotbench.data import recipes
 from cotbench.locks import FolderBusy
 
@@ -16,10 +16,7 @@ def add(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("generate", help="generate a dataset from a recipe")
     p.add_argument("recipe", help=f"recipe TOML, or a bundled one: {', '.join(recipes.names())}")
     p.add_argument("--out", type=out_folder, required=True, help="dataset folder (created; re-run to resume)")
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace the episodes of another dataset found in --out (default: refuse)")
-    where_arguments(p)
-    replicate_arguments(p, "generate")
+    long_run_arguments(p, "generate", "--out")
     p.set_defaults(func=handle, parser=p)
 
 

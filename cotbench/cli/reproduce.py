@@ -6,17 +6,14 @@ import argparse
 import sys
 
 from cotbench.cli.arguments import out_folder
-from cotbench.cli.common import chosen_replicates, replicate_arguments, scheduler_of, where_arguments
+from cotbench.cli.common import chosen_replicates, long_run_arguments, scheduler_of
 
 
 def add(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("reproduce", help="generate the thesis dataset and run all five scenarios")
     p.add_argument("--out", type=out_folder, required=True, help="results folder: dataset, scenarios, REPORT.md")
     p.add_argument("--quick", action="store_true", help="a small dataset and grid (minutes)")
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace the episodes of another dataset found in OUT/dataset (default: refuse)")
-    where_arguments(p)
-    replicate_arguments(p, "reproduce")
+    long_run_arguments(p, "reproduce", "OUT/dataset")
     p.set_defaults(func=handle, parser=p)
 
 

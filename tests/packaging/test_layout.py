@@ -81,3 +81,21 @@ def test_no_import_circle_between_modules_or_subpackages():
         except CycleError as exc:
             raise AssertionError(f"an import circle: {' -> '.join(exc.args[1])}") from None
     assert len(modules) > 80 and {"sim.terrain", "sim.scene", "cotbench.data"} <= set(units)
+
+
+def test_no_stage_imports_a_later_one():
+    """data -> perception -> experiments -> maps -> cli: an import, lazy ones too, only runs back."""
+    import ast
+
+    late = []
+    for path in (ROOT / "cotbench").rglob("*.py"):
+        stage = path.relative_to(ROOT / "cotbench").parts[0]
+        if stage not in STAGES:
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module] if isinstance(node, ast.ImportFrom) and node.module else [])
+            late += [f"{path.relative_to(ROOT)}:{node.lineno} imports {n}" for n in names
+                     if n.startswith("cotbench.") and n.split(".")[1] in STAGES
+                     and STAGES.index(n.split(".")[1]) > STAGES.index(stage)]
+    assert late == []
