@@ -50,8 +50,9 @@ class ClusterError(RuntimeError):
     """The Dask scheduler cannot be used; the message says why in one line."""
 
 
-class TaskTimeout(RuntimeError):
-    """A task ran past its time; the message names it."""
+class TaskTimeout(BaseException):
+    """A task ran past its time; the message names it. Like ``KeyboardInterrupt`` it is
+    no error of the task's own code, so no ``except Exception`` on the way wraps it."""
 
 
 def run_jobs(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int | None = None,
@@ -128,13 +129,21 @@ def _exit_with_parent(parent_pid: int) -> None:
 def _within(fn: Callable[[Any], Any], timeout_s: float, describe: Callable[[Any], str], job: Any) -> Any:
     """``fn(job)``, interrupted past ``timeout_s`` by SIGALRM (a local worker runs its
     task in its main thread; a task stuck in C code is interrupted when it returns to Python)."""
+    timeout = TaskTimeout(f"{describe(job)}: ran past the task timeout of {timeout_s:g} s")
+    expired = []
+
     def expire(signum, frame):
-        raise TaskTimeout(f"{describe(job)}: ran past the task timeout of {timeout_s:g} s")
+        expired.append(True)
+        raise timeout
 
     previous = signal.signal(signal.SIGALRM, expire)
     signal.setitimer(signal.ITIMER_REAL, timeout_s)
     try:
         return fn(job)
+    except BaseException:
+        if expired:  # whatever the task's code made of the interruption (C glue wraps it, say)
+            raise timeout from None
+        raise
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0.0)
         signal.signal(signal.SIGALRM, previous)

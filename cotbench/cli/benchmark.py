@@ -6,8 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from cotbench.cli.arguments import out_folder, real
-from cotbench.cli.common import (chosen_replicates, replicate_arguments, scheduler_of, SEED, TASK_TIMEOUT_S,
+from cotbench.cli.arguments import out_folder
+from cotbench.cli.common import (SEED, chosen_replicates, replicate_arguments, scheduler_of, task_timeout_argument,
                                  where_arguments)
 from cotbench.locks import FolderBusy
 
@@ -26,9 +26,7 @@ def add(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=SEED, default=0)
     p.add_argument("--in-sample", action="store_true", help="allow learning and inferring on the same walk "
                    "(a dataset with one walk per terrain); results are marked in-sample")
-    p.add_argument("--task-timeout", type=real(*TASK_TIMEOUT_S, low_open=True), metavar="S",
-                   help="end the run when one part's pairs or one cell runs longer than S seconds, naming it "
-                        "(a plug-in that never returns; local workers)")
+    task_timeout_argument(p, "one part's pairs or one cell")
     p.add_argument("--out", type=out_folder, required=True, help="results folder (re-run to resume)")
     replicate_arguments(p, "benchmark (DATASET/seed-<s>, made by generate --replicates)")
     p.set_defaults(func=handle, parser=p)

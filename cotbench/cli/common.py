@@ -55,7 +55,14 @@ def long_run_arguments(p: argparse.ArgumentParser, what: str, dataset: str) -> N
     p.add_argument("--overwrite", action="store_true",
                    help=f"replace the episodes of another dataset found in {dataset} (default: refuse)")
     where_arguments(p)
+    task_timeout_argument(p, "one episode" if what == "generate" else "one episode, one part's pairs or one cell")
     replicate_arguments(p, what)
+
+
+def task_timeout_argument(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument("--task-timeout", type=real(*TASK_TIMEOUT_S, low_open=True), metavar="S",
+                   help=f"end the run when {what} runs longer than S seconds, naming it (a plug-in that never "
+                        "returns; local workers)")
 
 
 def replicate_arguments(p: argparse.ArgumentParser, what: str) -> None:

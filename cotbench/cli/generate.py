@@ -36,7 +36,7 @@ def handle(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         parser.error(str(exc))
     try:
         done = generate_many(runs, workers=args.workers, scheduler=scheduler_of(args), progress=sys.stderr.isatty(),
-                             overwrite=args.overwrite)
+                             overwrite=args.overwrite, task_timeout_s=args.task_timeout)
     except (GenerateError, FolderBusy) as exc:
         parser.error(str(exc))
     total = sum(len(recipe.jobs) for recipe, _ in runs)

@@ -7,6 +7,7 @@ import sys
 
 from cotbench.cli.arguments import out_folder
 from cotbench.cli.common import chosen_replicates, long_run_arguments, scheduler_of
+from cotbench.executors import TaskTimeout
 
 
 def add(sub: argparse._SubParsersAction) -> None:
@@ -22,8 +23,9 @@ def handle(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
 
     try:
         report = reproduce(args.out, quick=args.quick, workers=args.workers, progress=sys.stderr.isatty(),
-                           scheduler=scheduler_of(args), overwrite=args.overwrite, seeds=chosen_replicates(args))
-    except (ValueError, OSError, RuntimeError) as exc:
+                           scheduler=scheduler_of(args), overwrite=args.overwrite, seeds=chosen_replicates(args),
+                           task_timeout_s=args.task_timeout)
+    except (ValueError, OSError, RuntimeError, TaskTimeout) as exc:
         parser.error(str(exc))
     print(report)
     return 0

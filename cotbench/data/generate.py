@@ -27,7 +27,7 @@ from tqdm import tqdm
 from cotbench import __version__
 from cotbench.data.dataset import (DEPTH_SCALE, FORMAT, UNITS, EpisodeWriter, is_complete, provenance_of,
                                    remove_partials)
-from cotbench.executors import ClusterError, run_jobs
+from cotbench.executors import ClusterError, TaskTimeout, run_jobs
 from cotbench.locks import output_lock
 from cotbench.data.recipe import EpisodeJob, Recipe
 from cotbench.plugins import terrain_identities
@@ -195,9 +195,12 @@ def generate(recipe: Recipe, out: str | Path, workers: int | None = None, schedu
 
 
 def generate_many(datasets: list[tuple[Recipe, Path]], workers: int | None = None, scheduler: str | None = None,
-                  progress: bool = True, overwrite: bool = False) -> list[dict[str, Any]]:
+                  progress: bool = True, overwrite: bool = False,
+                  task_timeout_s: float | None = None) -> list[dict[str, Any]]:
     """Generate several datasets (``(recipe, folder)``; replicates, say) as one set of
-    tasks on one pool or cluster, so no dataset waits for another's last episode."""
+    tasks on one pool or cluster, so no dataset waits for another's last episode. An
+    episode running past ``task_timeout_s`` ends the run, naming it (local workers; what
+    it wrote is removed, the finished episodes stay)."""
     for _, out in datasets:
         _prepare(out)
     with contextlib.ExitStack() as locks:
@@ -210,24 +213,30 @@ def generate_many(datasets: list[tuple[Recipe, Path]], workers: int | None = Non
             remove_partials(out)
             _write_index(recipe, out)
             todo += [(j, str(out)) for j in recipe.jobs if not is_complete(out / j.name)]
-        return _run_episodes(todo, workers, scheduler, progress, ", ".join(sorted({r.name for r, _ in datasets})))
+        return _run_episodes(todo, workers, scheduler, progress, ", ".join(sorted({r.name for r, _ in datasets})),
+                             task_timeout_s)
 
 
 def _episode_task(task: tuple[EpisodeJob, str]) -> dict[str, Any]:
     return run_episode(*task)
 
 
+def _episode_name(task: tuple[EpisodeJob, str]) -> str:
+    return f"episode {task[0].name} of {task[1]}"
+
+
 def _run_episodes(todo: list[tuple[EpisodeJob, str]], workers: int | None, scheduler: str | None, progress: bool,
-                  desc: str) -> list[dict[str, Any]]:
+                  desc: str, task_timeout_s: float | None = None) -> list[dict[str, Any]]:
     if not todo:
         return []
     done = []
     try:
-        results = run_jobs(_episode_task, todo, workers, scheduler, worker_init, ordered=False)
+        results = run_jobs(_episode_task, todo, workers, scheduler, worker_init, ordered=False,
+                           timeout_s=task_timeout_s, describe=_episode_name)
         with tqdm(total=len(todo), desc=f"generate {desc}", unit="episode", disable=not progress) as bar:
             for result in results:
                 done.append(result())
                 bar.update()
-    except ClusterError as exc:
+    except (ClusterError, TaskTimeout) as exc:
         raise GenerateError(str(exc)) from None
     return done

@@ -26,14 +26,15 @@ QUICK_FEATURES = ("Lab-M", "RGB-M", "Lab-M Ori", "RGB-M Shape", "Shape", "Lab-S"
 
 def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, progress: bool = True,
               recipe: str | Path | None = None, scheduler: str | None = None, overwrite: bool = False,
-              seeds: Sequence[int] | None = None) -> Path:
+              seeds: Sequence[int] | None = None, task_timeout_s: float | None = None) -> Path:
     """Generate the dataset into ``out/dataset``, run every scenario into ``out/<scenario>``
     and write ``out/REPORT.md``; on the local cores, or on the Dask cluster at
     ``scheduler``. ``seeds``: replicates instead, each such a run in ``out/seed-<s>``
     (one pool for all of them, one cache ``out/cache``), and ``out/REPORT.md`` their
     verdicts. Re-running resumes; ``overwrite`` replaces a dataset of another recipe
     found in a dataset folder (as ``generate --overwrite``). Says first, on stderr, where
-    the installed versions differ from the lock's (the report says it too)."""
+    the installed versions differ from the lock's (the report says it too). An episode,
+    part or cell running past ``task_timeout_s`` ends the run, naming it (local workers)."""
     out = Path(out)
     if (moved := drift_line()) is not None:
         print(f"cotbench reproduce: {moved}", file=sys.stderr)
@@ -42,23 +43,23 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
             [(load_recipe(recipe, seed=s), replicates.folder(out, s)) for s in seeds])
     with output_lock(out, "cotbench reproduce"), \
             local_pool(workers, worker_init) if scheduler is None else contextlib.nullcontext():  # workers start once
-        _reproduce(out, quick, workers, progress, runs, scheduler, overwrite, seeds is not None)
+        _reproduce(out, quick, workers, progress, runs, scheduler, overwrite, seeds is not None, task_timeout_s)
     return write_report(out)  # and, over replicates, each one's and the verdicts
 
 
 def _reproduce(out: Path, quick: bool, workers: int | None, progress: bool, runs: list[tuple[Recipe, Path]],
-               scheduler: str | None, overwrite: bool, replicated: bool) -> None:
+               scheduler: str | None, overwrite: bool, replicated: bool, task_timeout_s: float | None) -> None:
     """Every run's episodes in one pool, then every part, then every cell; each run's
     ``run.json``."""
     start = time.perf_counter()
     resumed = any((root / "dataset" / "dataset.json").exists() for _, root in runs)  # not the whole wall time
     generate_many([(recipe, root / "dataset") for recipe, root in runs], workers=workers, scheduler=scheduler,
-                  progress=progress, overwrite=overwrite)
+                  progress=progress, overwrite=overwrite, task_timeout_s=task_timeout_s)
     stages = {"generate_s": round(time.perf_counter() - start, 1)}
     grids: list[tuple[Grid, Path]] = [
         (plan_grid(root / "dataset", s, out / "cache", feature_names=_features(s, quick), seed=recipe.seed),
          root / s) for recipe, root in runs for s in SCENARIOS]
-    run_grids(grids, workers, progress, scheduler)
+    run_grids(grids, workers, progress, scheduler, task_timeout_s)
     stages["pairs_s"] = json.loads((grids[0][1] / "timing.json").read_text())["pairs_s"]  # one stage for all
     wall = round(time.perf_counter() - start, 1)
     on = f" --scheduler {scheduler}" if scheduler else ""

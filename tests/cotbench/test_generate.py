@@ -422,3 +422,15 @@ def test_a_walk_on_a_loose_sheet_records_its_displacement_per_frame(tmp_path):
     assert np.abs(u[0]).max() < np.abs(u[-1]).max() < 0.02  # the feet moved it, by mm
     (ep / "sheet.npz").write_bytes(b"PK\x03\x04 damaged")
     assert any("sheet.npz" in p and "readable" in p for p in validate(out))
+
+
+def test_an_episode_past_the_task_timeout_ends_the_run_in_one_line_naming_it(tmp_path):
+    recipe = tmp_path / "slow.toml"
+    recipe.write_text('[dataset]\nname = "slow"\nseed = 0\n[recording]\nrate_hz = 0.5\nwidth_px = 80\n'
+                      'height_px = 60\n[[walk]]\nterrain = "blocks"\ndistance_m = 1.0\n')
+    proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "generate", str(recipe), "--out", str(tmp_path / "o"),
+                           "--workers", "1", "--task-timeout", "0.5"], capture_output=True, text=True)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert "episode walk-blocks-0" in lines[0] and "task timeout of 0.5 s" in lines[0]
+    assert not (tmp_path / "o" / "walk-blocks-0").exists() and not list((tmp_path / "o").glob(".*partial*"))
