@@ -52,8 +52,7 @@ import mujoco
 import numpy as np
 from numba.typed import List as TypedList
 
-from sim.terrain.kernels import (NODE_COLUMNS, BodyArrays, ProbeState, SheetArrays, SoilArrays, bekker_pa,
-                                 rigid_loads, soil_step)
+from sim.terrain.kernels import NODE_COLUMNS, bekker_pa, rigid_loads, soil_step
 
 if TYPE_CHECKING:
     from sim.terrain.sheet import Sheet
@@ -278,11 +277,6 @@ class DeformableGround:
         self.force_n = np.empty((n, 3))  # last force on each probe
         self.sinkage_m = np.empty(n)  # last deepest sinkage under each probe, m
         self.slip_m = np.empty(n)  # shear slip accumulated by each probe
-        self._soil = SoilArrays(self._cells, self._marks, self._geometry, self._soils, self._loose)
-        self._probes = ProbeState(self._pose, self._b_m, self._touching, self._shear_m, self._work_j,
-                                  self.rigid_load_n, self.force_n, self.sinkage_m, self.slip_m)
-        self._sheet_arrays = SheetArrays(self._sheet_of, self._sheet_rows, self._sheet_nodes, self._sheet_totals,
-                                         self._sheet_geometry, self._sheet_window, self._steps)
         self.reset(grids=False)
 
     def reset(self, grids: bool = True) -> None:
@@ -313,9 +307,12 @@ class DeformableGround:
         the sheets' response to them."""
         p = self.probe
         flat_half = -1.0 if p.half_height_m is None else p.half_height_m
-        soil_step(self._soil, self._probes, self._sheet_arrays,
-                  BodyArrays(self.geom_ids, self.body_ids, data.geom_xpos, data.xpos, data.xmat, data.xipos,
-                             data.xfrc_applied), p.radius_m, flat_half, dt_s)
+        soil_step(self._cells, self._marks, self._geometry, self._soils, self._loose, p.radius_m, flat_half, dt_s,
+                   self.geom_ids, self.body_ids, data.geom_xpos, data.xpos, data.xmat, data.xipos,
+                   data.xfrc_applied, self._pose, self._b_m, self._touching, self._shear_m, self._work_j,
+                   self.rigid_load_n, self.force_n, self.sinkage_m, self.slip_m, self._sheet_of,
+                   self._sheet_rows, self._sheet_nodes, self._sheet_totals, self._sheet_geometry,
+                   self._sheet_window, self._steps)
 
     def after_step(self, data: mujoco.MjData) -> None:
         """Read the normal load each probe put on the rigid floor beneath a loose sheet in

@@ -9,8 +9,6 @@ sources are in ``sim.terrain.ground``'s docstring and ``sim/terrain/README.md``.
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple
-
 import numba
 import numpy as np
 
@@ -19,54 +17,6 @@ _SHEET_REST_M = 1e-7  # a sheet no foot stands on whose last sweep moved no node
 _SHEET_MARGIN_M = 0.3  # a sheet is relaxed this far around the feet on it, m
 _KPHI, _KC, _N, _KE, _DAMP, _COH, _TANPHI, _JANOSI = range(8)  # columns of Soil.row()
 _OX, _OY, _DX, _DY, _WIDE, _LOX, _LOY, _HIX, _HIY, _TOP = range(10)  # columns of SoilGrid.geometry
-
-
-class SoilArrays(NamedTuple):
-    """The soil grids as :func:`soil_step` reads them (``DeformableGround`` packs them)."""
-
-    cells: Any  # numba List of each grid's (ny, nx, columns) cells
-    marks: Any  # numba List of each grid's trodden flags
-    geometry: np.ndarray  # (grids, 10): ``_OX`` ... ``_TOP``
-    soils: np.ndarray  # (grids, 8): ``Soil.row()``
-    loose: np.ndarray  # (grids,) bool: a loose sheet passes rigid loads down
-
-
-class ProbeState(NamedTuple):
-    """The probes' state between steps, one row each (updated in place)."""
-
-    pose: np.ndarray  # (n, 12): body position and rotation matrix at the last step; NaN: not seen
-    b_m: np.ndarray  # (n,) contact patch radius, m
-    touching: np.ndarray  # (n,) bool
-    shear_m: np.ndarray  # (n, 2) shear displacement since the stance began, m
-    work_j: np.ndarray  # (1,) work done on the ground so far, J
-    rigid_load_n: np.ndarray  # (n,) last step's load on a rigid floor beneath a sheet, N
-    force_n: np.ndarray  # (n, 3) the last force on each probe, N
-    sinkage_m: np.ndarray  # (n,) the last deepest sinkage, m
-    slip_m: np.ndarray  # (n,) shear slip so far, m
-
-
-class SheetArrays(NamedTuple):
-    """Every loose sheet packed for the kernel."""
-
-    of: np.ndarray  # (grids,) the sheet under each grid, -1: none
-    rows: np.ndarray  # (sheets + 1,) where each sheet's nodes start in ``nodes``
-    nodes: np.ndarray  # (nodes, NODE_COLUMNS)
-    totals: np.ndarray  # (sheets, 2): SHEET_WORK, SHEET_MOVED
-    geometry: np.ndarray  # (sheets, 11): ``sheet_geometry``
-    window: np.ndarray  # (sheets, 4) the node window last relaxed
-    steps: np.ndarray  # (1,) physics steps so far (the passes' direction alternates)
-
-
-class BodyArrays(NamedTuple):
-    """What the kernel reads of MuJoCo this step, and where it applies the forces."""
-
-    geom_ids: np.ndarray  # (n,) the probes' geoms
-    body_ids: np.ndarray  # (n,) their bodies
-    geom_xpos: np.ndarray
-    xpos: np.ndarray
-    xmat: np.ndarray
-    xipos: np.ndarray
-    xfrc_applied: np.ndarray
 
 
 @numba.njit(cache=True)
@@ -150,15 +100,11 @@ def _material_step(pose: np.ndarray, x: np.ndarray, r: np.ndarray, px: float, py
 
 
 @numba.njit(cache=True)
-def soil_step(soil: SoilArrays, probes: ProbeState, sheets: SheetArrays, bodies: BodyArrays, radius: float,
-              flat_half: float, dt: float) -> None:
-    """One physics step of soil on every probe (spheres of ``radius``, or upright cylinders
-    of half height ``flat_half`` >= 0), then of the loose sheets under them, over ``dt`` s:
-    see ``DeformableGround``."""
-    cells, marks, geometry, soils, loose = soil
-    pose, b_m, touching, shear_m, work_j, rigid_load_n, force_n, sinkage_m, slip_m = probes
-    sheet_of, sheet_rows, sheet_nodes, sheet_totals, sheet_geometry, sheet_window, steps = sheets
-    geom_ids, body_ids, geom_xpos, xpos, xmat, xipos, xfrc_applied = bodies
+def soil_step(cells, marks, geometry, soils, loose, radius, flat_half, dt, geom_ids, body_ids, geom_xpos, xpos,
+               xmat, xipos, xfrc_applied, pose, b_m, touching, shear_m, work_j, rigid_load_n, force_n, sinkage_m,
+               slip_m, sheet_of, sheet_rows, sheet_nodes, sheet_totals, sheet_geometry, sheet_window, steps) -> None:
+    """One physics step of soil on every probe, then of the loose sheets under them: see
+    :class:`DeformableGround`."""
     reach = radius if flat_half < 0.0 else flat_half
     n = len(geom_ids)
     on_sheet = np.full(n, -1, dtype=np.int64)  # the sheet each probe stands on this step, and its node
