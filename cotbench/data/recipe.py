@@ -137,11 +137,12 @@ def _power(path: Path, key: str, value: Any) -> dict[str, dict[str, float]]:
     for part, table in value.items():
         numbers = {f.name: f.type for f in fields(getattr(spec, part)) if f.type in ("int", "float")}
         _keys(path, f"{key}.{part}", table, set(numbers))
-        for name, given in table.items():
+        checked = {}
+        for name, given in sorted(table.items()):
             kind = int if numbers[name] == "int" else float
             bounds = (0.0, 1.0) if name in ("initial_soc", "converter_efficiency") else None
-            table[name] = number(RecipeError, path, f"{key}.{part}.{name}", given, kind, True, bounds)
-        out[part] = dict(sorted(table.items()))
+            checked[name] = number(RecipeError, path, f"{key}.{part}.{name}", given, kind, True, bounds)
+        out[part] = checked
     return dict(sorted(out.items()))
 
 

@@ -85,15 +85,18 @@ EXPECTED = (f"one of {', '.join(TERRAIN_TYPES)}, an import path package.module:a
             f"entry point of the group {TERRAIN_GROUP}")
 
 
-@cache
 def terrain_type(ref: str) -> TerrainType:
     """The terrain type ``ref`` names (a built-in's name, an import path or an entry point);
     a ``ValueError`` of one line where it names none, or a plug-in that would take a
     built-in's name or label."""
-    if not isinstance(ref, str):
+    if not isinstance(ref, str):  # a recipe's list or table, say: no key to look up
         raise ValueError(f"unknown terrain {ref!r}; expected {EXPECTED}")
-    if ref in _BY_NAME:
-        return _BY_NAME[ref]
+    return _BY_NAME[ref] if ref in _BY_NAME else _plugin(ref)
+
+
+@cache
+def _plugin(ref: str) -> TerrainType:
+    """A plug-in terrain, resolved once per process."""
     try:
         found = import_attr(ref) if ":" in ref else load_entry_point(TERRAIN_GROUP, ref)
     except ImportFailure as exc:

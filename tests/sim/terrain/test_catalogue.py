@@ -52,7 +52,7 @@ def test_a_plugin_terrain_runs_in_the_gym_env_and_the_suite(example_package):
 
 
 @pytest.mark.parametrize("ref, says", [("gravel", "unknown terrain"), ("no_such_pkg.mod:X", "cannot import"),
-                                       (3, "unknown terrain")])
+                                       (3, "unknown terrain"), (["flat"], "unknown terrain")])
 def test_a_terrain_that_names_nothing_is_one_line(ref, says):
     with pytest.raises(ValueError, match=says):
         terrain_type(ref)
