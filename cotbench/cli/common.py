@@ -7,10 +7,10 @@ import argparse
 import json
 from typing import Any, NoReturn
 
-from cotbench.cli.arguments import integer, real, seeds
 from cotbench import executors
+from cotbench.cli.arguments import integer, real, seeds
 from cotbench.executors import SCHEDULER_TIMEOUT_S, Scheduler
-from cotbench.experiments.replicates import REPLICATES
+from cotbench.experiments import replicates
 from sim import limits
 
 SEED = integer(*limits.SEED)
@@ -49,13 +49,14 @@ def where_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"seconds to wait for a Dask worker to join (default: {SCHEDULER_TIMEOUT_S:g})")
 
 
-def long_run_arguments(p: argparse.ArgumentParser, what: str, dataset: str) -> None:
-    """What a run that generates a dataset takes: where it works, its replicates, and
-    whether it replaces another dataset's episodes found in ``dataset``."""
+def long_run_arguments(p: argparse.ArgumentParser, what: str, dataset: str, task: str) -> None:
+    """What a run that generates a dataset takes: where it works, how long one ``task``
+    may run, its replicates, and whether it replaces another dataset's episodes found in
+    ``dataset``."""
     p.add_argument("--overwrite", action="store_true",
                    help=f"replace the episodes of another dataset found in {dataset} (default: refuse)")
     where_arguments(p)
-    task_timeout_argument(p, "one episode" if what == "generate" else "one episode, one part's pairs or one cell")
+    task_timeout_argument(p, task)
     replicate_arguments(p, what)
 
 
@@ -68,7 +69,7 @@ def task_timeout_argument(p: argparse.ArgumentParser, what: str) -> None:
 def replicate_arguments(p: argparse.ArgumentParser, what: str) -> None:
     """Replicates: the recipe again under other dataset seeds, each in OUT/seed-<s>."""
     group = p.add_mutually_exclusive_group()
-    group.add_argument("--replicates", type=integer(*REPLICATES), metavar="N",
+    group.add_argument("--replicates", type=integer(*replicates.REPLICATES), metavar="N",
                        help=f"{what} replicates 0 .. N-1 (the recipe with [dataset] seed = s), each in OUT/seed-<s>")
     group.add_argument("--seeds", type=seeds, metavar="S,S", help="replicates of these seeds, e.g. 3,7")
 
@@ -78,6 +79,4 @@ def scheduler_of(args: argparse.Namespace) -> Scheduler | None:
 
 
 def chosen_replicates(args: argparse.Namespace) -> tuple[int, ...] | None:
-    from cotbench.experiments import replicates
-
     return replicates.chosen(args.replicates, args.seeds)

@@ -16,7 +16,7 @@ def add(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("generate", help="generate a dataset from a recipe")
     p.add_argument("recipe", help=f"recipe TOML, or a bundled one: {', '.join(recipes.names())}")
     p.add_argument("--out", type=out_folder, required=True, help="dataset folder (created; re-run to resume)")
-    long_run_arguments(p, "generate", "--out")
+    long_run_arguments(p, "generate", "--out", "one episode")
     p.set_defaults(func=handle, parser=p)
 
 

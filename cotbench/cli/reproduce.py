@@ -14,7 +14,7 @@ def add(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("reproduce", help="generate the thesis dataset and run all five scenarios")
     p.add_argument("--out", type=out_folder, required=True, help="results folder: dataset, scenarios, REPORT.md")
     p.add_argument("--quick", action="store_true", help="a small dataset and grid (minutes)")
-    long_run_arguments(p, "reproduce", "OUT/dataset")
+    long_run_arguments(p, "reproduce", "OUT/dataset", "one episode, one part's pairs or one cell")
     p.set_defaults(func=handle, parser=p)
 
 

@@ -106,5 +106,6 @@ def episode_descriptors(episode: str | Path, names: Sequence[str], seed: int = 0
         ctx = FeatureContext(points, colours, feature_rng, ground=TRACK_GROUND, image=rgb if walk else None,
                              pixels=_pixels(centres, p, q, view_intrinsics) if walk else None,
                              centre_colours=colours[index], subset=subset)
-        yield StepDescriptors(t, k, p, centres, {one.name: features.extract(one, ctx, centres, plugin_rngs=plugin_rngs)
+        yield StepDescriptors(t, k, p, centres, {one.name: features.extract(one, ctx, centres,
+                                                                            plugin_rngs=plugin_rngs)
                                                     for one in chosen})

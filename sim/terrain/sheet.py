@@ -134,7 +134,8 @@ class Sheet:
         self.totals[:] = 0.0
 
     def relax(self, window: np.ndarray | None = None, backward: bool = False) -> None:
-        """One Gauss-Seidel pass under the present loads (``sim.terrain.kernels.sweep_sheet``); the whole sheet by default."""
+        """One Gauss-Seidel pass under the present loads (``sim.terrain.kernels.sweep_sheet``);
+        the whole sheet by default."""
         whole = np.array([0, self.nx - 1, 0, self.ny - 1])
         self.nodes[:, SHEET_SX:SHEET_SY + 1] = self.u_m
         sweep_sheet(self.nodes, self.geometry, self.totals, whole if window is None else window, backward)

@@ -106,7 +106,8 @@ def test_exploration_learns_on_four_terrains_and_tests_on_three(reproduced):
 def test_the_robot_finishes_its_metre_of_every_terrain(reproduced):
     out, _ = reproduced
     index = json.loads((out / "dataset" / "dataset.json").read_text())
-    walks = [json.loads((out / "dataset" / e / "meta.json").read_text()) for e in index["episodes"] if e.startswith("walk")]
+    walks = [json.loads((out / "dataset" / e / "meta.json").read_text())
+             for e in index["episodes"] if e.startswith("walk")]
     assert sorted({m["terrain"] for m in walks}) == sorted(TERRAIN_TYPES) and len(walks) == 12
     assert [m["name"] for m in walks if m["status"] != "ok"] == []
 

@@ -345,7 +345,8 @@ def test_a_plugin_terrain_is_drawn_labelled_recorded_and_benchmarked_beside_a_bu
         shutil.copytree(ROOT / "examples" / "plugin" / "cotbench_example_plugin", folder / "cotbench_example_plugin")
     recipe = tmp_path / "gravel.toml"
     recipe.write_text(f'[dataset]\nname = "gravel"\nseed = 1\n{PAIRING_RECORDING}'
-                      + "".join(f'[[walk]]\nterrain = "{t}"\ndistance_m = 1.0\ngait = "tripod"\n' for t in ("flat", GRAVEL))
+                      + "".join(f'[[walk]]\nterrain = "{t}"\ndistance_m = 1.0\ngait = "tripod"\n'
+                                for t in ("flat", GRAVEL))
                       + f'[[aerial]]\nterrain = "{GRAVEL}"\n')
     data, out = tmp_path / "dataset", tmp_path / "out"
     bench = ("benchmark", str(data), "--scenario", "walk-to-walk", "--in-sample", "--learners", "mean", "igmn",

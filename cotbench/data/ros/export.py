@@ -94,11 +94,10 @@ class _Messages:
             location="battery", serial_number="")
 
     def image(self, t: float, pixels: np.ndarray, encoding: str):
-        h, w = pixels.shape[:2]
-        return self.T["sensor_msgs/msg/Image"](header=self.header(t, ros.CAMERA_FRAME), height=h, width=w,
-                                               encoding=encoding, is_bigendian=0, step=pixels.itemsize * w
-                                               * (pixels.shape[2] if pixels.ndim == 3 else 1),
-                                               data=np.ascontiguousarray(pixels).view(np.uint8).ravel())
+        pixels = np.ascontiguousarray(pixels)
+        return self.T["sensor_msgs/msg/Image"](header=self.header(t, ros.CAMERA_FRAME), height=pixels.shape[0],
+                                               width=pixels.shape[1], encoding=encoding, is_bigendian=0,
+                                               step=pixels[0].nbytes, data=pixels.view(np.uint8).ravel())
 
 
 TOPICS = [(ros.COLOUR_TOPIC, "sensor_msgs/msg/Image"), (ros.DEPTH_TOPIC, "sensor_msgs/msg/Image"),
