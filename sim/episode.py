@@ -24,6 +24,7 @@ from sim.scene import START_X_M, EpisodeSeeds, robot_scene
 from sim.steering import Route
 from sim.terrain import Course, load_layout, terrain_type
 from sim.terrain.layout import Layout, off_terrain
+from sim.terrain.materials import BUILT_IN, Materials
 
 SEGMENT_LENGTH_M = 3.0  # a terrain's track is one segment this long (the thesis' 3 m), or the walk's distance
 
@@ -59,6 +60,7 @@ class WalkConfig:
     sheet_mechanics: bool = True
     path: tuple[tuple[float, float], ...] | None = None
     power: PowerSpec = PowerSpec()  # the robot's electrics
+    materials: Materials = BUILT_IN  # the ground's uncertain parameters (``sim.terrain.materials``)
 
     def __post_init__(self) -> None:
         terrain_type(self.terrain)  # a ValueError naming it if it names no terrain type
@@ -168,11 +170,11 @@ class Walk:
         yaw = config.initial_yaw_jitter_rad * self.seeds.rng("start").standard_normal()
         if self.route is None:
             scene = robot_scene(self.layout, self.seeds.terrain, yaw, config.deformable_ground,
-                                sheet_mechanics=config.sheet_mechanics)
+                                sheet_mechanics=config.sheet_mechanics, materials=config.materials)
         else:
             start = tuple(self.route.waypoints_m[0])
             scene = robot_scene(self.layout, self.seeds.terrain, self.route.start_yaw_rad + yaw,
-                                config.deformable_ground, start, config.sheet_mechanics)
+                                config.deformable_ground, start, config.sheet_mechanics, config.materials)
         self.robot, self.ground = scene.robot, scene.ground
         self.terrain_record = {**scene.record, "episode_seeds": self.seeds.record()}
         self.plant = Plant(self.robot, self.seeds.rng("plant"), ground=self.ground, power=config.power)

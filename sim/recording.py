@@ -18,6 +18,7 @@ from sim.episode import Walk, WalkConfig
 from sim.scene import EpisodeSeeds
 from sim.sensors import DriftingLocalization, DriftSpec, RGBDCamera, XtionSpec, camera_pose
 from sim.terrain import build_arena
+from sim.terrain.materials import BUILT_IN, Materials
 from sim.terrain.ground import show_soil
 from sim.terrain.layout import Layout
 
@@ -135,14 +136,14 @@ class WalkScan:
 
 class AerialScan:
     """An elevated camera flying over ``layout`` built from ``terrain_seed`` (the walks'
-    ``WalkConfig.terrain_seed`` gives the same track), no robot; ``seed`` drives the
-    sensor noise and the localization drift."""
+    ``WalkConfig.terrain_seed`` gives the same track) of ``materials``, no robot; ``seed``
+    drives the sensor noise and the localization drift."""
 
     def __init__(self, layout: Layout, terrain_seed: int, seed: int, recording: Recording = Recording(),
-                 path: AerialPath = AerialPath()) -> None:
+                 path: AerialPath = AerialPath(), materials: Materials = BUILT_IN) -> None:
         self.layout, self.recording, self.path = layout, recording, path
         seeds = EpisodeSeeds.from_seed(seed, terrain_seed)
-        spec, self.terrain_record, grids = build_arena(layout, seeds.terrain)
+        spec, self.terrain_record, grids = build_arena(layout, seeds.terrain, materials=materials)
         pitch = np.deg2rad(path.pitch_deg)
         # looking along +x, pitched down: image right = -y, image up = (sin p, 0, cos p)
         spec.worldbody.add_camera(name=AERIAL_CAMERA, pos=[0, 0, path.height_m],

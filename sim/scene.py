@@ -20,6 +20,7 @@ import numpy as np
 from sim import limits
 from sim.robot import FOOT_GEOMS, N_JOINTS, ROBOT_XML, Hexapod
 from sim.terrain import Course, build_arena, terrain_type
+from sim.terrain.materials import BUILT_IN, Materials
 from sim.terrain.ground import DeformableGround, show_soil
 from sim.terrain.layout import Layout
 
@@ -92,11 +93,12 @@ class RobotScene:
 
 def robot_scene(layout: Layout, terrain_seed: int | np.random.SeedSequence, yaw_rad: float = 0.0,
                 deformable_ground: bool = True, start_xy_m: tuple[float, float] = (START_X_M, 0.0),
-                sheet_mechanics: bool = True) -> RobotScene:
-    """The arena of ``layout`` with the robot at ``start_xy_m`` (by default the start pad's
-    ``START_X_M`` on the centre line), heading ``yaw_rad``; ``sheet_mechanics=False`` pins
-    the loose sheets to their floors (``DeformableGround``'s ``sheets``)."""
-    spec, record, grids = build_arena(layout, terrain_seed)
+                sheet_mechanics: bool = True, materials: Materials = BUILT_IN) -> RobotScene:
+    """The arena of ``layout`` made of ``materials`` with the robot at ``start_xy_m`` (by
+    default the start pad's ``START_X_M`` on the centre line), heading ``yaw_rad``;
+    ``sheet_mechanics=False`` pins the loose sheets to their floors
+    (``DeformableGround``'s ``sheets``)."""
+    spec, record, grids = build_arena(layout, terrain_seed, materials=materials)
     robot = Hexapod(compile_with_robot(spec))
     robot.reset_home(yaw_rad=yaw_rad, xy_m=start_xy_m)
     show_soil(robot.model, grids)
@@ -110,10 +112,10 @@ class ScenePool:
     index), so which scene an episode gets depends only on the index drawn, never on what
     was built before."""
 
-    def __init__(self, size: int, segment_length_m: float, seed: int = 0) -> None:
+    def __init__(self, size: int, segment_length_m: float, seed: int = 0, materials: Materials = BUILT_IN) -> None:
         if size < 1:
             raise ValueError(f"scene pool size must be >= 1, got {size}")
-        self.size, self.segment_length_m, self.seed = size, segment_length_m, seed
+        self.size, self.segment_length_m, self.seed, self.materials = size, segment_length_m, seed, materials
         self._scenes: OrderedDict[tuple[str, float, int], RobotScene] = OrderedDict()
 
     def scene(self, terrain: str, difficulty: float, index: int) -> RobotScene:
@@ -123,7 +125,7 @@ class ScenePool:
         if key not in self._scenes:
             entropy = [self.seed, terrain_type(terrain).label, round(difficulty * 1_000_000), int(index)]
             course = Course.single(terrain, self.segment_length_m, difficulty)
-            self._scenes[key] = robot_scene(course, np.random.SeedSequence(entropy))
+            self._scenes[key] = robot_scene(course, np.random.SeedSequence(entropy), materials=self.materials)
             while len(self._scenes) > limits.SCENE_POOL_SCENES:
                 self._scenes.popitem(last=False)
         self._scenes.move_to_end(key)

@@ -41,8 +41,9 @@ class GenerateError(RuntimeError):
 def job_sha1(job: EpisodeJob) -> str:
     """The hash of everything that makes an episode (a moved recipe folder keeps it)."""
     fields = asdict(job)
-    if not job.power:  # the default electrics: the hash of the episodes made before they could be chosen
-        del fields["power"]
+    for chosen in ("power", "materials"):  # the defaults: the hash of the episodes made before they could be chosen
+        if not fields[chosen]:
+            del fields[chosen]
     if job.course is not None:
         fields["course"] = hashlib.sha1(Path(job.course).read_bytes()).hexdigest()
     plugins = terrain_identities(_terrains(job))
@@ -82,6 +83,7 @@ def run_episode(job: EpisodeJob, out: str) -> dict[str, Any]:
     from sim.recording import AerialPath, AerialScan, WalkScan
     from sim.servo import AX12A
     from sim.terrain import Course, load_layout
+    from sim.terrain.materials import Materials
 
     recording = _recording(job)
     writer = EpisodeWriter(Path(out), job.name)
@@ -89,7 +91,7 @@ def run_episode(job: EpisodeJob, out: str) -> dict[str, Any]:
         if job.kind == "walk":
             config = WalkConfig(terrain=job.terrain or "flat", course=job.course, distance_m=job.distance_m,
                                 seed=job.seed, gait=job.gait, terrain_seed=job.terrain_seed, path=job.path,
-                                power=PowerSpec().replaced(job.power))
+                                power=PowerSpec().replaced(job.power), materials=Materials(job.materials))
             scan = WalkScan(config, recording)
             for frame in scan:
                 writer.write(frame)
@@ -101,7 +103,8 @@ def run_episode(job: EpisodeJob, out: str) -> dict[str, Any]:
                               "path_m": [list(p) for p in job.path] if job.path else None}}
         else:
             layout = load_layout(job.course) if job.course else Course.single(job.terrain)
-            scan = AerialScan(layout, job.terrain_seed, job.seed, recording, AerialPath(**job.aerial))
+            scan = AerialScan(layout, job.terrain_seed, job.seed, recording, AerialPath(**job.aerial),
+                              Materials(job.materials))
             for frame in scan:
                 writer.write(frame)
             record, status = scan.terrain_record, "ok"

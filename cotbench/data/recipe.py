@@ -3,6 +3,7 @@
     [dataset]
     name = "quick"
     seed = 0                      # root seed: every episode's seeds derive from it
+    # materials = "ground.toml"   # optional: the ground's parameters (sim.terrain.materials), relative to the recipe
 
     [recording]                   # optional; defaults in sim.recording.Recording
     rate_hz = 3.0
@@ -67,6 +68,7 @@ class EpisodeJob:
     recording: dict[str, Any]
     aerial: dict[str, Any]
     power: dict[str, dict[str, float]]  # the walk's electrics where not the default (``PowerSpec.replaced``)
+    materials: dict[str, float]  # the ground's parameters where not the built-in ones (``sim.terrain.materials``)
 
 
 @dataclass(frozen=True)
@@ -146,6 +148,18 @@ def _power(path: Path, key: str, value: Any) -> dict[str, dict[str, float]]:
     return dict(sorted(out.items()))
 
 
+def _materials(path: Path, value: Any) -> dict[str, float]:
+    """The values of the materials file ``[dataset] materials`` names (relative to the recipe)."""
+    from sim.terrain.materials import Materials, MaterialsError
+
+    if not isinstance(value, str):
+        raise _err(path, "dataset.materials", "a materials file's path (TOML, relative to the recipe)", value)
+    try:
+        return dict(Materials.read(path.parent / value).values)
+    except MaterialsError as exc:
+        raise _err(path, "dataset.materials", f"a valid materials file ({exc})") from None
+
+
 def _waypoints(path: Path, key: str, value: Any) -> tuple[tuple[float, float], ...]:
     ok = isinstance(value, list) and len(value) >= 2 and all(
         isinstance(p, list) and len(p) == 2 and all(isinstance(c, int | float) and not isinstance(c, bool)
@@ -192,8 +206,9 @@ def load_recipe(path: str | Path, seed: int | None = None) -> Recipe:
     if seed is not None and isinstance(raw.get("dataset", {}), dict):  # else the check below names it
         raw = {**raw, "dataset": {**raw.get("dataset", {}), "seed": seed}}
     dataset = raw.get("dataset", {})
-    _keys(path, "dataset", dataset, {"name", "seed"})
+    _keys(path, "dataset", dataset, {"name", "seed", "materials"})
     name = str(dataset.get("name", path.stem))
+    materials = _materials(path, dataset["materials"]) if "materials" in dataset else {}
     seed = _number(path, "dataset.seed", dataset.get("seed", 0), int, positive=False)
     rec = raw.get("recording", {})
     _keys(path, "recording", rec, set(_RECORDING) | _DRIFT)
@@ -236,7 +251,8 @@ def load_recipe(path: str | Path, seed: int | None = None) -> Recipe:
                 jobs.append(EpisodeJob(
                     name=f"{kind}-{track}-{k}", kind=kind, track=track, terrain=terrain, course=course,
                     seed=_seed(seed, len(jobs)), terrain_seed=_seed(seed, 1 << 20, zlib.crc32(track.encode())),
-                    distance_m=distance, path=waypoints, gait=gait, recording=recording, aerial=aerial, power=power))
+                    distance_m=distance, path=waypoints, gait=gait, recording=recording, aerial=aerial, power=power,
+                    materials=materials))
     if not jobs:
         raise _err(path, "walk", "at least one [[walk]] or [[aerial]] entry (missing)")
     return Recipe(path, name, seed, recording, tuple(jobs), raw)

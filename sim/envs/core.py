@@ -18,6 +18,7 @@ from sim.gait import TRIPOD, PeriodicGait
 from sim.kinematics import LegGeometry
 from sim.plant import Plant
 from sim.power import PowerSpec
+from sim.terrain.materials import BUILT_IN, Materials, as_materials
 from sim.robot import N_JOINTS, Hexapod
 from sim.scene import ScenePool, robot_scene
 from sim.terrain import Course, terrain_type
@@ -46,6 +47,7 @@ class TaskConfig:
     max_tilt_deg: float = 60.0
     reset_noise_scale: float = 0.02  # rad, uniform noise on the initial joint angles
     power: PowerSpec = PowerSpec()  # the robot's electrics
+    materials: Materials = BUILT_IN  # the ground's uncertain parameters (``sim.terrain.materials``)
     difficulty: float = 1.0  # the terrain's, in [0, 1] (``TerrainSpec.at_difficulty``); a curriculum moves it
     scene_pool_size: int = 0  # > 0: that many scenes per (terrain, difficulty), built once, restarted in place
     scene_pool_seed: int = 0
@@ -57,6 +59,7 @@ class TaskConfig:
             raise ValueError("terrains is empty; expected one or more terrains")
         for terrain in self.terrains:
             terrain_type(terrain)  # a ValueError naming it if it names no terrain type
+        object.__setattr__(self, "materials", as_materials(self.materials))  # a file's path, a mapping
         if self.action_type not in ("joints", "gait"):
             raise ValueError(f"unknown action_type {self.action_type!r}; expected 'joints' or 'gait'")
         if self.terrain_probs is not None:
@@ -100,8 +103,8 @@ class HexapodTask:
         self.plant: Plant | None = None
         self.terrain = ""
         self.terrain_record: dict = {}
-        self._pool = ScenePool(config.scene_pool_size, config.segment_length_m, config.scene_pool_seed) \
-            if config.scene_pool_size else None
+        self._pool = ScenePool(config.scene_pool_size, config.segment_length_m, config.scene_pool_seed,
+                               config.materials) if config.scene_pool_size else None
 
     # ------------------------------------------------------------------ episode
 
@@ -111,7 +114,8 @@ class HexapodTask:
         self.terrain = str(rng.choice(c.terrains, p=probs))
         if self._pool is None:  # a new terrain every episode
             terrain_seed, plant_seed = rng.integers(0, 2**63, size=2)
-            scene = robot_scene(Course.single(self.terrain, c.segment_length_m, self.difficulty), int(terrain_seed))
+            scene = robot_scene(Course.single(self.terrain, c.segment_length_m, self.difficulty), int(terrain_seed),
+                                materials=c.materials)
         else:
             index, plant_seed = rng.integers(0, [c.scene_pool_size, 2**63])
             scene = self._pool.scene(self.terrain, self.difficulty, index)

@@ -12,6 +12,7 @@ from gymnasium import spaces
 from sim.envs.core import STATE_SIZE, STATE_SLICES, HexapodTask, TaskConfig, check_number
 from sim.envs.height_scan import HeightScan
 from sim.power import PowerSpec
+from sim.terrain.materials import Materials
 from sim.render import offscreen_renderer
 from sim.terrain.build import arena_timestep_s
 from sim.terrain.catalogue import TERRAIN_TYPES
@@ -90,7 +91,8 @@ class HexapodTerrainEnv(gym.Env):
     ``scene_pool_seed``, ``height_scan``, ``depth_observation``, ``camera_width``,
     ``camera_height``, ``depth_max_m``, ``render_mode`` (``rgb_array`` from a tracking
     camera, ``depth_array`` from the onboard camera), ``power`` (the robot's electrics,
-    ``sim.power.PowerSpec``). A terrain is a built-in name, an import path
+    ``sim.power.PowerSpec``), ``materials`` (the ground's parameters: a
+    ``sim.terrain.materials.Materials`` or a materials file's path). A terrain is a built-in name, an import path
     ``package.module:attr`` of a ``sim.terrain.TerrainType`` or an entry point of the group
     ``cotbench.terrains``.
 
@@ -123,13 +125,14 @@ class HexapodTerrainEnv(gym.Env):
         depth_max_m: float = 3.5,
         render_mode: str | None = None,
         power: PowerSpec = PowerSpec(),
+        materials: Materials | str | None = None,
     ) -> None:
         self.task = HexapodTask(TaskConfig(
             terrains=terrains if isinstance(terrains, str) else tuple(terrains), terrain_probs=terrain_probs, segment_length_m=segment_length_m,
             action_type=action_type, frame_skip=frame_skip, forward_reward_weight=forward_reward_weight,
             energy_cost_weight=energy_cost_weight, healthy_reward=healthy_reward, max_tilt_deg=max_tilt_deg,
             reset_noise_scale=reset_noise_scale, difficulty=difficulty, scene_pool_size=scene_pool_size,
-            scene_pool_seed=scene_pool_seed, power=power))
+            scene_pool_seed=scene_pool_seed, power=power, materials=materials))
         for name, value in (("camera_width", camera_width), ("camera_height", camera_height)):
             if isinstance(value, bool) or not isinstance(value, int) or not 16 <= value <= 4096:
                 raise ValueError(f"{name} must be an integer number of pixels in [16, 4096], got {value!r}")

@@ -50,6 +50,7 @@ from sim.envs.core import check_number
 from sim.envs.height_scan import HeightScan
 from sim.plant import Plant
 from sim.power import PowerSpec
+from sim.terrain.materials import as_materials
 from sim.robot import N_JOINTS
 from sim.scene import EpisodeSeeds, RobotScene, robot_scene
 from sim.terrain import Course
@@ -254,41 +255,44 @@ class WalkEfficientTask(WalkTask):
 
 
 def _environment(task: WalkTask, terrain: str, difficulty: float, segment_length_m: float,
-                 environment_kwargs: dict | None, power: PowerSpec) -> control.Environment:
+                 environment_kwargs: dict | None, power: PowerSpec, materials) -> control.Environment:
     low, high = limits.COURSE_LENGTH_M
     if not isinstance(segment_length_m, int | float) or not low <= segment_length_m <= high:
         raise ValueError(f"segment_length_m must be a number of metres in [{low:g}, {high:g}], got "
                          f"{segment_length_m!r}")
     seeds = EpisodeSeeds.from_seed(int(task.random.randint(2**31)))
     course = Course.single(terrain, segment_length_m, difficulty)
-    physics = Physics.of_scene(robot_scene(course, seeds.terrain), power)
+    physics = Physics.of_scene(robot_scene(course, seeds.terrain, materials=as_materials(materials)), power)
     kwargs = {"time_limit": TIME_LIMIT_S, "control_timestep": CONTROL_TIMESTEP_S, **(environment_kwargs or {})}
     return control.Environment(physics, task, legacy_step=False, **kwargs)
 
 
 @SUITE.add("benchmarking")
 def walk(terrain: str = "flat", difficulty: float = 1.0, segment_length_m: float = 3.0, random=None,
-         environment_kwargs=None, power: PowerSpec = PowerSpec(), **task_kwargs) -> control.Environment:
+         environment_kwargs=None, power: PowerSpec = PowerSpec(), materials=None, **task_kwargs
+         ) -> control.Environment:
     """Walk along +x over one ``terrain`` segment."""
     return _environment(WalkTask(random=random, **task_kwargs), terrain, difficulty, segment_length_m,
-                        environment_kwargs, power)
+                        environment_kwargs, power, materials)
 
 
 @SUITE.add("benchmarking")
 def walk_efficient(terrain: str = "flat", difficulty: float = 1.0, segment_length_m: float = 3.0, random=None,
-                   environment_kwargs=None, power: PowerSpec = PowerSpec(), **task_kwargs) -> control.Environment:
+                   environment_kwargs=None, power: PowerSpec = PowerSpec(), materials=None, **task_kwargs
+                   ) -> control.Environment:
     """Walk along +x over one ``terrain`` segment at a low Cost of Transport."""
     return _environment(WalkEfficientTask(random=random, **task_kwargs), terrain, difficulty, segment_length_m,
-                        environment_kwargs, power)
+                        environment_kwargs, power, materials)
 
 
 def load(task_name: str, terrain: str = "flat", difficulty: float = 1.0, random=None, environment_kwargs=None,
-         power: PowerSpec = PowerSpec(), **task_kwargs) -> control.Environment:
+         power: PowerSpec = PowerSpec(), materials=None, **task_kwargs) -> control.Environment:
     """The task ``task_name`` of ``SUITE`` on ``terrain`` at ``difficulty`` in [0, 1]
     (``random``: seed or RandomState for the terrain and the episodes; ``power``: the
-    robot's electrics; ``task_kwargs``: the task's arguments). A terrain is a built-in
+    robot's electrics; ``materials``: the ground's parameters, a ``Materials`` or a
+    materials file's path; ``task_kwargs``: the task's arguments). A terrain is a built-in
     name, an import path ``package.module:attr`` or an entry point of ``cotbench.terrains``."""
     if task_name not in SUITE:
         raise ValueError(f"unknown task {task_name!r}; expected one of {', '.join(SUITE)}")
     return SUITE[task_name](terrain=terrain, difficulty=difficulty, random=random,
-                            environment_kwargs=environment_kwargs, power=power, **task_kwargs)
+                            environment_kwargs=environment_kwargs, power=power, materials=materials, **task_kwargs)

@@ -28,6 +28,7 @@ from sim.terrain.sheet import Sheet, SheetMechanics
 from sim.terrain.layout import Course, Layout, Patch
 from sim.terrain.lighting import Lighting
 from sim.terrain.catalogue import spec_for
+from sim.terrain.materials import BUILT_IN, Materials
 from sim.terrain.spec import Look
 from sim.terrain.textures import SIZE_PX, texture
 
@@ -129,9 +130,9 @@ def _soil_grid(patch: Patch, drawn_layer: dict[str, Any], floor: dict[str, Any],
                     sheet=sheet)
 
 
-def _add_patch(b: _Builder, patch: Patch, rng: np.random.Generator, floor_contact: dict, tiled: bool
-               ) -> tuple[dict[str, Any], SoilGrid | None]:
-    ts = spec_for(patch.terrain, patch.difficulty)
+def _add_patch(b: _Builder, patch: Patch, rng: np.random.Generator, floor_contact: dict, tiled: bool,
+               materials: Materials) -> tuple[dict[str, Any], SoilGrid | None]:
+    ts = spec_for(patch.terrain, patch.difficulty, materials)
     drawn = ts.draw(rng)
     (x0, x1), (y0, y1) = patch.x_m, patch.y_m
     if x1 - x0 <= 0 or y1 - y0 <= 0:
@@ -196,18 +197,18 @@ def _add_surround(b: _Builder, layout: Layout, floor_contact: dict) -> None:
         b.box([*centre, z], [*half, _TILE_DEPTH_M / 2], floor_contact, group=_HIDDEN_GROUP)
 
 
-def build_arena(layout: Layout, seed: int | np.random.SeedSequence, lighting: Lighting = Lighting()
-                ) -> tuple[mujoco.MjSpec, dict[str, Any], list[SoilGrid]]:
-    """The arena of ``layout``, no robot (``sim.scene`` attaches one). Returns ``(MjSpec,
-    record, soil grids)``; after compiling, :func:`sim.terrain.ground.show_soil` fills the
-    soil's height fields."""
+def build_arena(layout: Layout, seed: int | np.random.SeedSequence, lighting: Lighting = Lighting(),
+                materials: Materials = BUILT_IN) -> tuple[mujoco.MjSpec, dict[str, Any], list[SoilGrid]]:
+    """The arena of ``layout`` made of ``materials``, no robot (``sim.scene`` attaches one).
+    Returns ``(MjSpec, record, soil grids)``; after compiling,
+    :func:`sim.terrain.ground.show_soil` fills the soil's height fields."""
     seq = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
     patches = layout.patches()
     children = seq.spawn(len(patches) + 3)
     tex_rng, light_rng, floor_rng = (np.random.default_rng(s) for s in children[:3])
     spec = mujoco.MjSpec.from_file(str(ARENA_XML))
     b = _Builder(spec, tex_rng)
-    floor_contact = spec_for("flat").draw(floor_rng)["floor"]
+    floor_contact = spec_for("flat", materials=materials).draw(floor_rng)["floor"]
     floor = spec.geom("floor")
     floor.material = b.material(spec_for("flat").floor_look, cube=False)
     tiled = any(spec_for(p.terrain).layer is not None for p in patches)
@@ -216,7 +217,7 @@ def build_arena(layout: Layout, seed: int | np.random.SeedSequence, lighting: Li
     n_before = len(spec.geoms)
     drawn, grids = [], []
     for patch, child in zip(patches, children[3:]):
-        values, grid = _add_patch(b, patch, np.random.default_rng(child), floor_contact, tiled)
+        values, grid = _add_patch(b, patch, np.random.default_rng(child), floor_contact, tiled, materials)
         drawn.append({"terrain": patch.terrain, "difficulty": patch.difficulty, "x_m": list(patch.x_m),
                       "y_m": list(patch.y_m), "values": values})
         if grid is not None:
@@ -236,4 +237,6 @@ def build_arena(layout: Layout, seed: int | np.random.SeedSequence, lighting: Li
         "soil_cell_m": SOIL_CELL_M,
         "sheet_cell_m": SHEET_CELL_M,
     }
+    if materials:
+        record["materials"] = materials.record()
     return spec, record, grids

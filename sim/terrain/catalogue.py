@@ -15,8 +15,10 @@ from dataclasses import dataclass
 from functools import cache
 
 from sim.imports import ImportFailure, import_attr, load_entry_point
-from sim.terrain.spec import (FABRIC, FABRIC_LOOK, FABRIC_ON_PVC, FABRIC_ON_WOOD, FABRIC_SHEET, TURF, TURF_LOOK,
-                              TURF_ON_PVC, TURF_ON_WOOD, Blocks, Cover, Layer, Range, TerrainSpec)
+from sim.terrain.materials import BUILT_IN, Materials
+from sim.terrain.spec import (FABRIC, FABRIC_COVER_M, FABRIC_FOLD_HEIGHT_M, FABRIC_FOLDS_PER_M2, FABRIC_LAYER_M,
+                              FABRIC_LOOK, FABRIC_ON_PVC, FABRIC_ON_WOOD, FABRIC_SHEET, TURF, TURF_COVER_M,
+                              TURF_LAYER_M, TURF_LOOK, TURF_ON_PVC, TURF_ON_WOOD, Blocks, Cover, Layer, TerrainSpec)
 
 TERRAIN_GROUP = "cotbench.terrains"
 PLUGIN_LABELS = range(64, 255)  # a plug-in terrain's label ids: 0-63 are the built-ins', 255 no terrain
@@ -58,23 +60,23 @@ class TerrainType:
 
 BUILTIN: tuple[TerrainType, ...] = (
     TerrainType("flat", 0, TerrainSpec("flat"), "PVC floor: rigid, rubber-on-PVC friction", "#d9d4c7", track=0),
-    TerrainType("grass", 1, TerrainSpec("grass", layer=Layer(0.008, TURF, TURF_ON_PVC, TURF_LOOK)),
+    TerrainType("grass", 1, TerrainSpec("grass", layer=Layer(TURF_LAYER_M, TURF, TURF_ON_PVC, TURF_LOOK)),
                 "turf carpet on the floor: a firm deformable layer of high shear strength, shear-compliant blades",
                 "#8fc97a", track=1),
-    TerrainType("black", 2, TerrainSpec("black", layer=Layer(0.005, FABRIC, FABRIC_ON_PVC, FABRIC_LOOK,
-                                                             fold_count_per_m2=Range(3.0, 6.0),
-                                                             fold_height_m=Range(0.008, 0.02), sheet=FABRIC_SHEET)),
+    TerrainType("black", 2, TerrainSpec("black", layer=Layer(FABRIC_LAYER_M, FABRIC, FABRIC_ON_PVC, FABRIC_LOOK,
+                                                             fold_count_per_m2=FABRIC_FOLDS_PER_M2,
+                                                             fold_height_m=FABRIC_FOLD_HEIGHT_M, sheet=FABRIC_SHEET)),
                 "soft fabric on the floor: a thin layer of low shear strength in random folds of a loose sheet "
                 "that slides and stretches over the floor", "#555555", track=2),
     TerrainType("blocks", 3, TerrainSpec("blocks", blocks=Blocks()),
                 "10 x 10 cm wooden blocks of random heights and top slopes, plateaus and rugged areas",
                 "#d8a46a", track=3),
     TerrainType("grass_rough", 4, TerrainSpec("grass_rough", blocks=Blocks(),
-                                              cover=Cover(0.008, TURF, TURF_ON_WOOD, TURF_LOOK)),
+                                              cover=Cover(TURF_COVER_M, TURF, TURF_ON_WOOD, TURF_LOOK)),
                 "blocks under turf resting on the highest block at each corner: it bridges the gaps and steps",
                 "#4f9a3a", track=4),
     TerrainType("black_rough", 5, TerrainSpec("black_rough", blocks=Blocks(),
-                                              cover=Cover(0.006, FABRIC, FABRIC_ON_WOOD, FABRIC_LOOK,
+                                              cover=Cover(FABRIC_COVER_M, FABRIC, FABRIC_ON_WOOD, FABRIC_LOOK,
                                                           sheet=FABRIC_SHEET)),
                 "blocks under a loose fabric sheet: it hides the gaps and steps but hangs over them, gives way "
                 "until the feet reach the blocks and slides over the wood", "#222222", track=5),
@@ -117,7 +119,8 @@ def is_builtin(ref: str) -> bool:
     return ref in _BY_NAME
 
 
-def spec_for(ref: str, difficulty: float = 1.0) -> TerrainSpec:
-    """The spec of terrain ``ref`` at ``difficulty`` (:meth:`TerrainSpec.at_difficulty`)."""
-    spec = terrain_type(ref).spec
+def spec_for(ref: str, difficulty: float = 1.0, materials: Materials = BUILT_IN) -> TerrainSpec:
+    """The spec of terrain ``ref`` made of ``materials`` (``sim.terrain.materials``) at
+    ``difficulty`` (:meth:`TerrainSpec.at_difficulty`)."""
+    spec = materials.apply(terrain_type(ref).spec)
     return spec if difficulty == 1.0 else spec.at_difficulty(difficulty)

@@ -239,3 +239,6 @@ FABRIC_ON_WOOD = Contact(friction=Range(0.3, 0.4))
 TURF_ON_WOOD = Contact(friction=Range(0.6, 0.7))
 TURF_LOOK = Look((0.18, 0.45, 0.12), "turf")
 FABRIC_LOOK = Look((0.05, 0.05, 0.06), "fabric", alpha=0.85)
+TURF_LAYER_M, TURF_COVER_M = 0.008, 0.008  # grass's layer, grass_rough's cover
+FABRIC_LAYER_M, FABRIC_COVER_M = 0.005, 0.006  # black's layer, black_rough's cover
+FABRIC_FOLDS_PER_M2, FABRIC_FOLD_HEIGHT_M = Range(3.0, 6.0), Range(0.008, 0.02)  # black's folds

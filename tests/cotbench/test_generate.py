@@ -114,6 +114,8 @@ def test_dask_local_cluster(tiny_recipe, tmp_path):
     ('[[walk]]\nterrain = "flat"\n[walk.power.battery]\ncapacity_ah = -1\n', "walk[0].power.battery.capacity_ah"),
     ('[[walk]]\nterrain = "flat"\n[walk.power.motor]\nr = 1\n', "walk[0].power.motor"),
     ('[[walk]]\nterrain = "flat"\n[walk.power.battery]\ninitial_soc = 1.5\n', "walk[0].power.battery.initial_soc"),
+    ('[dataset]\nmaterials = "none.toml"\n[[walk]]\nterrain = "flat"\n', "dataset.materials"),
+    ('[dataset]\nmaterials = 3\n[[walk]]\nterrain = "flat"\n', "dataset.materials"),
     ('[recording]\nrate_hz = 30.0\n[[aerial]]\nterrain = "flat"\nspeed_m_s = 0.01\nlane_spacing_m = 0.1\n', "aerial[0]"),
 ])
 def test_bad_recipes_fail_with_one_clear_message_and_write_nothing(tmp_path, text, key):
@@ -402,6 +404,28 @@ def test_a_walks_electrics_are_chosen_in_its_recipe_and_recorded(tmp_path):
              for k in (0, 1)]
     mean_w = [float(np.mean(p[:, 1] * p[:, 2])) for p in power]
     assert 4.5 < mean_w[1] - mean_w[0] < 7.5  # 5 W / 0.85, give or take the two walks' motions
+
+
+def test_a_recipes_materials_make_other_episodes_and_are_recorded(tmp_path):
+    """A materials file named in ``[dataset]``: every episode is built of it (the walk and
+    the aerial scan record its values and hash), its jobs hash otherwise than the built-in
+    ground's, and the same values in another file (comments, key order) hash alike."""
+    from cotbench.data.generate import job_sha1
+
+    (tmp_path / "ground.toml").write_text("[pvc]\nfriction = 0.65\n")
+    (tmp_path / "same.toml").write_text("# the same ground\n[pvc]\nfriction = 0.650\n")
+    body = RECORDING + '[[walk]]\nterrain = "flat"\ndistance_m = 0.04\n[[aerial]]\nterrain = "flat"\n'
+    for name, line in (("plain", ""), ("ground", 'materials = "ground.toml"\n'), ("same", 'materials = "same.toml"\n')):
+        (tmp_path / f"{name}.recipe.toml").write_text(f'[dataset]\nname = "m"\nseed = 0\n{line}' + body)
+    plain, ground, same = (load_recipe(tmp_path / f"{n}.recipe.toml") for n in ("plain", "ground", "same"))
+    assert [job_sha1(j) for j in ground.jobs] == [job_sha1(j) for j in same.jobs]
+    assert not {job_sha1(j) for j in ground.jobs} & {job_sha1(j) for j in plain.jobs}
+    generate(ground, tmp_path / "out", workers=2, progress=False)
+    assert validate(tmp_path / "out") == []
+    for episode in ("walk-flat-0", "aerial-flat-0"):
+        record = json.loads((tmp_path / "out" / episode / "meta.json").read_text())["terrain_record"]
+        assert record["materials"]["values"] == {"pvc.friction": 0.65}
+        assert 0.65 * 0.75 / 0.8 <= record["floor"]["friction"] <= 0.65 * 0.85 / 0.8
 
 
 def test_a_walk_on_a_loose_sheet_records_its_displacement_per_frame(tmp_path):

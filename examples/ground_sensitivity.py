@@ -1,0 +1,184 @@
+"""Which ground parameters decide what each terrain costs: a Morris screening study.
+
+    pip install -e ".[sensitivity]"
+    python examples/ground_sensitivity.py --out datasets/out/sensitivity --trajectories 6 --seeds 2
+
+Every uncertain parameter of ``sim.terrain.materials`` (22: the fabric's, the turf's, PVC
+and wood friction) moves over its search range (``sim/terrain/README.md``) along SALib's
+Morris trajectories (``--levels`` grid levels). At every point each terrain is walked
+(adaptive gait, ``--length`` m from the start pad) with the same ``--seeds`` seeds
+(common random numbers: the same terrain draws' quantiles and the same start), and a
+terrain is walked again only where a parameter that acts on it moved
+(``sim.terrain.materials.acts_on``). The outputs are the terrain ratios of the thesis'
+ordering on the three CoT statistics (energy per metre, peaks, median; each the mean
+over seeds) and the speed on fabric over flat; the default ground is walked alike, so
+the ratios' baseline at this length stands beside the 3 m table's. Each walk's summary
+is appended to ``walks.jsonl`` in ``--out`` (a rerun walks only what is missing); the
+study's mu* and sigma per parameter and ratio go to ``morris.json``, a Markdown table
+to stdout, and ``--figure`` draws mu* against sigma. Walks decorrelate once their ground
+differs (a walk's round-off is chaotic), so each ratio also gets the mu* that noise
+alone would give, from its walks' spread over seeds: a parameter below it is not
+told apart from chance.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+import numpy as np
+
+STATISTICS = ("cot_energy_per_m", "cot_p90", "cot_median")
+RATIOS = (("black", "flat"), ("black_rough", "blocks"), ("grass", "flat"), ("grass_rough", "flat"),
+          ("blocks", "flat"))
+# the table's columns: the statistic each of the thesis' sentences names (peaks for the fabric, the median for
+# the rest: "within 0.85-1.15 of flat"), and the speed on fabric
+SHOWN = (("black", "flat", "cot_p90"), ("black_rough", "blocks", "cot_p90"), ("black_rough", "blocks", "cot_median"),
+         ("grass", "flat", "cot_median"), ("grass_rough", "flat", "cot_median"), ("blocks", "flat", "cot_median"),
+         ("black", "flat", "mean_speed_m_s"))
+
+
+def _walk(job: tuple[str, int, float, tuple[tuple[str, float], ...]]) -> dict:
+    from cotbench.cli.summary import walk_summary
+    from sim.episode import WalkConfig, walk
+    from sim.terrain.materials import Materials
+
+    terrain, seed, length, values = job
+    summary = walk_summary(walk(WalkConfig(terrain=terrain, distance_m=length, seed=seed,
+                                           materials=Materials(dict(values)))))
+    return {"key": _key(job), **{k: summary[k] for k in ("status", "mean_speed_m_s", "wall_time_s", *STATISTICS)}}
+
+
+def _key(job) -> str:
+    return json.dumps(job, sort_keys=False)
+
+
+def main() -> None:
+    from SALib.analyze import morris as analyze
+    from SALib.sample import morris as sample
+    from tqdm import tqdm
+
+    from sim.terrain import TERRAIN_TYPES, terrain_type
+    from sim.terrain.materials import GROUND_PARAMETERS, acts_on
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", required=True, help="folder for walks.jsonl and morris.json")
+    parser.add_argument("--trajectories", type=int, default=6)
+    parser.add_argument("--levels", type=int, default=4)
+    parser.add_argument("--seeds", type=int, default=2, help="walks per terrain and point (seeds 0..n-1)")
+    parser.add_argument("--length", type=float, default=0.6, help="walk distance from the start pad, m")
+    parser.add_argument("--sample-seed", type=int, default=0, help="the trajectories' seed")
+    parser.add_argument("--workers", type=int, default=os.cpu_count())
+    parser.add_argument("--figure", help="draw mu* against sigma per ratio to this PNG")
+    args = parser.parse_args()
+
+    names = [p.name for p in GROUND_PARAMETERS]
+    problem = {"num_vars": len(names), "names": names, "bounds": [[p.low, p.high] for p in GROUND_PARAMETERS]}
+    points = sample.sample(problem, args.trajectories, num_levels=args.levels, seed=args.sample_seed)
+    specs = tuple(terrain_type(t).spec for t in TERRAIN_TYPES)
+    acting = {t: [n for n in names if t in acts_on(n, specs)] for t in TERRAIN_TYPES}
+
+    def job(terrain: str, seed: int, point: dict[str, float]) -> tuple:
+        return terrain, seed, args.length, tuple((n, round(float(point[n]), 12)) for n in acting[terrain])
+
+    defaults = {p.name: p.default for p in GROUND_PARAMETERS}
+    rows = [dict(zip(names, x)) for x in points]
+    wanted = {_key(job(t, s, r)): job(t, s, r) for r in [defaults, *rows] for t in TERRAIN_TYPES
+              for s in range(args.seeds)}
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    done = _read(out / "walks.jsonl")
+    todo = [j for k, j in wanted.items() if k not in done]
+    print(f"{len(points)} points, {len(wanted)} distinct walks, {len(todo)} to walk", flush=True)
+    with ProcessPoolExecutor(args.workers) as pool, open(out / "walks.jsonl", "a") as log:
+        for future in tqdm(as_completed([pool.submit(_walk, j) for j in todo]), total=len(todo), desc="walks"):
+            result = future.result()
+            done[result["key"]] = result
+            log.write(json.dumps(result) + "\n")
+            log.flush()
+
+    def ratio(point: dict[str, float], top: str, bottom: str, figure: str) -> float:
+        def mean(terrain: str) -> float:
+            return float(np.nanmean([np.nan if done[_key(job(terrain, s, point))][figure] is None
+                                     else done[_key(job(terrain, s, point))][figure] for s in range(args.seeds)]))
+        return mean(top) / mean(bottom)
+
+    def spread(top: str, bottom: str, figure: str) -> float:
+        """The ratio's standard error from its walks' spread over seeds (mean over points)."""
+        def per_seed(point: dict[str, float], s: int) -> float:
+            a, b = (done[_key(job(t, s, point))][figure] for t in (top, bottom))
+            return np.nan if a is None or b is None else a / b
+        return float(np.nanmean([np.nanstd([per_seed(r, s) for s in range(args.seeds)], ddof=1)
+                                 for r in rows]) / np.sqrt(args.seeds))
+
+    outputs = [(a, b, f) for a, b in RATIOS for f in STATISTICS] + [("black", "flat", "mean_speed_m_s")]
+    delta = args.levels / (2.0 * (args.levels - 1))  # a Morris step, in units of the range
+    results = {}
+    for a, b, f in outputs:
+        y = np.array([ratio(r, a, b, f) for r in rows])
+        found = analyze.analyze(problem, points, y, num_levels=args.levels, seed=args.sample_seed)
+        # walks decorrelate under common random numbers once the ground differs (round-off is chaotic): an
+        # elementary effect of noise alone is (e1 - e2) / delta, whose mean |.| is 2 se / (delta sqrt(pi))
+        floor = 2.0 * spread(a, b, f) / (delta * np.sqrt(np.pi)) if args.seeds > 1 else float("nan")
+        results[f"{a}/{b} {f}"] = {"baseline": ratio(defaults, a, b, f), "mean": float(np.mean(y)),
+                                   "noise_floor": floor,
+                                   "mu_star": [float(v) for v in found["mu_star"]],
+                                   "mu_star_conf": [float(v) for v in found["mu_star_conf"]],
+                                   "sigma": [float(v) for v in found["sigma"]], "mu": [float(v) for v in found["mu"]]}
+    walls = [done[k]["wall_time_s"] for k in wanted]
+    failed = sum(done[k]["status"] != "ok" for k in wanted)
+    study = {"parameters": names, "trajectories": args.trajectories, "levels": args.levels, "seeds": args.seeds,
+             "length_m": args.length, "sample_seed": args.sample_seed, "walks": len(wanted), "walks_not_ok": failed,
+             "walk_wall_s": float(np.sum(walls)), "ratios": results}
+    (out / "morris.json").write_text(json.dumps(study, indent=1) + "\n")
+    print(f"{len(wanted)} walks ({failed} not ok), {np.sum(walls) / 60:.1f} min of walking\n")
+    print(markdown(study))
+    if args.figure:
+        _figure(study, args.figure)
+
+
+def _read(path: Path) -> dict[str, dict]:
+    if not path.exists():
+        return {}
+    return {r["key"]: r for r in (json.loads(line) for line in path.read_text().splitlines() if line.strip())}
+
+
+def markdown(study: dict) -> str:
+    """mu* (sigma) per parameter for the ratios of ``SHOWN``, and each ratio's baseline."""
+    cols = [f"{a}/{b} {f}" for a, b, f in SHOWN]
+    heads = [f"{c.split()[0]} {'speed' if 'speed' in c else c.split('_')[-1]}" for c in cols]
+    lines = ["| parameter | " + " | ".join(heads) + " |", "|---" * (len(cols) + 1) + "|",
+             "| *ratio at the default* | " + " | ".join(f"{study['ratios'][c]['baseline']:.3f}" for c in cols) + " |",
+             "| *mu\\* of noise alone* | " + " | ".join(f"{study['ratios'][c]['noise_floor']:.3f}" for c in cols) + " |"]
+    for i, name in enumerate(study["parameters"]):
+        cells = [study["ratios"][c] for c in cols]
+        lines.append(f"| {name} | " + " | ".join(f"{r['mu_star'][i]:.3f} ({r['sigma'][i]:.3f})" for r in cells) + " |")
+    return "\n".join(lines)
+
+
+def _figure(study: dict, path: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 4, figsize=(16, 7.5))
+    for ax, (a, b, f) in zip(axes.flat, SHOWN):
+        r = study["ratios"][f"{a}/{b} {f}"]
+        ax.scatter(r["mu_star"], r["sigma"], s=12)
+        ax.axvline(r["noise_floor"], color="grey", lw=0.8, ls="--")
+        for i in np.argsort(r["mu_star"])[-4:]:  # the four that matter most
+            ax.annotate(study["parameters"][i], (r["mu_star"][i], r["sigma"][i]), fontsize=7)
+        ax.set_title(f"{a} / {b}: {'speed' if 'speed' in f else f}", fontsize=9)
+        ax.set_xlabel("mu*")
+        ax.set_ylabel("sigma")
+    axes.flat[-1].axis("off")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+if __name__ == "__main__":
+    main()
