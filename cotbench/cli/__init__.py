@@ -17,12 +17,12 @@ from collections.abc import Sequence
 from typing import Any
 
 from cotbench import __version__
-from cotbench.cli import (benchmark, costmap, features, generate, perf, plan, readme, report, reproduce, rosbag,
-                          terrain, validate, walk)
+from cotbench.cli import (benchmark, calibrate, costmap, features, generate, perf, plan, readme, report, reproduce,
+                          rosbag, terrain, validate, walk)
 from cotbench.cli.common import Parser
 
 COMMANDS = (walk, terrain, generate, validate, features, costmap, plan, benchmark, reproduce, report, readme, rosbag,
-            perf)  # in the order ``--help`` lists them
+            calibrate, perf)  # in the order ``--help`` lists them
 
 
 def build_parser() -> argparse.ArgumentParser:

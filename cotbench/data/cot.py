@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.energy import G_M_S2
+from sim.energy import G_M_S2, walk_cot
 
 
 
@@ -59,6 +59,44 @@ def cot_series(
     raw = np.full(power_w.shape, np.nan)
     raw[valid] = power_w[valid] / (mass_kg * G_M_S2 * speed[valid])
     return CotSeries(power_time_s, power_w, speed, _nan_median_filter(power_time_s, raw, median_window_s), valid)
+
+
+def cot_statistics(power_time_s: np.ndarray, power_w: np.ndarray, pose_time_s: np.ndarray, xy_m: np.ndarray,
+                   mass_kg: float, section: np.ndarray | None = None) -> dict[str, float | None]:
+    """A walk's CoT on three statistics over ``section`` (bool at the power samples; the
+    whole walk where None or never true): the median (the non-peak level), inter-quartile
+    range and 90th percentile (the peaks) of the valid smoothed CoT, and the energy per
+    metre as a CoT, ``E / (m g d)`` (what a planner pays: the battery energy, trapezoid
+    over the power log, over the planar distance made good). None where there is none."""
+    cot = cot_series(power_time_s, power_w, pose_time_s, xy_m, mass_kg)
+    section = np.ones(power_w.shape, bool) if section is None or not section.any() else section
+    on_section = cot.valid & section
+    values = cot.cot[on_section] if on_section.any() else cot.cot[cot.valid]
+    q1, median, q3, peaks = np.percentile(values, [25, 50, 75, 90]) if values.size else (np.nan,) * 4
+    return {"cot_median": round(float(median), 3) if values.size else None,
+            "cot_iqr": round(float(q3 - q1), 3) if values.size else None,
+            "cot_p90": round(float(peaks), 3) if values.size else None,
+            "cot_energy_per_m": _energy_per_m(power_time_s, power_w, pose_time_s, xy_m, mass_kg, section)}
+
+
+def walk_statistics(log) -> dict[str, float | None]:
+    """:func:`cot_statistics` of a simulated walk (``sim.episode.WalkLog``) over the course
+    proper: the torso at x >= 0, past the flat start pad (the whole walk if it never got
+    there, or if it followed a path)."""
+    x_at_power = np.interp(log.power_time_s, log.time_s, log.position_m[:, 0])
+    course = (x_at_power >= 0.0) & (log.config.path is None)
+    return cot_statistics(log.power_time_s, log.power_w, log.time_s, log.position_m[:, :2], log.mass_kg, course)
+
+
+def _energy_per_m(power_time_s: np.ndarray, power_w: np.ndarray, pose_time_s: np.ndarray, xy_m: np.ndarray,
+                  mass_kg: float, section: np.ndarray) -> float | None:
+    first, last = np.flatnonzero(section)[[0, -1]]
+    t = power_time_s[first:last + 1]
+    ends = np.column_stack([np.interp(t[[0, -1]], pose_time_s, xy_m[:, j]) for j in range(2)])
+    distance = float(np.linalg.norm(ends[1] - ends[0]))
+    if distance <= 0.0:  # one sample, or no progress
+        return None
+    return round(walk_cot(float(np.trapezoid(power_w[first:last + 1], t)), mass_kg, distance), 3)
 
 
 def _nan_median_filter(t: np.ndarray, x: np.ndarray, window_s: float) -> np.ndarray:

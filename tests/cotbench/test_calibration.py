@@ -1,0 +1,164 @@
+"""cotbench calibrate: targets, losses, the materials file it writes, a resumed search, and
+parameter recovery from recorded walks (``-m long``)."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from cotbench.experiments.calibration import (STATISTICS, CalibrationError, Constraint, Targets, calibrate,
+                                              read_targets, recorded_statistics, write_materials)
+from sim.terrain.materials import Materials
+
+
+def _write(tmp_path, text: str, name: str = "targets.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_an_ordering_reads_into_constraints(tmp_path):
+    targets = read_targets(_write(tmp_path, 'source = "ordering"\nconstraints = ["black.peaks > 1.05 * '
+                                            'flat.peaks", "grass.median < 1.15*flat.median", '
+                                            '"blocks.energy > flat.energy"]\n'))
+    assert targets.constraints == (Constraint(("black", "cot_p90"), ("flat", "cot_p90"), 1.05, 1),
+                                   Constraint(("grass", "cot_median"), ("flat", "cot_median"), 1.15, -1),
+                                   Constraint(("blocks", "cot_energy_per_m"), ("flat", "cot_energy_per_m"), 1.0, 1))
+    assert targets.terrains == ("flat", "grass", "black", "blocks")
+    assert str(targets.constraints[0]) == "black.peaks > 1.05 * flat.peaks"
+
+
+def test_the_bundled_thesis_ordering_reads():
+    from cotbench.cli.calibrate import BUNDLED
+
+    targets = read_targets(BUNDLED["thesis-ordering"])
+    assert len(targets.constraints) == 7 and set(targets.terrains) == {"flat", "grass", "black", "blocks",
+                                                                        "grass_rough", "black_rough"}
+
+
+def test_losses_by_hand(tmp_path):
+    stats = {"black": {"cot_p90": 50.0, "cot_median": 40.0}, "flat": {"cot_p90": 60.0, "cot_median": 30.0}}
+    above = Constraint(("black", "cot_p90"), ("flat", "cot_p90"), 1.05, 1)
+    assert above.shortfall(stats) == pytest.approx(math.log(63.0 / 50.0))
+    below = Constraint(("black", "cot_median"), ("flat", "cot_median"), 1.15, -1)
+    assert below.shortfall(stats) == pytest.approx(math.log(40.0 / 34.5))
+    held = Constraint(("black", "cot_median"), ("flat", "cot_median"), 1.2, 1)
+    assert held.shortfall(stats) == 0.0
+    ordering = Targets(tmp_path, "ordering", {}, (above, below, held))
+    assert ordering.loss(stats) == pytest.approx(math.log(1.26) ** 2 + math.log(40 / 34.5) ** 2)
+    recorded = Targets(tmp_path, "recorded", {"black": {"cot_p90": 40.0, "cot_median": 40.0}}, ())
+    assert recorded.loss(stats) == pytest.approx(math.log(50 / 40) ** 2 / 2)
+    assert recorded.loss({"black": {"cot_p90": math.nan, "cot_median": 40.0}}) == 1e3  # no CoT: the worst
+
+
+@pytest.mark.parametrize("text, key", [
+    ('source = "guess"\n', "source"),
+    ('source = "ordering"\n', "constraints"),
+    ('source = "ordering"\nconstraints = ["black.peaks >> flat.peaks"]\n', "constraints[0]"),
+    ('source = "ordering"\nconstraints = ["lava.peaks > flat.peaks"]\n', "constraints[0]"),
+    ('source = "ordering"\nconstraints = ["black.mean > flat.peaks"]\n', "constraints[0]"),
+    ('source = "ordering"\nconstraints = ["black.peaks > 0 * flat.peaks"]\n', "constraints[0]"),
+    ('source = "ordering"\nconstraints = ["black.peaks > flat.peaks"]\nmargin = 1\n', "margin"),
+    ('source = "recorded"\n', "dataset"),
+    ('source = "recorded"\ndataset = "none"\nstatistics = ["mean"]\n', "statistics"),
+])
+def test_bad_targets_are_one_line(tmp_path, text, key):
+    path = _write(tmp_path, text)
+    with pytest.raises(CalibrationError, match=re.escape(f"key '{key}'")):
+        read_targets(path)
+    proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "calibrate", str(path), "--out",
+                           str(tmp_path / "fit.toml")], capture_output=True, text=True)
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1 and str(path) in proc.stderr
+    assert not (tmp_path / "fit.toml").exists()
+
+
+def test_a_missing_dataset_is_one_line(tmp_path):
+    with pytest.raises(CalibrationError, match="none"):
+        read_targets(_write(tmp_path, 'source = "recorded"\ndataset = "none"\n'))
+
+
+def test_the_materials_file_reads_back_exactly(tmp_path):
+    values = {"fabric.friction_deg": 23.456789012345678, "wood.friction": 0.6000000000000001}
+    path = tmp_path / "fit.toml"
+    write_materials(path, values, {"source": "ordering", "loss": float("nan"), "parameters": list(values),
+                                   "fit": {"black.peaks > 1.05 * flat.peaks": [1.0, 2.0, 0.3]},
+                                   "spread": {k: [v, v] for k, v in values.items()}})
+    assert Materials.read(path).values == values
+
+
+def test_a_search_is_seeded_and_resumes_without_walking_again(tmp_path, monkeypatch):
+    """Two fabric parameters against one constraint, 4 candidates of short walks: a rerun
+    reads every walk from the cache and writes the same file."""
+    targets = read_targets(_write(tmp_path, 'source = "ordering"\nconstraints = ["black.median > 1.05 * '
+                                            'flat.median"]\n'))
+    out = tmp_path / "fit.toml"
+    kwargs = {"evaluations": 4, "seeds": 1, "length_m": 0.4, "workers": 2, "progress": False}
+    record = calibrate(targets, ["fabric.friction_deg", "fabric.janosi_m"], out, **kwargs)
+    walks = (tmp_path / "fit.toml.walks.jsonl").read_text().splitlines()
+    assert record["evaluations"] == 6  # one whole generation (CMA-ES's 6 in two dimensions)
+    assert len(walks) == 7  # 6 candidates on black, flat once (no fitted parameter acts on it)
+    assert set(record["spread"]) == {"fabric.friction_deg", "fabric.janosi_m"}
+    first = out.read_text()
+    import cotbench.experiments.calibration as calibration
+
+    monkeypatch.setattr(calibration, "ground_walk", None)  # a walk now would fail
+    calibrate(targets, ["fabric.friction_deg", "fabric.janosi_m"], out, **kwargs)
+    assert out.read_text() == first
+    assert (tmp_path / "fit.toml.walks.jsonl").read_text().splitlines() == walks
+
+
+def test_parameters_are_checked(tmp_path):
+    targets = read_targets(_write(tmp_path, 'source = "ordering"\nconstraints = ["black.median > flat.median"]\n'))
+    with pytest.raises(CalibrationError, match="two or more"):
+        calibrate(targets, ["fabric.friction_deg"], tmp_path / "fit.toml", progress=False)
+    with pytest.raises(CalibrationError, match="unknown ground parameter 'fabric.colour'"):
+        calibrate(targets, ["fabric.friction_deg", "fabric.colour"], tmp_path / "fit.toml", progress=False)
+
+
+TRUTH = {"fabric.friction_deg": 30.0, "fabric.janosi_m": 0.004}  # both moved inside their search ranges
+
+
+@pytest.mark.long
+def test_calibrate_recovers_two_fabric_parameters_from_recorded_walks(tmp_path):
+    """Walks on black made with two fabric parameters moved, read as recorded targets;
+    calibrate from the defaults finds both within a quarter of their search ranges."""
+    from cotbench.data.generate import generate
+    from cotbench.data.recipe import load_recipe
+    from sim.terrain.materials import PARAMETERS
+
+    (tmp_path / "truth.toml").write_text("[fabric]\n" + "".join(f"{k.split('.')[1]} = {v}\n"
+                                                                for k, v in TRUTH.items()))
+    (tmp_path / "walks.toml").write_text('[dataset]\nname = "robot"\nseed = 0\nmaterials = "truth.toml"\n'
+                                         '[recording]\nrate_hz = 0.5\nwidth_px = 64\nheight_px = 48\n'
+                                         '[[walk]]\nterrain = "black"\ndistance_m = 0.8\nrepeats = 3\n')
+    generate(load_recipe(tmp_path / "walks.toml"), tmp_path / "robot", progress=False)
+    targets = read_targets(_write(tmp_path, 'source = "recorded"\ndataset = "robot"\n'))
+    assert set(targets.recorded) == {"black"}
+    record = calibrate(targets, list(TRUTH), tmp_path / "fit.toml", evaluations=24, seeds=3, length_m=0.8,
+                       progress=False)
+    found = Materials.read(tmp_path / "fit.toml").values
+    for name, value in TRUTH.items():
+        p = PARAMETERS[name]
+        assert abs(found[name] - value) <= 0.25 * (p.high - p.low), (name, found[name], record)
+
+
+def test_recorded_statistics_of_a_dataset(tmp_path):
+    """A tiny generated dataset: per terrain, the median over its walks of each statistic,
+    each from the walk's course proper."""
+    from cotbench.data.generate import generate
+    from cotbench.data.recipe import load_recipe
+
+    (tmp_path / "r.toml").write_text('[dataset]\nname = "r"\nseed = 0\n[recording]\nrate_hz = 0.5\nwidth_px = 64\n'
+                                     'height_px = 48\n[[walk]]\nterrain = "flat"\ndistance_m = 0.45\nrepeats = 2\n'
+                                     '[[aerial]]\nterrain = "flat"\n')
+    generate(load_recipe(tmp_path / "r.toml"), tmp_path / "d", progress=False)
+    stats = recorded_statistics(tmp_path / "d", list(STATISTICS.values()))
+    assert list(stats) == ["flat"] and all(20.0 < v < 200.0 for v in stats["flat"].values())
+    metas = [json.loads((tmp_path / "d" / f"walk-flat-{k}" / "meta.json").read_text()) for k in (0, 1)]
+    assert all(m["kind"] == "walk" for m in metas) and np.isfinite(list(stats["flat"].values())).all()
