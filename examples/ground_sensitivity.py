@@ -26,7 +26,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
@@ -41,28 +40,14 @@ SHOWN = (("black", "flat", "cot_p90"), ("black_rough", "blocks", "cot_p90"), ("b
          ("black", "flat", "mean_speed_m_s"))
 
 
-def _walk(job: tuple[str, int, float, tuple[tuple[str, float], ...]]) -> dict:
-    from cotbench.cli.summary import walk_summary
-    from sim.episode import WalkConfig, walk
-    from sim.terrain.materials import Materials
-
-    terrain, seed, length, values = job
-    summary = walk_summary(walk(WalkConfig(terrain=terrain, distance_m=length, seed=seed,
-                                           materials=Materials(dict(values)))))
-    return {"key": _key(job), **{k: summary[k] for k in ("status", "mean_speed_m_s", "wall_time_s", *STATISTICS)}}
-
-
-def _key(job) -> str:
-    return json.dumps(job, sort_keys=False)
-
-
 def main() -> None:
     from SALib.analyze import morris as analyze
     from SALib.sample import morris as sample
     from tqdm import tqdm
 
-    from sim.terrain import TERRAIN_TYPES, terrain_type
-    from sim.terrain.materials import GROUND_PARAMETERS, acts_on
+    from cotbench.experiments.calibration import WalkCache, acting, mean_statistics, walk_job, walk_key
+    from sim.terrain import TERRAIN_TYPES
+    from sim.terrain.materials import GROUND_PARAMETERS
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", required=True, help="folder for walks.jsonl and morris.json")
@@ -78,72 +63,56 @@ def main() -> None:
     names = [p.name for p in GROUND_PARAMETERS]
     problem = {"num_vars": len(names), "names": names, "bounds": [[p.low, p.high] for p in GROUND_PARAMETERS]}
     points = sample.sample(problem, args.trajectories, num_levels=args.levels, seed=args.sample_seed)
-    specs = tuple(terrain_type(t).spec for t in TERRAIN_TYPES)
-    acting = {t: [n for n in names if t in acts_on(n, specs)] for t in TERRAIN_TYPES}
+    acts = acting(TERRAIN_TYPES, names)
 
-    def job(terrain: str, seed: int, point: dict[str, float]) -> tuple:
-        return terrain, seed, args.length, tuple((n, round(float(point[n]), 12)) for n in acting[terrain])
+    def jobs(point: dict[str, float]) -> dict[str, list[tuple]]:
+        """Per terrain, its walks at ``point`` (the values rounded: a rerun keys them alike)."""
+        return {t: [walk_job(t, s, args.length, {n: round(float(point[n]), 12) for n in acts[t]})
+                    for s in range(args.seeds)] for t in TERRAIN_TYPES}
 
     defaults = {p.name: p.default for p in GROUND_PARAMETERS}
     rows = [dict(zip(names, x)) for x in points]
-    wanted = {_key(job(t, s, r)): job(t, s, r) for r in [defaults, *rows] for t in TERRAIN_TYPES
-              for s in range(args.seeds)}
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    done = _read(out / "walks.jsonl")
-    todo = [j for k, j in wanted.items() if k not in done]
+    wanted = {walk_key(j): j for r in [defaults, *rows] for runs in jobs(r).values() for j in runs}
+    cache = WalkCache(Path(args.out) / "walks.jsonl")
+    todo = [j for k, j in wanted.items() if k not in cache.done]
     print(f"{len(points)} points, {len(wanted)} distinct walks, {len(todo)} to walk", flush=True)
-    with ProcessPoolExecutor(args.workers) as pool, open(out / "walks.jsonl", "a") as log:
-        for future in tqdm(as_completed([pool.submit(_walk, j) for j in todo]), total=len(todo), desc="walks"):
-            result = future.result()
-            done[result["key"]] = result
-            log.write(json.dumps(result) + "\n")
-            log.flush()
-
-    def ratio(point: dict[str, float], top: str, bottom: str, figure: str) -> float:
-        def mean(terrain: str) -> float:
-            return float(np.nanmean([np.nan if done[_key(job(terrain, s, point))][figure] is None
-                                     else done[_key(job(terrain, s, point))][figure] for s in range(args.seeds)]))
-        return mean(top) / mean(bottom)
+    with tqdm(total=len(todo), desc="walks") as bar:
+        cache.run(todo, args.workers, progress=bar.update)
+    means = [mean_statistics(cache, jobs(r)) for r in rows]
+    baseline = mean_statistics(cache, jobs(defaults))
 
     def spread(top: str, bottom: str, figure: str) -> float:
         """The ratio's standard error from its walks' spread over seeds (mean over points)."""
-        def per_seed(point: dict[str, float], s: int) -> float:
-            a, b = (done[_key(job(t, s, point))][figure] for t in (top, bottom))
-            return np.nan if a is None or b is None else a / b
-        return float(np.nanmean([np.nanstd([per_seed(r, s) for s in range(args.seeds)], ddof=1)
-                                 for r in rows]) / np.sqrt(args.seeds))
+        def per_seed(point: dict[str, float]) -> list[float]:
+            pairs = zip(*(jobs(point)[t] for t in (top, bottom)))
+            return [np.nan if cache[a][figure] is None or cache[b][figure] is None
+                    else cache[a][figure] / cache[b][figure] for a, b in pairs]
+        return float(np.nanmean([np.nanstd(per_seed(r), ddof=1) for r in rows]) / np.sqrt(args.seeds))
 
     outputs = [(a, b, f) for a, b in RATIOS for f in STATISTICS] + [("black", "flat", "mean_speed_m_s")]
     delta = args.levels / (2.0 * (args.levels - 1))  # a Morris step, in units of the range
     results = {}
     for a, b, f in outputs:
-        y = np.array([ratio(r, a, b, f) for r in rows])
+        y = np.array([m[a][f] / m[b][f] for m in means])
         found = analyze.analyze(problem, points, y, num_levels=args.levels, seed=args.sample_seed)
         # walks decorrelate under common random numbers once the ground differs (round-off is chaotic): an
         # elementary effect of noise alone is (e1 - e2) / delta, whose mean |.| is 2 se / (delta sqrt(pi))
         floor = 2.0 * spread(a, b, f) / (delta * np.sqrt(np.pi)) if args.seeds > 1 else float("nan")
-        results[f"{a}/{b} {f}"] = {"baseline": ratio(defaults, a, b, f), "mean": float(np.mean(y)),
+        results[f"{a}/{b} {f}"] = {"baseline": baseline[a][f] / baseline[b][f], "mean": float(np.mean(y)),
                                    "noise_floor": floor,
                                    "mu_star": [float(v) for v in found["mu_star"]],
                                    "mu_star_conf": [float(v) for v in found["mu_star_conf"]],
                                    "sigma": [float(v) for v in found["sigma"]], "mu": [float(v) for v in found["mu"]]}
-    walls = [done[k]["wall_time_s"] for k in wanted]
-    failed = sum(done[k]["status"] != "ok" for k in wanted)
+    walls = [cache.done[k]["wall_time_s"] for k in wanted]
+    failed = sum(cache.done[k]["status"] != "ok" for k in wanted)
     study = {"parameters": names, "trajectories": args.trajectories, "levels": args.levels, "seeds": args.seeds,
              "length_m": args.length, "sample_seed": args.sample_seed, "walks": len(wanted), "walks_not_ok": failed,
              "walk_wall_s": float(np.sum(walls)), "ratios": results}
-    (out / "morris.json").write_text(json.dumps(study, indent=1) + "\n")
+    (Path(args.out) / "morris.json").write_text(json.dumps(study, indent=1) + "\n")
     print(f"{len(wanted)} walks ({failed} not ok), {np.sum(walls) / 60:.1f} min of walking\n")
     print(markdown(study))
     if args.figure:
         _figure(study, args.figure)
-
-
-def _read(path: Path) -> dict[str, dict]:
-    if not path.exists():
-        return {}
-    return {r["key"]: r for r in (json.loads(line) for line in path.read_text().splitlines() if line.strip())}
 
 
 def markdown(study: dict) -> str:
