@@ -138,3 +138,15 @@ def test_environments_and_scenes_take_materials(tmp_path):
     assert 0.62 * 0.75 / 0.8 <= floor <= 0.62 * 0.85 / 0.8
     physics = suite.load("walk", terrain="flat", random=0, segment_length_m=1.0, materials=str(path)).physics
     assert physics.scene.record["materials"]["values"] == {"pvc.friction": 0.62}
+
+
+def test_the_readme_states_every_parameter_and_its_range():
+    from pathlib import Path
+
+    text = (Path(__file__).parents[3] / "sim" / "terrain" / "README.md").read_text()
+    for p in GROUND_PARAMETERS:
+        row = next((line for line in text.splitlines() if line.startswith(f"| {p.name} |")), None)
+        assert row is not None, p.name
+        cells = [c.strip() for c in row.split("|")[1:-1]]
+        low, high = (float(v) for v in cells[2].split(" - "))
+        assert (float(cells[1]), low, high, cells[3]) == (pytest.approx(p.default), p.low, p.high, p.unit), p.name
