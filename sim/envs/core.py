@@ -182,6 +182,11 @@ class HexapodTask:
                 "episode_cot": walk_cot(energy, self.robot.mass_kg, distance),
                 **{f"energy_{term}_j": budget[term] for term in TERMS}}
 
+    def sheet_under_torso_m(self) -> np.ndarray:
+        """The loose sheets under the torso, m (3,): ``DeformableGround.sheet_under_m``."""
+        ground = self.plant.ground
+        return np.zeros(3) if ground is None else ground.sheet_under_m(*self.robot.torso_position_m[:2])
+
     @property
     def off_terrain(self) -> bool:
         """The torso has left the episode's terrain (past its end or a wall)."""

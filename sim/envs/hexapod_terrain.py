@@ -45,7 +45,10 @@ class HexapodTerrainEnv(gym.Env):
     above) and ``"height_scan"`` (11 x 11 float64, m: terrain height minus torso height on
     a 4 cm grid around the torso, heading-aligned, from ray casts; see
     ``sim.envs.height_scan``) and/or ``"depth"`` (``camera_height x camera_width``
-    float32, metres, onboard RGB-D camera, 0 beyond ``depth_max_m``).
+    float32, metres, onboard RGB-D camera, 0 beyond ``depth_max_m``); with
+    ``sheet_observation=True`` also ``"sheet"`` (3, m: the loose sheet's displacement in x
+    and y under the torso, 0 off a sheet, and any sheet's largest displacement; the fabric
+    slides and stretches over its floor, ``sim.terrain.sheet``).
 
     ## Rewards
     ``reward = forward + energy + healthy`` with
@@ -88,7 +91,7 @@ class HexapodTerrainEnv(gym.Env):
     ``terrains``, ``terrain_probs`` (the reset distribution), ``segment_length_m``,
     ``action_type``, ``frame_skip`` (2 ms physics steps per env step), reward weights,
     ``max_tilt_deg``, ``reset_noise_scale``, ``difficulty``, ``scene_pool_size``,
-    ``scene_pool_seed``, ``height_scan``, ``depth_observation``, ``camera_width``,
+    ``scene_pool_seed``, ``height_scan``, ``depth_observation``, ``sheet_observation``, ``camera_width``,
     ``camera_height``, ``depth_max_m``, ``render_mode`` (``rgb_array`` from a tracking
     camera, ``depth_array`` from the onboard camera), ``power`` (the robot's electrics,
     ``sim.power.PowerSpec``), ``materials`` (the ground's parameters: a
@@ -120,6 +123,7 @@ class HexapodTerrainEnv(gym.Env):
         scene_pool_seed: int = 0,
         height_scan: bool = False,
         depth_observation: bool = False,
+        sheet_observation: bool = False,
         camera_width: int = 160,
         camera_height: int = 120,
         depth_max_m: float = 3.5,
@@ -152,6 +156,9 @@ class HexapodTerrainEnv(gym.Env):
         if self.height_scan is not None:
             s = self.height_scan
             parts["height_scan"] = spaces.Box(-s.max_depth_m, s.source_height_m, s.shape, np.float64)
+        self.sheet_observation = bool(sheet_observation)
+        if sheet_observation:
+            parts["sheet"] = spaces.Box(-np.inf, np.inf, (3,), np.float64)
         if depth_observation:
             parts["depth"] = spaces.Box(0.0, depth_max_m, (camera_height, camera_width), np.float32)
         self.observation_space = spaces.Dict(parts) if len(parts) > 1 else state
@@ -198,6 +205,8 @@ class HexapodTerrainEnv(gym.Env):
         if self.height_scan is not None:
             r = self.task.robot
             obs["height_scan"] = self.height_scan.heights_m(r.model, r.data, r.torso_position_m, r.torso_yaw_rad())
+        if self.sheet_observation:
+            obs["sheet"] = self.task.sheet_under_torso_m()
         if self.depth_observation:
             depth = self._render("depth_array").astype(np.float32)
             depth[depth > self.depth_max_m] = 0.0

@@ -28,7 +28,9 @@ Both end (discount 0) when the torso tilts past 60 deg, and are cut at the time 
 ``servo_loads`` (load registers, PWM duty), ``imu_orientation`` (w x y z),
 ``imu_gyro`` (rad/s), ``torso_velocity`` (world frame, m/s, from the localization's
 pose difference over the step), ``battery_power`` (W, the 62 Hz current sensor), and
-with ``height_scan=True`` ``height_scan`` (:mod:`sim.envs.height_scan`, m).
+with ``height_scan=True`` ``height_scan`` (:mod:`sim.envs.height_scan`, m), with
+``sheet=True`` ``sheet`` (m: the loose sheet's displacement in x and y under the torso,
+0 off a sheet, and any sheet's largest; ``Physics.sheet_under_torso``).
 """
 
 from __future__ import annotations
@@ -173,6 +175,12 @@ class Physics(mujoco.Physics):
         power (inf without progress)."""
         return walk_cot(self.step_power(), self.robot.mass_kg, self.forward_velocity())
 
+    def sheet_under_torso(self) -> np.ndarray:
+        """The loose sheets under the torso, m (3,): the displacement in x and y of the sheet
+        there (0 off a sheet) and any sheet's largest (``DeformableGround.sheet_under_m``)."""
+        ground = self.scene.ground
+        return np.zeros(3) if ground is None else ground.sheet_under_m(*self.robot.torso_position_m[:2])
+
     def height_scan(self, scan: HeightScan) -> np.ndarray:
         r = self.robot
         return scan.heights_m(r.model, r.data, r.torso_position_m, r.torso_yaw_rad())
@@ -195,11 +203,11 @@ class WalkTask(base.Task):
     """Walk along +x at ``speed_m_s`` or faster, upright (see the module docstring)."""
 
     def __init__(self, speed_m_s: float = 0.03, joint_noise_rad: float = 0.02, height_scan: bool = False,
-                 random: int | np.random.RandomState | None = None) -> None:
+                 sheet: bool = False, random: int | np.random.RandomState | None = None) -> None:
         super().__init__(random=random_state(random))
         check_number("speed_m_s", speed_m_s, 1e-3, 1.0)
         check_number("joint_noise_rad", joint_noise_rad, 0.0, 0.5)
-        self.speed_m_s, self.joint_noise_rad = speed_m_s, joint_noise_rad
+        self.speed_m_s, self.joint_noise_rad, self.sheet = speed_m_s, joint_noise_rad, bool(sheet)
         self.scan = HeightScan() if height_scan else None
 
     def initialize_episode(self, physics: Physics) -> None:
@@ -224,6 +232,8 @@ class WalkTask(base.Task):
         )
         if self.scan is not None:
             obs["height_scan"] = physics.height_scan(self.scan)
+        if self.sheet:
+            obs["sheet"] = physics.sheet_under_torso()
         return obs
 
     def get_reward(self, physics: Physics) -> float:

@@ -292,6 +292,18 @@ class DeformableGround:
         for grid in self.grids if grids else ():
             grid.reset()
 
+    def sheet_under_m(self, x: float, y: float) -> np.ndarray:
+        """What the loose sheets do at (x, y), m (3,): the displacement (x, y) of the node
+        nearest there of the sheet lying under it (0 where none does), and the largest
+        displacement of any sheet."""
+        out = np.zeros(3)
+        for sheet in self.sheets:
+            (x0, x1), (y0, y1) = sheet.x_m, sheet.y_m
+            if x0 <= x <= x1 and y0 <= y <= y1:
+                out[:2] = sheet.displacement_at(x, y)
+            out[2] = max(out[2], sheet.largest_m())
+        return out
+
     @property
     def work_j(self) -> float:
         """Work done on the ground by the probes so far, J (the sheets' sliding included)."""

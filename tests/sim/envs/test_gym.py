@@ -7,7 +7,8 @@ import sim.envs  # noqa: F401  registers the env
 from sim.energy import TERMS
 
 
-@pytest.mark.parametrize("kwargs", [{}, {"action_type": "gait"}, {"depth_observation": True}, {"height_scan": True}])
+@pytest.mark.parametrize("kwargs", [{}, {"action_type": "gait"}, {"depth_observation": True}, {"height_scan": True},
+                                    {"sheet_observation": True}])
 def test_passes_gymnasiums_env_checker(kwargs):
     env = gym.make("HexapodTerrain-v0", **kwargs)
     check_env(env.unwrapped, skip_render_check=True)  # the "human" mode needs a display
@@ -155,3 +156,23 @@ def test_the_state_reads_by_name():
     obs, *_ = env.step(env.action_space.sample())
     assert obs[slices["battery_power_w"]][0] == task.sensed_power_w > 0
     env.close()
+
+
+def test_the_sheet_under_the_torso_is_observed():
+    """On the fabric the observation holds the loose sheet's displacement under the torso
+    and any sheet's largest (both moving as the robot walks); on flat it is zero."""
+    env = gym.make("HexapodTerrain-v0", terrains=("black",), segment_length_m=1.0, action_type="gait",
+                   sheet_observation=True)
+    obs, _ = env.reset(seed=1)
+    env.unwrapped.task.robot.data.qpos[0] = 0.3  # the torso over the sheet
+    seen = [env.step(np.zeros(env.action_space.shape, np.float32))[0]["sheet"] for _ in range(60)]
+    ground = env.unwrapped.task.plant.ground
+    sheet = ground.sheets[0]
+    x, y = env.unwrapped.task.robot.torso_position_m[:2]
+    assert np.array_equal(seen[-1][:2], sheet.displacement_at(x, y)) and seen[-1][2] == sheet.largest_m()
+    assert max(s[2] for s in seen) > 0.0 and all(abs(s[:2]).max() <= s[2] for s in seen)
+    env.close()
+    flat = gym.make("HexapodTerrain-v0", terrains=("flat",), sheet_observation=True)
+    obs, _ = flat.reset(seed=0)
+    assert np.array_equal(obs["sheet"], np.zeros(3))
+    flat.close()

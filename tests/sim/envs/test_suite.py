@@ -15,7 +15,7 @@ class SuiteTaskTest(test_utils.EnvironmentTestMixin, parameterized.TestCase):
     TASK = "walk"
 
     def make_object_under_test(self):
-        return suite.load(self.TASK, terrain="black_rough", random=0, height_scan=True,
+        return suite.load(self.TASK, terrain="black_rough", random=0, height_scan=True, sheet=True,
                           environment_kwargs={"time_limit": 1.0})
 
 
