@@ -29,6 +29,7 @@ import sys
 import tempfile
 import time
 import zipfile
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -263,10 +264,10 @@ def compute_pairs(jobs: list[PartJob], workers: int | None = None, scheduler: st
     for cache in {job.cache for job in todo.values()}:
         Path(cache).mkdir(parents=True, exist_ok=True)
     order = sorted(todo.values(), key=lambda job: (job.part.aerial is not None, -Episode.open(job.part.walk).meta["frames"]))
-    for result in tqdm(run_jobs(_pairs_job, order, workers or os.cpu_count() or 1, scheduler,
-                                timeout_s=task_timeout_s, describe=_part_name), total=len(order),
-                       desc=desc, disable=not progress):
-        result()
+    results = run_jobs(_pairs_job, order, workers or os.cpu_count() or 1, scheduler, timeout_s=task_timeout_s,
+                       describe=_part_name)
+    for _ in _awaited(results, order, _part_label, desc, progress):
+        pass
 
 
 def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners: tuple[str | Any, ...] | None = None,
@@ -309,13 +310,32 @@ def run_grids(grids: list[tuple[Grid, Path]], workers: int | None = None, progre
         paired = time.perf_counter()
         todo = [(i, args) for i, r in enumerate(runs) for args in r.todo]
         cells = run_jobs(_cell_job, [a for _, a in todo], timeout_s=task_timeout_s, describe=_cell_name, **where)
-        for i, result in tqdm(zip([i for i, _ in todo], cells),
-                              total=len(todo), desc=_desc(grids, "cells"), disable=not progress):
-            runs[i].save(result())
+        for (i, _), result in zip(todo, _awaited(cells, [a for _, a in todo], _cell_label, _desc(grids, "cells"),
+                                                 progress)):
+            runs[i].save(result)
         learned = time.perf_counter()
     for r in runs:
         r.close(workers if scheduler is None else str(scheduler), paired - started, learned - paired)
     return [r.cells for r in runs]
+
+
+def _awaited(results: Iterator[Callable[[], Any]], jobs: list, label: Callable[[Any], str], desc: str,
+             progress: bool) -> Iterator[Any]:
+    """Each task's result in order, the progress bar naming the task it waits on (the one
+    a hung task leaves it at) and when it began to wait."""
+    with tqdm(total=len(jobs), desc=desc, disable=not progress) as bar:
+        for job, result in zip(jobs, results):
+            bar.set_postfix_str(f"waiting on {label(job)} since {time.strftime('%H:%M:%S')}", refresh=True)
+            yield result()
+            bar.update()
+
+
+def _part_label(job: PartJob) -> str:
+    return Path(job.part.walk).name + (f" x {Path(job.part.aerial).name}" if job.part.aerial else "")
+
+
+def _cell_label(args: tuple) -> str:
+    return f"{getattr(args[0], 'spec', args[0])} on {args[1]}"
 
 
 def _desc(grids: list[tuple[Grid, Path]], stage: str) -> str:

@@ -348,3 +348,20 @@ def test_twenty_parallel_benchmarks_on_one_walk_per_terrain_never_race(reproduce
                                "walk-to-walk", "--in-sample", "--learners", "mean", "--features", "Lab-M",
                                "--workers", "2", "--out", str(tmp_path / f"r{k}")], capture_output=True, text=True)
         assert proc.returncode == 0, proc.stderr
+
+
+def test_the_progress_bar_names_the_task_it_waits_on(capsys):
+    """A part or cell that hangs leaves the bar at its name (issue 34: the display names what runs)."""
+    from cotbench.experiments.benchmark import _awaited
+
+    said = []
+
+    def result(k):
+        def wait():
+            said.append(capsys.readouterr().err)  # the bar before this wait
+            return k
+        return wait
+
+    assert list(_awaited(iter([result(0), result(1)]), ["walk-a", "walk-b"], str.upper, "pairs", True)) == [0, 1]
+    assert "waiting on WALK-A since" in said[0] and "waiting on WALK-B since" in said[1]
+    assert "WALK-B" not in said[0]
