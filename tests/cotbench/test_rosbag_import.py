@@ -466,3 +466,20 @@ def test_bags_without_frames_power_or_a_tf_chain_and_unregistered_depth_are_refu
     _one_line(_cli(str(tmp_path / "empty"), "--out", out), "not a ROS 2 bag", "metadata.yaml")
     _one_line(_cli(str(sim / "walk-flat-0"), "--out", out), "a cotbench episode, not a ROS 2 bag")
     assert not Path(out).exists()
+
+
+def test_a_walk_on_a_loose_sheet_exports_and_imports_its_sheet(tmp_path):
+    """sheet.npz goes into the bag (/cotbench/sheet, 32FC2 per sheet and frame, the bounds in
+    the episode message) and comes back from it array for array."""
+    (tmp_path / "r.toml").write_text('[dataset]\nname = "sheet"\nseed = 0\n[recording]\nrate_hz = 2.0\n'
+                                     'width_px = 64\nheight_px = 48\n[[walk]]\nterrain = "black"\ndistance_m = 0.35\n')
+    generate(load_recipe(tmp_path / "r.toml"), tmp_path / "sim", workers=1, progress=False)
+    bag = export_episode(tmp_path / "sim" / "walk-black-0", tmp_path / "black.bag")
+    import_bag(bag, tmp_path / "imported", progress=False)
+    assert validate(tmp_path / "imported") == []
+    with np.load(tmp_path / "sim" / "walk-black-0" / "sheet.npz") as a, \
+            np.load(tmp_path / "imported" / "walk-black-0" / "sheet.npz") as b:
+        assert sorted(a.files) == sorted(b.files) == ["sheet_0_bounds_m", "sheet_0_u_m", "t"]
+        assert np.array_equal(a["sheet_0_u_m"], b["sheet_0_u_m"]) and np.abs(a["sheet_0_u_m"]).max() > 0
+        assert np.array_equal(a["sheet_0_bounds_m"], b["sheet_0_bounds_m"])
+        assert np.abs(a["t"] - b["t"]).max() < 1e-6

@@ -21,6 +21,7 @@ BASE_POSE_TOPIC = "/base/pose"
 BASE_ESTIMATE_TOPIC = "/base/pose_estimate"
 BATTERY_TOPIC = "/battery"
 JOINTS_TOPIC = "/joint_states"
+SHEET_TOPIC = "/cotbench/sheet"  # sensor_msgs/Image 32FC2: a loose sheet's node displacements (m) per frame
 EPISODE_TOPIC = "/cotbench/episode"  # std_msgs/String: the episode's name, kind, terrain and robot mass (JSON)
 
 # what the import tries, in order, where no topic is given

@@ -54,7 +54,7 @@ from tqdm import tqdm
 from cotbench.data import ros
 from cotbench.data.dataset import (DEPTH_SCALE, FORMAT, PARTIAL, POWER_HEADERS, UNITS, check_episode,
                                    enclosing_dataset, match_times, pose_line, power_row, remove_partials, stamp,
-                                   tum_header)
+                                   tum_header, write_npz)
 from cotbench.data.episode import hash_files
 from cotbench.data.pinhole import back_project, to_world
 from cotbench.data.ros.tf import Poses, TfError, TfTree, interpolate
@@ -104,6 +104,7 @@ class _Read:
     base: list[tuple[float, str, np.ndarray, np.ndarray]] = field(default_factory=list)
     power: list[tuple[float, float, float]] = field(default_factory=list)  # t, volts (nan: a power topic), A or W
     joints: list[tuple[float, tuple[str, ...], np.ndarray]] = field(default_factory=list)  # stamp, names, rad
+    sheets: list[tuple[float, str, np.ndarray]] = field(default_factory=list)  # stamp, sheet_<k>, (ny, nx, 2) m
     current_signs: list[int] = field(default_factory=lambda: [0, 0])  # samples with negative, positive current
 
 
@@ -316,6 +317,8 @@ def _read_bag(bag: Path, reader, conns: dict[str, Any], tmp: Path, undistort: _U
                         getattr(read, role).append((t, msg.header.frame_id.lstrip("/"), image.shape[:2]))
                         if len(pending) > 4 * workers:  # bounded: images wait in memory only so long
                             pending.pop(0).result()
+                    elif role == "sheet":
+                        read.sheets.append((ros.stamp_s(msg.header.stamp), msg.header.frame_id, _sheet_field(msg)))
                     elif role == "joints":
                         read.joints.append((ros.stamp_s(msg.header.stamp), tuple(msg.name),
                                             np.asarray(msg.position, float)))
@@ -470,6 +473,8 @@ def _import_walk(bag: Path, dataset: Path, reader, tmp: Path, options: ImportOpt
     camera, base = (Poses(p.position_m - [0.0, 0.0, ground_z], p.rotation, p.valid) for p in (walk.camera, walk.base))
     _write_lists(tmp, name, colour_t[frames], depth_t[partner[frames]], camera, base, frames, power)
     _write_joints(tmp / "joints.csv", colour_t[frames], read.joints)
+    if read.sheets:
+        _write_sheets(bag, tmp / "sheet.npz", colour_t[frames], read.sheets, held.get("sheets"))
     duration = colour_t[frames[-1]] - colour_t[frames[0]]
     meta = {
         "kind": "walk", "name": name, "seed": None,
@@ -511,6 +516,10 @@ def _topics(bag: Path, connections, options: ImportOptions) -> tuple[dict[str, A
                         "joint states", "--joints-topic", required=False)
     if joints_conn is not None:
         conns["joints"] = joints_conn
+    sheet_conn = next((c for c in connections if c.topic == ros.SHEET_TOPIC and c.msgtype == "sensor_msgs/msg/Image"),
+                      None)
+    if sheet_conn is not None:  # cotbench's own export of a walk on a loose sheet
+        conns["sheet"] = sheet_conn
     info_conn = _pick(bag, connections, options.camera_info_topic, ros.CAMERA_INFO_TOPICS,
                       ("sensor_msgs/msg/CameraInfo",), "camera info", "--camera-info-topic")
     return conns, info_conn
@@ -683,6 +692,37 @@ def _write_lists(tmp: Path, name: str, colour_t: np.ndarray, depth_t: np.ndarray
         writer = csv.writer(f)
         writer.writerow(POWER_HEADERS[0] if battery else POWER_HEADERS[1])
         writer.writerows(power_row(t, v, i) if battery else [stamp(t), f"{i:.4f}"] for t, v, i in power)
+
+
+def _sheet_field(msg) -> np.ndarray:
+    """A ``/cotbench/sheet`` image: the sheet's node displacements (ny, nx, 2), m."""
+    if msg.encoding != "32FC2" or msg.step != msg.width * 8 or len(msg.data) != msg.height * msg.step:
+        raise ValueError(f"{ros.SHEET_TOPIC}: expected 32FC2 images of a sheet's nodes, got {msg.encoding} "
+                         f"{msg.width} x {msg.height} (step {msg.step})")
+    return np.frombuffer(msg.data, ">f4" if msg.is_bigendian else "<f4").reshape(msg.height, msg.width, 2).copy()
+
+
+def _write_sheets(bag: Path, path: Path, times_s: np.ndarray, sheets: list[tuple[float, str, np.ndarray]],
+                  bounds: Any) -> None:
+    """``sheet.npz`` as the episode writer has it: each sheet's bounds (the episode
+    message's ``sheets``) and its field at every frame (refused where one is missing)."""
+    seen = sorted({frame for _, frame, _ in sheets})
+    names = [f"sheet_{k}" for k in range(len(bounds))] if isinstance(bounds, list) else []
+    ok = set(seen) == set(names) and all(isinstance(b, list) and len(b) == 4 and all(
+        isinstance(v, int | float) and not isinstance(v, bool) for v in b) for b in bounds)
+    if not ok:
+        raise _fail(bag, f"{ros.SHEET_TOPIC}: sheets {', '.join(seen)} without their bounds in "
+                    f"{ros.EPISODE_TOPIC} ('sheets': x0 x1 y0 y1 each)", None)
+    arrays = {"t": np.asarray(times_s, float)}
+    for k, name in enumerate(names):
+        own = [(t, u) for t, frame, u in sheets if frame == name]
+        partner = match_times(times_s, np.array([t for t, _ in own]))
+        if (partner < 0).any():
+            raise _fail(bag, f"{ros.SHEET_TOPIC}: {name} has no field at {int((partner < 0).sum())} of the "
+                        f"{len(times_s)} frames", None)
+        arrays[f"{name}_bounds_m"] = np.array(bounds[k], float)
+        arrays[f"{name}_u_m"] = np.stack([own[j][1] for j in partner]).astype(np.float32)
+    write_npz(path, arrays)
 
 
 def _write_joints(path: Path, times_s: np.ndarray, joints: list[tuple[float, tuple[str, ...], np.ndarray]]) -> None:

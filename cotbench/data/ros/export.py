@@ -17,8 +17,12 @@ Topics (names in :mod:`cotbench.data.ros`; frame ids ``world``, ``base_link``,
   SLAM-like estimate, ``trajectory.txt``) geometry_msgs/PoseStamped;
 - ``/battery`` sensor_msgs/BatteryState (62 Hz; current negative: discharging, as ROS
   has it), ``/joint_states`` sensor_msgs/JointState;
+- ``/cotbench/sheet`` sensor_msgs/Image ``32FC2`` (a walk on a loose sheet, ``sheet.npz``):
+  at each frame one message per sheet (frame id ``sheet_<k>``), its nodes' displacement
+  in x and y (m) as an ``ny x nx`` two-channel image;
 - ``/cotbench/episode`` std_msgs/String: the episode's name, kind, terrain and robot mass
-  (JSON), which ``import-rosbag`` takes as its defaults.
+  (JSON), which ``import-rosbag`` takes as its defaults, and the sheets' bounds
+  (``sheets``: x0 x1 y0 y1, m).
 """
 
 from __future__ import annotations
@@ -93,9 +97,9 @@ class _Messages:
             cell_voltage=np.zeros(0, np.float32), cell_temperature=np.zeros(0, np.float32),
             location="battery", serial_number="")
 
-    def image(self, t: float, pixels: np.ndarray, encoding: str):
+    def image(self, t: float, pixels: np.ndarray, encoding: str, frame: str = ros.CAMERA_FRAME):
         pixels = np.ascontiguousarray(pixels)
-        return self.T["sensor_msgs/msg/Image"](header=self.header(t, ros.CAMERA_FRAME), height=pixels.shape[0],
+        return self.T["sensor_msgs/msg/Image"](header=self.header(t, frame), height=pixels.shape[0],
                                                width=pixels.shape[1], encoding=encoding, is_bigendian=0,
                                                step=pixels[0].nbytes, data=pixels.view(np.uint8).ravel())
 
@@ -107,6 +111,7 @@ TOPICS = [(ros.COLOUR_TOPIC, "sensor_msgs/msg/Image"), (ros.DEPTH_TOPIC, "sensor
           (ros.BASE_ESTIMATE_TOPIC, "geometry_msgs/msg/PoseStamped"),
           (ros.BATTERY_TOPIC, "sensor_msgs/msg/BatteryState"), (ros.JOINTS_TOPIC, "sensor_msgs/msg/JointState"),
           (ros.EPISODE_TOPIC, "std_msgs/msg/String")]  # every topic an export writes, in this order
+SHEET = (ros.SHEET_TOPIC, "sensor_msgs/msg/Image")  # written where the episode lies on a loose sheet
 
 
 def export_episode(episode: str | Path, bag: str | Path) -> Path:
@@ -126,13 +131,15 @@ def export_episode(episode: str | Path, bag: str | Path) -> Path:
     ts = get_typestore(Stores.ROS2_HUMBLE)
     msgs = _Messages(ts.types)
     try:
+        sheets = _sheets(episode)
         with Writer(bag, version=9) as writer:
-            topics = {name: writer.add_connection(name, kind, typestore=ts) for name, kind in TOPICS}
+            topics = {name: writer.add_connection(name, kind, typestore=ts)
+                      for name, kind in TOPICS + ([SHEET] if sheets else [])}
 
             def put(topic: str, t: float, msg) -> None:
                 writer.write(topics[topic], ros.to_ns(t), ts.serialize_cdr(msg, msg.__msgtype__))
 
-            _put_frames(put, msgs, opened)
+            _put_frames(put, msgs, opened, sheets)
             _put_lists(put, msgs, episode, opened.meta)
     except DatasetError as exc:  # an image or file found damaged while exporting: no half bag stays
         shutil.rmtree(bag, ignore_errors=True)
@@ -140,24 +147,36 @@ def export_episode(episode: str | Path, bag: str | Path) -> Path:
     return bag
 
 
-def _put_frames(put, msgs: _Messages, opened: Episode) -> None:
-    """The episode message, the camera mount, then each frame's tf, images and camera info."""
+def _sheets(episode: Path) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per loose sheet of ``sheet.npz`` (none without one): its bounds (x0 x1 y0 y1, m) and
+    its displacement field per frame (frames, ny, nx, 2; m)."""
+    path = episode / "sheet.npz"
+    if not path.is_file():
+        return []
+    with np.load(path, allow_pickle=False) as archive:
+        count = sum(name.endswith("_u_m") for name in archive.files)
+        return [(archive[f"sheet_{k}_bounds_m"], archive[f"sheet_{k}_u_m"]) for k in range(count)]
+
+
+def _put_frames(put, msgs: _Messages, opened: Episode, sheets: list[tuple[np.ndarray, np.ndarray]]) -> None:
+    """The episode message, the camera mount, then each frame's tf, images, camera info
+    and loose sheets."""
     meta, T = opened.meta, msgs.T
     walk = meta["kind"] == "walk"
     info = msgs.camera_info(meta["camera"])
     if walk:
         mount_p, mount_q = robot_camera_mount()
         base_in_camera = Poses(mount_p[None], Rotation.from_quat(mount_q[None]), np.ones(1, bool)).inverse()
-    first = True
-    for t, rgb, depth_m, cam_p, cam_q in opened.frames():  # each image checked as it is read
-        if first:
+    for row, (t, rgb, depth_m, cam_p, cam_q) in enumerate(opened.frames()):  # each image checked as it is read
+        if row == 0:
             robot = {"mass_kg": meta["robot"]["mass_kg"]} if walk else None
+            laid = [bounds.tolist() for bounds, _ in sheets]
             put(ros.EPISODE_TOPIC, t, T["std_msgs/msg/String"](data=json.dumps(
-                {"name": meta["name"], "kind": meta["kind"], "terrain": meta["terrain"], "robot": robot})))
+                {"name": meta["name"], "kind": meta["kind"], "terrain": meta["terrain"], "robot": robot,
+                 **({"sheets": laid} if laid else {})})))
             if walk:
                 put("/tf_static", t, T["tf2_msgs/msg/TFMessage"](transforms=[
                     msgs.transform(t, ros.BASE_FRAME, ros.CAMERA_FRAME, mount_p, mount_q)]))
-            first = False
         if walk:  # the base as the camera's true pose less the mount
             camera = Poses(cam_p[None], Rotation.from_quat(cam_q[None]), np.ones(1, bool))
             base = camera.compose(base_in_camera)
@@ -169,6 +188,8 @@ def _put_frames(put, msgs: _Messages, opened: Episode) -> None:
         put(ros.DEPTH_TOPIC, t, msgs.image(t, np.where(depth_m > 0, depth_m, np.nan).astype("<f4"),
                                            "32FC1"))  # REP 118: NaN where no data
         put(ros.CAMERA_INFO_TOPIC, t, T["sensor_msgs/msg/CameraInfo"](header=msgs.header(t, ros.CAMERA_FRAME), **info))
+        for k, (_, u) in enumerate(sheets):  # each sheet's row of this frame (sheet.npz has a row a frame)
+            put(ros.SHEET_TOPIC, t, msgs.image(t, u[row].astype("<f4"), "32FC2", f"sheet_{k}"))
 
 
 def _put_lists(put, msgs: _Messages, episode: Path, meta: dict) -> None:
