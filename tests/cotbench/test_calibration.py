@@ -70,12 +70,18 @@ def test_losses_by_hand(tmp_path):
 ])
 def test_bad_targets_are_one_line(tmp_path, text, key):
     path = _write(tmp_path, text)
-    with pytest.raises(CalibrationError, match=re.escape(f"key '{key}'")):
+    with pytest.raises(CalibrationError, match=re.escape(f"key '{key}'")) as err:
         read_targets(path)
-    proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "calibrate", str(path), "--out",
-                           str(tmp_path / "fit.toml")], capture_output=True, text=True)
-    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1 and str(path) in proc.stderr
-    assert not (tmp_path / "fit.toml").exists()
+    assert str(path) in str(err.value) and "\n" not in str(err.value)
+
+
+def test_the_command_says_a_mistake_in_one_line_and_writes_nothing(tmp_path):
+    path = _write(tmp_path, 'source = "ordering"\nconstraints = ["lava.peaks > flat.peaks"]\n')
+    for args in ([str(path)], ["thesis-ordering", "--parameters", "fabric.friction_deg"]):
+        proc = subprocess.run([sys.executable, "-m", "cotbench.cli", "calibrate", *args, "--out",
+                               str(tmp_path / "fit.toml")], capture_output=True, text=True)
+        assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+        assert "Traceback" not in proc.stderr and not (tmp_path / "fit.toml").exists()
 
 
 def test_a_missing_dataset_is_one_line(tmp_path):
