@@ -30,14 +30,6 @@ from pathlib import Path
 
 import numpy as np
 
-STATISTICS = ("cot_energy_per_m", "cot_p90", "cot_median")
-RATIOS = (("black", "flat"), ("black_rough", "blocks"), ("grass", "flat"), ("grass_rough", "flat"),
-          ("blocks", "flat"))
-# the table's columns: the statistic each of the thesis' sentences names (peaks for the fabric, the median for
-# the rest: "within 0.85-1.15 of flat"), and the speed on fabric
-SHOWN = (("black", "flat", "cot_p90"), ("black_rough", "blocks", "cot_p90"), ("black_rough", "blocks", "cot_median"),
-         ("grass", "flat", "cot_median"), ("grass_rough", "flat", "cot_median"), ("blocks", "flat", "cot_median"),
-         ("black", "flat", "mean_speed_m_s"))
 
 
 def main() -> None:
@@ -45,7 +37,8 @@ def main() -> None:
     from SALib.sample import morris as sample
     from tqdm import tqdm
 
-    from cotbench.experiments.calibration import WalkCache, acting, mean_statistics, walk_job, walk_key
+    from cotbench.experiments.calibration import STATISTICS, WalkCache, acting, mean_statistics, walk_job, walk_key
+    from cotbench.experiments.sensitivity import RATIOS, figure, markdown
     from sim.terrain import TERRAIN_TYPES
     from sim.terrain.materials import GROUND_PARAMETERS
 
@@ -89,7 +82,7 @@ def main() -> None:
                     else cache[a][figure] / cache[b][figure] for a, b in pairs]
         return float(np.nanmean([np.nanstd(per_seed(r), ddof=1) for r in rows]) / np.sqrt(args.seeds))
 
-    outputs = [(a, b, f) for a, b in RATIOS for f in STATISTICS] + [("black", "flat", "mean_speed_m_s")]
+    outputs = [(a, b, f) for a, b in RATIOS for f in STATISTICS.values()] + [("black", "flat", "mean_speed_m_s")]
     delta = args.levels / (2.0 * (args.levels - 1))  # a Morris step, in units of the range
     results = {}
     for a, b, f in outputs:
@@ -105,48 +98,14 @@ def main() -> None:
                                    "sigma": [float(v) for v in found["sigma"]], "mu": [float(v) for v in found["mu"]]}
     walls = [cache.done[k]["wall_time_s"] for k in wanted]
     failed = sum(cache.done[k]["status"] != "ok" for k in wanted)
-    study = {"parameters": names, "trajectories": args.trajectories, "levels": args.levels, "seeds": args.seeds,
+    study = {"kind": "morris", "parameters": names, "trajectories": args.trajectories, "levels": args.levels, "seeds": args.seeds,
              "length_m": args.length, "sample_seed": args.sample_seed, "walks": len(wanted), "walks_not_ok": failed,
              "walk_wall_s": float(np.sum(walls)), "ratios": results}
     (Path(args.out) / "morris.json").write_text(json.dumps(study, indent=1) + "\n")
     print(f"{len(wanted)} walks ({failed} not ok), {np.sum(walls) / 60:.1f} min of walking\n")
     print(markdown(study))
     if args.figure:
-        _figure(study, args.figure)
-
-
-def markdown(study: dict) -> str:
-    """mu* (sigma) per parameter for the ratios of ``SHOWN``, and each ratio's baseline."""
-    cols = [f"{a}/{b} {f}" for a, b, f in SHOWN]
-    heads = [f"{c.split()[0]} {'speed' if 'speed' in c else c.split('_')[-1]}" for c in cols]
-    lines = ["| parameter | " + " | ".join(heads) + " |", "|---" * (len(cols) + 1) + "|",
-             "| *ratio at the default* | " + " | ".join(f"{study['ratios'][c]['baseline']:.3f}" for c in cols) + " |",
-             "| *mu\\* of noise alone* | " + " | ".join(f"{study['ratios'][c]['noise_floor']:.3f}" for c in cols) + " |"]
-    for i, name in enumerate(study["parameters"]):
-        cells = [study["ratios"][c] for c in cols]
-        lines.append(f"| {name} | " + " | ".join(f"{r['mu_star'][i]:.3f} ({r['sigma'][i]:.3f})" for r in cells) + " |")
-    return "\n".join(lines)
-
-
-def _figure(study: dict, path: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(2, 4, figsize=(16, 7.5))
-    for ax, (a, b, f) in zip(axes.flat, SHOWN):
-        r = study["ratios"][f"{a}/{b} {f}"]
-        ax.scatter(r["mu_star"], r["sigma"], s=12)
-        ax.axvline(r["noise_floor"], color="grey", lw=0.8, ls="--")
-        for i in np.argsort(r["mu_star"])[-4:]:  # the four that matter most
-            ax.annotate(study["parameters"][i], (r["mu_star"][i], r["sigma"][i]), fontsize=7)
-        ax.set_title(f"{a} / {b}: {'speed' if 'speed' in f else f}", fontsize=9)
-        ax.set_xlabel("mu*")
-        ax.set_ylabel("sigma")
-    axes.flat[-1].axis("off")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+        figure(study, args.figure)
 
 
 if __name__ == "__main__":

@@ -7,8 +7,9 @@ A block in README.md reads::
     <!-- /results -->
 
 and ``cotbench readme`` rewrites every block from its file (``verdicts.json`` of a
-replicated run, copied to ``docs/results/<name>.json``), so a table cannot go stale
-against the results it shows; ``--check`` only says whether one would change.
+replicated run, or ``morris.json`` of the ground's sensitivity study, copied to
+``docs/results/<name>.json``), so a table cannot go stale against the results it shows;
+``--check`` only says whether one would change.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import json
 import re
 from pathlib import Path
 
-from cotbench.experiments.verdicts import markdown_blocks
+from cotbench.experiments import sensitivity, verdicts
 
 BLOCK = re.compile(r"(<!-- results: (?P<name>[\w.-]+)/(?P<table>[\w-]+) -->\n)(?P<body>.*?)(<!-- /results -->)",
                    re.S)
@@ -32,7 +33,9 @@ def render(readme: str, results: Path) -> str:
         if name not in loaded:
             path = results / f"{name}.json"
             try:
-                loaded[name] = markdown_blocks(json.loads(path.read_text()))
+                results_of = json.loads(path.read_text())
+                blocks = sensitivity.markdown_blocks if results_of.get("kind") == "morris" else verdicts.markdown_blocks
+                loaded[name] = blocks(results_of)
             except (OSError, ValueError) as exc:
                 raise ValueError(f"{path}: cannot render the README's {name} tables ({exc})") from None
         if table not in loaded[name]:
