@@ -21,8 +21,10 @@ squared log shortfalls of the constraints (0 where all hold). The search is CMA-
 (``cma``, the ``baselines`` extra) on the parameters' search ranges scaled to [0, 1],
 starting at the built-in values. Every walk is kept in a JSON-lines cache beside the
 output: a rerun asks the same candidates in the same order and walks only what is
-missing. The output is a materials file: the best point's values, and a ``calibration``
-table with the targets, the fit and the spread of the best points.
+missing. The output is a materials file: the search distribution's final mean (walked
+once more for its fit: under the walks' noise the lowest loss seen is the luckiest
+candidate, not the best estimate), and a ``calibration`` table with the targets, the fit
+and the spread of the best tenth of the candidates.
 """
 
 from __future__ import annotations
@@ -321,14 +323,18 @@ def calibrate(targets: Targets, parameters: Sequence[str], out: Path, evaluation
             history.append((values, losses[-1], stats))
         es.tell(xs, losses)
     bar.close()
+    # the answer is the search distribution's mean, walked once more: under the walks' noise the lowest
+    # loss seen is the luckiest candidate, the mean is what the whole search points at (Hansen's xfavorite)
+    favourite = values_of(np.clip(es.result.xfavorite, 0.0, 1.0))
+    cache.run([j for runs in jobs_of(favourite).values() for j in runs], workers, scheduler)
+    stats = mean_statistics(cache, jobs_of(favourite))
     order = sorted(range(len(history)), key=lambda i: history[i][1])
-    best_values, best_loss, best_stats = history[order[0]]
     top = [history[i][0] for i in order[:max(3, math.ceil(BEST_SHARE * len(history)))]]
     record = {"targets": str(targets.path.resolve()), "source": targets.source, "parameters": list(parameters),
-              "seeds": seeds, "length_m": length_m, "seed": seed, "evaluations": len(history), "loss": best_loss,
-              "fit": targets.fit(best_stats),
+              "seeds": seeds, "length_m": length_m, "seed": seed, "evaluations": len(history),
+              "loss": targets.loss(stats), "lowest_loss_seen": history[order[0]][1], "fit": targets.fit(stats),
               "spread": {p: [min(v[p] for v in top), max(v[p] for v in top)] for p in parameters}}
-    write_materials(out, best_values, record)
+    write_materials(out, favourite, record)
     return record
 
 

@@ -76,7 +76,7 @@ _UNDERSIDE = {"fabric": _centre(FABRIC_ON_PVC.friction), "turf": _centre(TURF_ON
 
 def _soft(material: str, soil: SoilSpec, layer_m: float, cover_m: float,
           extra: tuple[GroundParameter, ...]) -> tuple[GroundParameter, ...]:
-    low_plastic = 1.0 - 1.0 / (soil.bekker_kphi.high / _centre(soil.bekker_kphi))  # K_e above every k_phi drawn
+    low_plastic = 1.0 - _centre(soil.bekker_kphi) / soil.bekker_kphi.high  # K_e above every k_phi drawn
     m = material
     out = (GroundParameter(f"{m}.friction_deg", "deg", _centre(soil.friction_deg), *_SEARCH[f"{m}.friction_deg"],
                            (1.0, 60.0)),

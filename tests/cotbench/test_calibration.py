@@ -108,7 +108,7 @@ def test_a_search_is_seeded_and_resumes_without_walking_again(tmp_path, monkeypa
     record = calibrate(targets, ["fabric.friction_deg", "fabric.janosi_m"], out, **kwargs)
     walks = (tmp_path / "fit.toml.walks.jsonl").read_text().splitlines()
     assert record["evaluations"] == 6  # one whole generation (CMA-ES's 6 in two dimensions)
-    assert len(walks) == 7  # 6 candidates on black, flat once (no fitted parameter acts on it)
+    assert len(walks) == 8  # 6 candidates and the final mean on black, flat once (no fitted parameter acts on it)
     assert set(record["spread"]) == {"fabric.friction_deg", "fabric.janosi_m"}
     first = out.read_text()
     import cotbench.experiments.calibration as calibration
