@@ -47,7 +47,7 @@ def figure(study: dict, path: str) -> None:
         r = study["ratios"][f"{a}/{b} {f}"]
         ax.scatter(r["mu_star"], r["sigma"], s=12)
         ax.axvline(r["noise_floor"], color="grey", lw=0.8, ls="--")
-        for i in np.argsort(r["mu_star"])[-4:]:  # the four that matter most
+        for i in [i for i in np.argsort(r["mu_star"])[-4:] if r["mu_star"][i] > 0]:  # the four that matter most
             ax.annotate(study["parameters"][i], (r["mu_star"][i], r["sigma"][i]), fontsize=7)
         ax.set_title(f"{a} / {b}: {'speed' if 'speed' in f else f}", fontsize=9)
         ax.set_xlabel("mu*")

@@ -127,13 +127,19 @@ def test_parameters_are_checked(tmp_path):
         calibrate(targets, ["fabric.friction_deg", "fabric.colour"], tmp_path / "fit.toml", progress=False)
 
 
-TRUTH = {"fabric.friction_deg": 30.0, "fabric.janosi_m": 0.004}  # both moved inside their search ranges
+# Two fabric parameters moved half their search range from the defaults: the two that move a walk on black
+# the most (the sensitivity study: the layer's thickness and the membrane's stiffness).
+TRUTH = {"fabric.layer_thickness_m": 0.0075, "fabric.membrane_n_m": 4000.0}
+TOLERANCE = 0.25  # of each search range: half the way the truth lies from the default
 
 
 @pytest.mark.long
 def test_calibrate_recovers_two_fabric_parameters_from_recorded_walks(tmp_path):
-    """Walks on black made with two fabric parameters moved, read as recorded targets;
-    calibrate from the defaults finds both within a quarter of their search ranges."""
+    """Four walks on black made with two fabric parameters moved, read as recorded targets
+    (the median of each statistic over them); calibrate from the defaults, on four seeds of
+    its own, finds both within a quarter of their search ranges. The walks' own spread
+    sets what this can resolve: one 0.8 m walk's CoT varies by about 3.5 (7 %) between
+    seeds, a parameter moves it by 6-9 over its whole range."""
     from cotbench.data.generate import generate
     from cotbench.data.recipe import load_recipe
     from sim.terrain.materials import PARAMETERS
@@ -142,16 +148,16 @@ def test_calibrate_recovers_two_fabric_parameters_from_recorded_walks(tmp_path):
                                                                 for k, v in TRUTH.items()))
     (tmp_path / "walks.toml").write_text('[dataset]\nname = "robot"\nseed = 0\nmaterials = "truth.toml"\n'
                                          '[recording]\nrate_hz = 0.5\nwidth_px = 64\nheight_px = 48\n'
-                                         '[[walk]]\nterrain = "black"\ndistance_m = 0.8\nrepeats = 3\n')
+                                         '[[walk]]\nterrain = "black"\ndistance_m = 0.8\nrepeats = 4\n')
     generate(load_recipe(tmp_path / "walks.toml"), tmp_path / "robot", progress=False)
     targets = read_targets(_write(tmp_path, 'source = "recorded"\ndataset = "robot"\n'))
     assert set(targets.recorded) == {"black"}
-    record = calibrate(targets, list(TRUTH), tmp_path / "fit.toml", evaluations=24, seeds=3, length_m=0.8,
+    record = calibrate(targets, list(TRUTH), tmp_path / "fit.toml", evaluations=30, seeds=4, length_m=0.8,
                        progress=False)
     found = Materials.read(tmp_path / "fit.toml").values
     for name, value in TRUTH.items():
         p = PARAMETERS[name]
-        assert abs(found[name] - value) <= 0.25 * (p.high - p.low), (name, found[name], record)
+        assert abs(found[name] - value) <= TOLERANCE * (p.high - p.low), (name, found[name], record)
 
 
 def test_recorded_statistics_of_a_dataset(tmp_path):
