@@ -127,9 +127,10 @@ def test_parameters_are_checked(tmp_path):
         calibrate(targets, ["fabric.friction_deg", "fabric.colour"], tmp_path / "fit.toml", progress=False)
 
 
-# Two fabric parameters moved half their search range from the defaults: the two that move a walk on black
-# the most (the sensitivity study: the layer's thickness and the membrane's stiffness).
-TRUTH = {"fabric.layer_thickness_m": 0.0075, "fabric.membrane_n_m": 4000.0}
+# Two fabric parameters moved half their search range from the defaults: the friction angle (the sensitivity
+# study's strongest on black) and the layer's thickness (its third, another mechanism; the second, the Janosi
+# modulus, trades against the friction angle: a run with both found 37 deg and 1.8 mm for 30 deg and 4 mm).
+TRUTH = {"fabric.friction_deg": 30.0, "fabric.layer_thickness_m": 0.0075}
 TOLERANCE = 0.25  # of each search range: half the way the truth lies from the default
 
 
@@ -139,7 +140,7 @@ def test_calibrate_recovers_two_fabric_parameters_from_recorded_walks(tmp_path):
     (the median of each statistic over them); calibrate from the defaults, on four seeds of
     its own, finds both within a quarter of their search ranges. The walks' own spread
     sets what this can resolve: one 0.8 m walk's CoT varies by about 3.5 (7 %) between
-    seeds, a parameter moves it by 6-9 over its whole range."""
+    seeds, and these parameters move black's peaks by 0.09-0.31 of flat's per Morris step."""
     from cotbench.data.generate import generate
     from cotbench.data.recipe import load_recipe
     from sim.terrain.materials import PARAMETERS
