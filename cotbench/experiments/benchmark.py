@@ -310,9 +310,9 @@ def run_grids(grids: list[tuple[Grid, Path]], workers: int | None = None, progre
         paired = time.perf_counter()
         todo = [(i, args) for i, r in enumerate(runs) for args in r.todo]
         cells = run_jobs(_cell_job, [a for _, a in todo], timeout_s=task_timeout_s, describe=_cell_name, **where)
-        for (i, _), result in zip(todo, _awaited(cells, [a for _, a in todo], _cell_label, _desc(grids, "cells"),
-                                                 progress)):
-            runs[i].save(result)
+        saved = iter(i for i, _ in todo)
+        for result in _awaited(cells, [a for _, a in todo], _cell_label, _desc(grids, "cells"), progress):
+            runs[next(saved)].save(result)
         learned = time.perf_counter()
     for r in runs:
         r.close(workers if scheduler is None else str(scheduler), paired - started, learned - paired)
@@ -323,9 +323,10 @@ def _awaited(results: Iterator[Callable[[], Any]], jobs: list, label: Callable[[
              progress: bool) -> Iterator[Any]:
     """Each task's result in order, the progress bar naming the task it waits on (the one
     a hung task leaves it at) and when it began to wait."""
+    named = iter(jobs)
     with tqdm(total=len(jobs), desc=desc, disable=not progress) as bar:
-        for job, result in zip(jobs, results):
-            bar.set_postfix_str(f"waiting on {label(job)} since {time.strftime('%H:%M:%S')}", refresh=True)
+        for result in results:  # to its end: a task runner left suspended would stop its pool when collected
+            bar.set_postfix_str(f"waiting on {label(next(named))} since {time.strftime('%H:%M:%S')}", refresh=True)
             yield result()
             bar.update()
 

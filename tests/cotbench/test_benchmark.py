@@ -351,10 +351,12 @@ def test_twenty_parallel_benchmarks_on_one_walk_per_terrain_never_race(reproduce
 
 
 def test_the_progress_bar_names_the_task_it_waits_on(capsys):
-    """A part or cell that hangs leaves the bar at its name (issue 34: the display names what runs)."""
+    """A part or cell that hangs leaves the bar at its name (issue 34: the display names what
+    runs); the task runner is read to its end (left suspended, it stops its pool when
+    collected: the shared pool of pairs and cells)."""
     from cotbench.experiments.benchmark import _awaited
 
-    said = []
+    said, ended = [], []
 
     def result(k):
         def wait():
@@ -362,6 +364,16 @@ def test_the_progress_bar_names_the_task_it_waits_on(capsys):
             return k
         return wait
 
-    assert list(_awaited(iter([result(0), result(1)]), ["walk-a", "walk-b"], str.upper, "pairs", True)) == [0, 1]
+    def runner():
+        try:
+            yield result(0)
+            yield result(1)
+            ended.append("to its end")
+        except GeneratorExit:
+            ended.append("closed early")
+            raise
+
+    assert list(_awaited(runner(), ["walk-a", "walk-b"], str.upper, "pairs", True)) == [0, 1]
+    assert ended == ["to its end"]
     assert "waiting on WALK-A since" in said[0] and "waiting on WALK-B since" in said[1]
     assert "WALK-B" not in said[0]
