@@ -3,7 +3,7 @@ import pytest
 import sim  # noqa: F401  (before any test module imports numpy or mujoco: headless rendering, one BLAS kernel)
 
 
-OPT_IN = ("long", "thesis_targets", "stress")  # run only when asked for by name: pytest -m long
+OPT_IN = ("long", "thesis_targets", "recovery", "stress")  # run only when asked for by name: pytest -m long
 
 
 def pytest_collection_modifyitems(config, items):

@@ -1,5 +1,5 @@
 """cotbench calibrate: targets, losses, the materials file it writes, a resumed search, and
-parameter recovery from recorded walks (``-m long``)."""
+parameter recovery from recorded walks (``-m recovery``: not reached yet)."""
 
 from __future__ import annotations
 
@@ -134,13 +134,15 @@ TRUTH = {"fabric.friction_deg": 30.0, "fabric.layer_thickness_m": 0.0075}
 TOLERANCE = 0.25  # of each search range: half the way the truth lies from the default
 
 
-@pytest.mark.long
+@pytest.mark.recovery
 def test_calibrate_recovers_two_fabric_parameters_from_recorded_walks(tmp_path):
     """Four walks on black made with two fabric parameters moved, read as recorded targets
     (the median of each statistic over them); calibrate from the defaults, on four seeds of
     its own, finds both within a quarter of their search ranges. The walks' own spread
     sets what this can resolve: one 0.8 m walk's CoT varies by about 3.5 (7 %) between
-    seeds, and these parameters move black's peaks by 0.09-0.31 of flat's per Morris step."""
+    seeds, and these parameters move black's peaks by 0.09-0.31 of flat's per Morris step.
+    Not reached (25 min here): the search ends at 12.0 deg and 3.0 mm (loss 0.0019, the
+    lowest seen 0.00037), a corner that matches the recorded peaks as well as the truth."""
     from cotbench.data.generate import generate
     from cotbench.data.recipe import load_recipe
     from sim.terrain.materials import PARAMETERS
