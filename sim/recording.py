@@ -18,9 +18,9 @@ from sim.episode import Walk, WalkConfig
 from sim.scene import EpisodeSeeds
 from sim.sensors import DriftingLocalization, DriftSpec, RGBDCamera, XtionSpec, camera_pose
 from sim.terrain import build_arena
-from sim.terrain.materials import BUILT_IN, Materials
 from sim.terrain.ground import show_soil
 from sim.terrain.layout import Layout
+from sim.terrain.materials import BUILT_IN, Materials
 
 AERIAL_CAMERA = "aerial"
 

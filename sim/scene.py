@@ -20,9 +20,9 @@ import numpy as np
 from sim import limits
 from sim.robot import FOOT_GEOMS, N_JOINTS, ROBOT_XML, Hexapod
 from sim.terrain import Course, build_arena, terrain_type
-from sim.terrain.materials import BUILT_IN, Materials
 from sim.terrain.ground import DeformableGround, show_soil
 from sim.terrain.layout import Layout
+from sim.terrain.materials import BUILT_IN, Materials
 
 START_X_M = -0.3  # torso start, on the flat start pad before the course
 

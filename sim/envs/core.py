@@ -18,11 +18,11 @@ from sim.gait import TRIPOD, PeriodicGait
 from sim.kinematics import LegGeometry
 from sim.plant import Plant
 from sim.power import PowerSpec
-from sim.terrain.materials import BUILT_IN, Materials, as_materials
 from sim.robot import N_JOINTS, Hexapod
 from sim.scene import ScenePool, robot_scene
 from sim.terrain import Course, terrain_type
 from sim.terrain.layout import off_terrain
+from sim.terrain.materials import BUILT_IN, Materials, as_materials
 
 # the state vector, in order: each part's name (with its unit) and size
 STATE_PARTS = (("joint_positions_rad", N_JOINTS), ("servo_loads", N_JOINTS), ("imu_quat_wxyz", 4),

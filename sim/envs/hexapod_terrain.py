@@ -12,10 +12,10 @@ from gymnasium import spaces
 from sim.envs.core import STATE_SIZE, STATE_SLICES, HexapodTask, TaskConfig, check_number
 from sim.envs.height_scan import HeightScan
 from sim.power import PowerSpec
-from sim.terrain.materials import Materials
 from sim.render import offscreen_renderer
 from sim.terrain.build import arena_timestep_s
 from sim.terrain.catalogue import TERRAIN_TYPES
+from sim.terrain.materials import Materials
 
 
 class HexapodTerrainEnv(gym.Env):

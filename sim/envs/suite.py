@@ -52,11 +52,11 @@ from sim.envs.core import check_number
 from sim.envs.height_scan import HeightScan
 from sim.plant import Plant
 from sim.power import PowerSpec
-from sim.terrain.materials import as_materials
 from sim.robot import N_JOINTS
 from sim.scene import EpisodeSeeds, RobotScene, robot_scene
 from sim.terrain import Course
 from sim.terrain.layout import off_terrain
+from sim.terrain.materials import as_materials
 
 CONTROL_TIMESTEP_S = 0.02
 TIME_LIMIT_S = 20.0
