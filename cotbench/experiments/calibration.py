@@ -292,8 +292,14 @@ def calibrate(targets: Targets, parameters: Sequence[str], out: Path, evaluation
         raise CalibrationError("calibrate: give two or more parameters to fit (CMA-ES searches a plane or more)")
     unknown = [p for p in parameters if p not in PARAMETERS]
     if unknown:
-        raise CalibrationError(f"calibrate: unknown ground parameter {unknown[0]!r}; expected of "
+        raise CalibrationError(f"calibrate: unknown ground parameter {unknown[0]!r}; expected one of "
                                f"{', '.join(PARAMETERS)}")
+    if out.is_dir():
+        raise CalibrationError(f"{out}: a directory; give the materials file to write")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CalibrationError(f"{out}: cannot make its folder ({exc.strerror or exc})") from None
     ranges = np.array([[PARAMETERS[p].low, PARAMETERS[p].high] for p in parameters])
     terrains = targets.terrains
     acts = acting(terrains, parameters)

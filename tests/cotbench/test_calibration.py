@@ -125,6 +125,10 @@ def test_parameters_are_checked(tmp_path):
         calibrate(targets, ["fabric.friction_deg"], tmp_path / "fit.toml", progress=False)
     with pytest.raises(CalibrationError, match="unknown ground parameter 'fabric.colour'"):
         calibrate(targets, ["fabric.friction_deg", "fabric.colour"], tmp_path / "fit.toml", progress=False)
+    (tmp_path / "a_file").write_text("")
+    for out, said in ((tmp_path, "a directory"), (tmp_path / "a_file" / "fit.toml", "cannot make its folder")):
+        with pytest.raises(CalibrationError, match=said):
+            calibrate(targets, ["fabric.friction_deg", "fabric.janosi_m"], out, progress=False)
 
 
 # Two fabric parameters moved half their search range from the defaults: the friction angle (the sensitivity

@@ -47,7 +47,7 @@ COMMANDS = {  # argument -> values drawn from; every combination must end cleanl
     "walk": {"distance": NASTY_NUMBERS[:9] + ["0.05"], "--seed": NASTY_NUMBERS, "--terrain-seed": NASTY_NUMBERS,
              "--terrain": ["flat", "lava", ""],
              "--gait": ["tripod", "moonwalk"], "--course": ["@file", "@dir", "@missing"],
-             "--path": ["@file", "@dir", "@missing"]},
+             "--path": ["@file", "@dir", "@missing"], "--materials": ["@file", "@dir", "@missing"]},
     "terrain labels": {"--length": NASTY_NUMBERS, "--terrain": ["flat", "lava"],
                        "--out": ["@png", "@jpg", "@dir", "@under_file"]},
     "generate": {"recipe": ["@file", "@dir", "@missing", "nonexistent"], "--workers": NASTY_NUMBERS,
@@ -62,6 +62,9 @@ COMMANDS = {  # argument -> values drawn from; every combination must end cleanl
              "--goal": ["1,0", "inf,0"], "--std-weight": NASTY_NUMBERS, "--out": ["@csv", "@dir"]},
     "validate": {"dataset": ["@dir", "@file", "@missing"]},
     "report": {"results": ["@dir", "@file", "@missing"]},
+    "calibrate": {"targets": ["@file", "@dir", "@missing", "guess"], "--out": ["@dir", "@file", "@under_file"],
+                  "--evaluations": NASTY_NUMBERS, "--seeds": NASTY_NUMBERS, "--length": NASTY_NUMBERS,
+                  "--parameters": ["fabric.friction_deg", "lava"]},
 }
 
 
