@@ -98,7 +98,8 @@ def main() -> None:
                                    "sigma": [float(v) for v in found["sigma"]], "mu": [float(v) for v in found["mu"]]}
     walls = [cache.done[k]["wall_time_s"] for k in wanted]
     failed = sum(cache.done[k]["status"] != "ok" for k in wanted)
-    study = {"kind": "morris", "parameters": names, "trajectories": args.trajectories, "levels": args.levels, "seeds": args.seeds,
+    study = {"kind": "morris", "parameters": names, "trajectories": args.trajectories, "levels": args.levels,
+             "seeds": args.seeds,
              "length_m": args.length, "sample_seed": args.sample_seed, "walks": len(wanted), "walks_not_ok": failed,
              "walk_wall_s": float(np.sum(walls)), "ratios": results}
     (Path(args.out) / "morris.json").write_text(json.dumps(study, indent=1) + "\n")

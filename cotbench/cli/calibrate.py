@@ -21,7 +21,8 @@ def add(sub: argparse._SubParsersAction) -> None:
                    "it (<out>.walks.jsonl: a rerun resumes)")
     p.add_argument("--parameters", nargs="+", help="ground parameters to fit, two or more (default: every one "
                    "acting on the targets' terrains; see sim/terrain/README.md)")
-    p.add_argument("--evaluations", type=integer(2, 100_000), default=48, help="candidates to walk, in whole generations of the search (default: 48)")
+    p.add_argument("--evaluations", type=integer(2, 100_000), default=48,
+                   help="candidates to walk, in whole generations of the search (default: 48)")
     p.add_argument("--seeds", type=integer(1, 1000), default=2,
                    help="walks per terrain and candidate, seeds 0..n-1 at every candidate (default: 2)")
     p.add_argument("--length", type=real(*limits.WALK_DISTANCE_M), default=1.0,

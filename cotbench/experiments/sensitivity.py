@@ -28,7 +28,8 @@ def markdown(study: dict) -> str:
     heads = [f"{c.split()[0]} {'speed' if 'speed' in c else c.split('_')[-1]}" for c in cols]
     lines = ["| parameter | " + " | ".join(heads) + " |", "|---" * (len(cols) + 1) + "|",
              "| *ratio at the default* | " + " | ".join(f"{study['ratios'][c]['baseline']:.3f}" for c in cols) + " |",
-             "| *mu\\* of noise alone* | " + " | ".join(f"{study['ratios'][c]['noise_floor']:.3f}" for c in cols) + " |"]
+             "| *mu\\* of noise alone* | "
+             + " | ".join(f"{study['ratios'][c]['noise_floor']:.3f}" for c in cols) + " |"]
     for i, name in enumerate(study["parameters"]):
         cells = [study["ratios"][c] for c in cols]
         lines.append(f"| {name} | " + " | ".join(f"{r['mu_star'][i]:.3f} ({r['sigma'][i]:.3f})" for r in cells) + " |")
