@@ -283,7 +283,6 @@ def calibrate(targets: Targets, parameters: Sequence[str], out: Path, evaluation
     """Fit ``parameters`` to ``targets`` with at least ``evaluations`` candidates (whole
     generations); write the materials file ``out`` (walks cached in ``<out>.walks.jsonl``).
     Returns the calibration record."""
-    import cma
     from tqdm import tqdm
 
     from sim.terrain.materials import PARAMETERS
@@ -300,6 +299,8 @@ def calibrate(targets: Targets, parameters: Sequence[str], out: Path, evaluation
         out.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise CalibrationError(f"{out}: cannot make its folder ({exc.strerror or exc})") from None
+    import cma  # the baselines extra (the command says so in one line)
+
     ranges = np.array([[PARAMETERS[p].low, PARAMETERS[p].high] for p in parameters])
     terrains = targets.terrains
     acts = acting(terrains, parameters)
