@@ -154,6 +154,11 @@ class WalkLog:
         return float(self.position_m[-1, 0] - self.position_m[0, 0])
 
     @property
+    def mean_speed_m_s(self) -> float:
+        """Progress over the walk's time, m/s."""
+        return self.distance_m / float(self.time_s[-1] - self.time_s[0])
+
+    @property
     def lateral_drift_m(self) -> float:
         return float(np.abs(self.position_m[:, 1] - self.position_m[0, 1]).max())
 

@@ -36,6 +36,7 @@ def add(sub: argparse._SubParsersAction) -> None:
 def handle(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from cotbench.executors import ClusterError
     from cotbench.experiments.calibration import CalibrationError, acting, calibrate, read_targets
+    from sim.terrain.materials import PARAMETERS
 
     try:
         import cma  # noqa: F401
@@ -44,7 +45,7 @@ def handle(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     try:
         path = BUNDLED.get(args.targets, Path(args.targets))
         targets = read_targets(path)
-        parameters = args.parameters or sorted({n for names in acting(targets.terrains, _all()).values()
+        parameters = args.parameters or sorted({n for names in acting(targets.terrains, list(PARAMETERS)).values()
                                                 for n in names})
         record = calibrate(targets, parameters, Path(args.out), args.evaluations, args.seeds, args.length, args.seed,
                            args.workers, scheduler_of(args), progress=sys.stderr.isatty())
@@ -54,8 +55,3 @@ def handle(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
                   "fit": record["fit"], "spread": record["spread"]}, args.json)
     return 0
 
-
-def _all() -> list[str]:
-    from sim.terrain.materials import PARAMETERS
-
-    return list(PARAMETERS)

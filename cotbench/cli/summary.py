@@ -33,7 +33,7 @@ def walk_summary(log: WalkLog) -> dict[str, Any]:
         "real_time_factor": round(sim_time / log.wall_time_s, 1),
         "energy_j": round(sum(log.energy_j.values()), 2),
         "mean_power_w": round(float(np.mean(log.power_w)), 3),
-        "mean_speed_m_s": round(log.distance_m / sim_time, 4),
+        "mean_speed_m_s": round(log.mean_speed_m_s, 4),
         **statistics,
         "mass_kg": round(log.mass_kg, 4),
         "power_rate_hz": round(rate, 3),

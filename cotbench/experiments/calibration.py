@@ -253,7 +253,7 @@ def ground_walk(job: tuple) -> dict[str, Any]:
     log = walk(WalkConfig(terrain=terrain, distance_m=length_m, seed=seed, materials=Materials(dict(values))))
     statistics = walk_statistics(log)
     return {"key": walk_key(job), "status": log.status, "wall_time_s": round(log.wall_time_s, 3),
-            "mean_speed_m_s": round(log.distance_m / float(log.time_s[-1] - log.time_s[0]), 4),
+            "mean_speed_m_s": round(log.mean_speed_m_s, 4),
             **{k: statistics[k] for k in STATISTICS.values()}}
 
 
@@ -263,7 +263,8 @@ def acting(terrains: Sequence[str], names: Sequence[str]) -> dict[str, list[str]
     from sim.terrain.materials import acts_on
 
     specs = tuple(terrain_type(t).spec for t in terrains)
-    return {t: [n for n in names if t in acts_on(n, specs)] for t in terrains}
+    where = {n: acts_on(n, specs) for n in names}  # each parameter's terrains, drawn once
+    return {t: [n for n in names if t in where[n]] for t in terrains}
 
 
 def mean_statistics(cache: WalkCache, jobs: dict[str, list[tuple]]) -> dict[str, dict[str, float]]:

@@ -124,6 +124,15 @@ PARAMETERS: dict[str, GroundParameter] = {p.name: p for p in GROUND_PARAMETERS}
 _MATERIALS = sorted({name.split(".")[0] for name in PARAMETERS})
 
 
+def _expected(name: str, value: Any) -> str | None:
+    """What parameter ``name`` takes, where ``value`` is not that (None where it is)."""
+    low, high = PARAMETERS[name].accepts
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) \
+            or not low <= value <= high:
+        return f"a number in [{low:g}, {high:g}] {PARAMETERS[name].unit}"
+    return None
+
+
 @dataclass(frozen=True)
 class Materials:
     """Values of some :data:`GROUND_PARAMETERS` (the rest stay built-in); empty: the built-in ground.
@@ -140,11 +149,9 @@ class Materials:
         for name, value in sorted(dict(self.values).items()):
             if name not in PARAMETERS:
                 raise MaterialsError(f"unknown ground parameter {name!r}; expected one of {', '.join(PARAMETERS)}")
-            low, high = PARAMETERS[name].accepts
-            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) \
-                    or not low <= value <= high:
-                raise MaterialsError(f"ground parameter {name!r}: expected a number in [{low:g}, {high:g}] "
-                                     f"{PARAMETERS[name].unit}, got {value!r}")
+            expected = _expected(name, value)
+            if expected:
+                raise MaterialsError(f"ground parameter {name!r}: expected {expected}, got {value!r}")
             checked[name] = float(value)
         object.__setattr__(self, "values", checked)
 
@@ -167,11 +174,9 @@ class Materials:
             fields = {n.split(".", 1)[1] for n in PARAMETERS if n.startswith(f"{material}.")}
             check_keys(MaterialsError, path, material, table, fields)
             for key, value in table.items():
-                try:
-                    Materials({f"{material}.{key}": value})
-                except MaterialsError as exc:
-                    raise key_error(MaterialsError, path, f"{material}.{key}",
-                                    str(exc).split("expected ", 1)[1].split(", got")[0], value) from None
+                expected = _expected(f"{material}.{key}", value)
+                if expected:
+                    raise key_error(MaterialsError, path, f"{material}.{key}", expected, value)
                 values[f"{material}.{key}"] = value
         return cls(values)
 
