@@ -6,7 +6,9 @@ the workers are spawned processes (MuJoCo and OpenGL state stay out of the paren
 with ``scheduler`` the jobs go to the Dask cluster at that address (``cotbench[dask]``),
 whose workers must see the same files (a shared filesystem). A scheduler with no worker
 is waited for, with a message, for up to ``Scheduler.timeout_s``; then the run ends with
-one line.
+one line. A task timeout holds on both: a local worker interrupts its task by SIGALRM; a
+Dask worker, which runs tasks in threads that no signal reaches, runs the task in a thread
+of its own and gives it up at the deadline, whatever the task is blocked in.
 
 Local workers never outlive the run: each watches its parent and exits as soon as the
 parent is gone (killed, even by SIGKILL), and an interrupt or error in the parent
@@ -17,6 +19,7 @@ process group; the parent alone decides what stops).
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import functools
 import multiprocessing
 import os
@@ -55,18 +58,22 @@ class TaskTimeout(BaseException):
     no error of the task's own code, so no ``except Exception`` on the way wraps it."""
 
 
+class _Expired(Exception):
+    """A Dask task given up at its deadline; the client raises it as :class:`TaskTimeout`
+    (an ordinary exception crosses the cluster as the task's error, a ``BaseException`` may
+    take the worker's thread down with it)."""
+
+
 def run_jobs(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int | None = None,
              scheduler: str | Scheduler | None = None,
              initializer: Callable[[], None] | None = None, ordered: bool = True,
              timeout_s: float | None = None, describe: Callable[[Any], str] = repr) -> Iterator[Callable[[], Any]]:
     """``fn(job)`` for every job: locally on ``workers`` processes (default: every core),
     or on the Dask cluster at ``scheduler``; ``initializer`` runs once per worker first.
-    ``timeout_s``: a local task running longer raises :class:`TaskTimeout`, naming the
-    job as ``describe`` (a module-level function) says."""
+    ``timeout_s``: a task running longer raises :class:`TaskTimeout`, naming the job as
+    ``describe`` (a module-level function) says."""
     if timeout_s is not None:
-        if scheduler is not None:
-            raise ValueError("a task timeout holds on the local workers only (give no scheduler, or no timeout)")
-        fn = functools.partial(_within, fn, timeout_s, describe)
+        fn = functools.partial(_within if scheduler is None else _within_a_thread, fn, timeout_s, describe)
     if scheduler is not None:
         yield from _dask(fn, jobs, scheduler, initializer, ordered)
         return
@@ -149,6 +156,37 @@ def _within(fn: Callable[[Any], Any], timeout_s: float, describe: Callable[[Any]
         signal.signal(signal.SIGALRM, previous)
 
 
+def _within_a_thread(fn: Callable[[Any], Any], timeout_s: float, describe: Callable[[Any], str],
+                     job: Any) -> Any:
+    """``fn(job)`` in a thread of its own, given up past ``timeout_s`` (a Dask worker's task
+    thread). The task's thread is then sent :class:`TaskTimeout`, which ends it when it next
+    runs Python; the task returns at the deadline either way."""
+    outcome: dict[str, Any] = {}
+
+    def run() -> None:
+        try:
+            outcome["value"] = fn(job)
+        except BaseException as exc:  # the task's own error, or the TaskTimeout sent to end it
+            outcome["error"] = exc
+
+    thread = threading.Thread(target=run, name=f"cotbench task {describe(job)}", daemon=True)
+    thread.start()
+    thread.join(timeout_s)
+    if thread.is_alive():
+        ctypes.pythonapi.PyThreadState_SetAsyncExc(ctypes.c_ulong(thread.ident), ctypes.py_object(TaskTimeout))
+        raise _Expired(f"{describe(job)}: ran past the task timeout of {timeout_s:g} s")
+    if "error" in outcome:
+        raise outcome["error"]
+    return outcome["value"]
+
+
+def _dask_result(future: Any) -> Any:
+    try:
+        return future.result()
+    except _Expired as exc:
+        raise TaskTimeout(str(exc)) from None
+
+
 def _terminate(pool: ProcessPoolExecutor) -> None:
     """Cancel what has not started and kill the workers now (the pool has no public way);
     a pool already shut down (by an inner run) has nothing left to kill."""
@@ -174,7 +212,7 @@ def _dask(fn: Callable[[Any], Any], jobs: Sequence[Any], scheduler: str | Schedu
             client.run(initializer)
         futures = client.map(fn, list(jobs), pure=False)
         for future in futures if ordered else dask_completed(futures):
-            yield future.result
+            yield functools.partial(_dask_result, future)
 
 
 def _wait_for_a_worker(client: Any, scheduler: Scheduler) -> None:

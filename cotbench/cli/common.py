@@ -63,7 +63,7 @@ def long_run_arguments(p: argparse.ArgumentParser, what: str, dataset: str, task
 def task_timeout_argument(p: argparse.ArgumentParser, what: str) -> None:
     p.add_argument("--task-timeout", type=real(*TASK_TIMEOUT_S, low_open=True), metavar="S",
                    help=f"end the run when {what} runs longer than S seconds, naming it (a plug-in that never "
-                        "returns; local workers)")
+                        "returns; on the local workers or a Dask cluster)")
 
 
 def replicate_arguments(p: argparse.ArgumentParser, what: str) -> None:

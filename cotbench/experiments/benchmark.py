@@ -280,7 +280,7 @@ def run_benchmark(dataset: str | Path, scenario: str, out: str | Path, learners:
     learner, summed over the workers). Parts and cells run on the local cores
     (``workers``), or as tasks on the Dask cluster at ``scheduler`` (same results).
     ``learners``: specs or estimator objects; ``given``: feature objects by name; a part
-    or cell running past ``task_timeout_s`` ends the run, naming it (local workers)."""
+    or cell running past ``task_timeout_s`` ends the run, naming it."""
     out = Path(out)
     cache = Path(cache) if cache is not None else out / "cache"
     grid = plan_grid(dataset, scenario, cache, learners, feature_names, seed, in_sample, given)  # writes nothing

@@ -34,7 +34,7 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
     verdicts. Re-running resumes; ``overwrite`` replaces a dataset of another recipe
     found in a dataset folder (as ``generate --overwrite``). Says first, on stderr, where
     the installed versions differ from the lock's (the report says it too). An episode,
-    part or cell running past ``task_timeout_s`` ends the run, naming it (local workers)."""
+    part or cell running past ``task_timeout_s`` ends the run, naming it."""
     out = Path(out)
     if (moved := drift_line()) is not None:
         print(f"cotbench reproduce: {moved}", file=sys.stderr)

@@ -1,6 +1,7 @@
 """Local worker pools: one start-up for every run inside ``local_pool``."""
 
 import os
+import time
 
 import pytest
 
@@ -40,3 +41,36 @@ def test_a_scheduler_without_workers_is_waited_for_with_a_message_then_given_up(
         with pytest.raises(ClusterError, match=r"no worker joined .* within 1 s"):
             list(run_jobs(_pid, [0], scheduler=Scheduler(cluster.scheduler_address, 1.0)))
     assert "waiting for a worker" in capsys.readouterr().err
+
+
+def _stuck(seconds: float) -> float:
+    time.sleep(seconds)  # blocked in C: no signal handler or thread exception runs before it returns
+    return seconds
+
+
+def _spins(seconds: float) -> float:
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        pass
+    return seconds
+
+
+@pytest.mark.parametrize("task", [_stuck, _spins])
+def test_a_task_timeout_holds_on_a_dask_cluster_and_names_the_task(task):
+    """A Dask worker runs tasks in threads, which no alarm reaches: the task is given up at
+    its deadline, blocked in C or spinning in Python, the job named; one in time returns."""
+    distributed = pytest.importorskip("distributed")
+    from cotbench.executors import TaskTimeout
+
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as c:
+        started = time.monotonic()
+        with pytest.raises(TaskTimeout, match=r"^job 30.0: ran past the task timeout of 0.5 s$"):
+            for result in run_jobs(task, [30.0], scheduler=c.scheduler_address, timeout_s=0.5, describe=_named):
+                result()
+        assert time.monotonic() - started < 10
+        assert [r() for r in run_jobs(task, [0.01, 0.02], scheduler=c.scheduler_address, timeout_s=5,
+                                      describe=_named)] == [0.01, 0.02]
+
+
+def _named(job: float) -> str:
+    return f"job {job}"

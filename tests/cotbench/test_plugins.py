@@ -317,11 +317,19 @@ def test_a_learner_without_finite_predictions_ends_in_one_line_naming_it(dataset
     assert not (tmp_path / "out" / "results.csv").exists()
 
 
-def test_a_plugin_that_never_returns_ends_at_the_task_timeout_naming_it(dataset, tmp_path):
+@pytest.mark.parametrize("on", ["local", "dask"])
+def test_a_plugin_that_never_returns_ends_at_the_task_timeout_naming_it(dataset, tmp_path, monkeypatch, on):
     mods = _module(tmp_path / "mods", "badplug", BAD)
-    proc = _cli("benchmark", str(dataset), "--scenario", "walk-to-walk", "--in-sample", "--learners", "mean",
-                "--features", "badplug:HANGS", "--out", str(tmp_path / "out"), "--workers", "1", "--task-timeout", "3",
-                pythonpath=mods)
+    args = ("benchmark", str(dataset), "--scenario", "walk-to-walk", "--in-sample", "--learners", "mean",
+            "--features", "badplug:HANGS", "--out", str(tmp_path / "out"), "--task-timeout", "3")
+    if on == "local":
+        proc = _cli(*args, "--workers", "1", pythonpath=mods)
+    else:  # a worker thread in this process: it imports the plug-in from here
+        distributed = pytest.importorskip("distributed")
+        monkeypatch.syspath_prepend(str(mods))
+        with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp",
+                                      dashboard_address=None) as cluster:
+            proc = _cli(*args, "--scheduler", cluster.scheduler_address, pythonpath=mods)
     lines = proc.stderr.strip().splitlines()
     assert proc.returncode == 2 and len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
     assert "badplug:HANGS" in lines[0] and "task timeout of 3 s" in lines[0], lines[0]
