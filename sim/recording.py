@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 
 from sim.episode import Walk, WalkConfig
+from sim.render import PresentState
 from sim.scene import EpisodeSeeds
 from sim.sensors import DriftingLocalization, DriftSpec, RGBDCamera, XtionSpec, camera_pose
 from sim.terrain import build_arena
@@ -107,17 +108,19 @@ class WalkScan:
         r = self.walk.robot
         period, next_frame = 1.0 / self.recording.rate_hz, 0.0
         log = self.walk.plant.power.log
+        present = PresentState(r.model)  # the image, the camera's pose and the base's: the state at the tick
         with RGBDCamera(r.model, "rgbd", self.recording.camera, self.recording.depth_noise) as camera:
             for tick in self.walk:
                 if tick.time_s + 1e-9 < next_frame:
                     continue
                 next_frame += period
+                now = present.of(r.data)
                 if self.walk.ground is not None:  # later frames see the footprints (re-uploading a
                     # height field costs ~0.1 s: only those whose changes the camera may see)
                     camera.upload_hfields(show_soil(r.model, [g for g in self.walk.ground.grids if g.trodden
-                                                             and camera.may_see(r.data, g.unshown_points())]))
-                rgb, depth = camera.capture(r.data, self._noise_rng)
-                cam_p, cam_q = camera_pose(r.model, r.data, "rgbd")
+                                                             and camera.may_see(now, g.unshown_points())]))
+                rgb, depth = camera.capture(now, self._noise_rng)
+                cam_p, cam_q = camera_pose(r.model, now, "rgbd")
                 base_q = _xyzw(tick.quat_wxyz)
                 est_p, est_q = self._localization.estimate(tick.position_m, base_q)
                 power = self.power_after_last_frame()

@@ -12,7 +12,7 @@ from gymnasium import spaces
 from sim.envs.core import STATE_SIZE, STATE_SLICES, HexapodTask, TaskConfig, check_number
 from sim.envs.height_scan import HeightScan
 from sim.power import PowerSpec
-from sim.render import offscreen_renderer
+from sim.render import PresentState, offscreen_renderer
 from sim.terrain.build import arena_timestep_s
 from sim.terrain.catalogue import TERRAIN_TYPES
 from sim.terrain.materials import Materials
@@ -163,6 +163,7 @@ class HexapodTerrainEnv(gym.Env):
             parts["depth"] = spaces.Box(0.0, depth_max_m, (camera_height, camera_width), np.float32)
         self.observation_space = spaces.Dict(parts) if len(parts) > 1 else state
         self._renderers: dict[str, mujoco.Renderer] = {}
+        self._present: PresentState | None = None  # of the model the renderers draw
 
     # ------------------------------------------------------------------ gymnasium API
 
@@ -221,15 +222,19 @@ class HexapodTerrainEnv(gym.Env):
                 renderer.enable_depth_rendering()
             self._renderers[mode] = renderer
         renderer = self._renderers[mode]
+        if self._present is None:
+            self._present = PresentState(r.model)
+        now = self._present.of(r.data)  # the state the observation's qpos reports, not the step's start
         if mode == "depth_array":
-            renderer.update_scene(r.data, camera="rgbd")
+            renderer.update_scene(now, camera="rgbd")
         else:
             cam = mujoco.MjvCamera()
             cam.lookat[:], cam.distance, cam.azimuth, cam.elevation = r.torso_position_m, 1.0, 135.0, -25.0
-            renderer.update_scene(r.data, cam)
+            renderer.update_scene(now, cam)
         return renderer.render().copy()
 
     def _close_renderers(self) -> None:
         for renderer in self._renderers.values():
             renderer.close()
         self._renderers.clear()
+        self._present = None

@@ -252,3 +252,46 @@ def test_a_file_validate_may_not_read_is_one_problem_naming_it(dataset, monkeypa
     monkeypatch.setattr(pathlib.Path, "read_text", denied)
     assert validate(dataset / "data") == [f"{meta}: cannot be read (Permission denied)"]
 
+
+
+def _composed(base_p, base_q, mount_p, mount_q):
+    from scipy.spatial.transform import Rotation
+
+    base = Rotation.from_quat(base_q)
+    return base_p + base.apply(mount_p), (base * Rotation.from_quat(mount_q))
+
+
+def test_the_camera_and_the_base_ground_truth_are_one_state_through_the_mount(dataset):
+    """The image, the camera's pose and the base's come from the state at the frame's time:
+    groundtruth = base_groundtruth x mount, to the files' 1 um rounding (on the landed code
+    the camera was one 2 ms physics step behind: up to 0.385 mm and 2.65 mrad apart)."""
+    from scipy.spatial.transform import Rotation
+
+    from cotbench.data.dataset import read_poses
+    from cotbench.data.ros.export import robot_camera_mount
+
+    mount_p, mount_q = robot_camera_mount()
+    for ep in sorted((dataset / "data").glob("walk-*")):
+        t_cam, cam_p, cam_q = read_poses(ep / "groundtruth.txt")
+        t_base, base_p, base_q = read_poses(ep / "base_groundtruth.txt")
+        assert len(t_cam) > 1 and np.array_equal(t_cam, t_base)
+        want_p, want_r = _composed(base_p, base_q, mount_p, mount_q)
+        assert np.abs(cam_p - want_p).max() < 2e-6, ep.name
+        assert (want_r.inv() * Rotation.from_quat(cam_q)).magnitude().max() < 1e-5, ep.name
+
+
+def test_a_walk_scans_frames_are_one_state_to_round_off():
+    from scipy.spatial.transform import Rotation
+
+    from sim.episode import WalkConfig
+    from sim.recording import Recording, WalkScan
+    from sim.sensors import XtionSpec, camera_mount
+
+    scan = WalkScan(WalkConfig("blocks", gait="tripod", distance_m=0.1),
+                    Recording(rate_hz=5.0, camera=XtionSpec(width_px=160, height_px=120)))
+    _, mount_p, mount_q = camera_mount(scan.walk.robot.model, "rgbd")
+    frames = [f for _, f in zip(range(6), scan)]
+    for f in frames[1:]:  # the first is the start, before any step
+        want_p, want_r = _composed(f.base_position_m, f.base_quat_xyzw, mount_p, mount_q)
+        assert np.abs(f.camera_position_m - want_p).max() < 1e-12
+        assert (want_r.inv() * Rotation.from_quat(f.camera_quat_xyzw)).magnitude() < 1e-9
