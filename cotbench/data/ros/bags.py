@@ -635,22 +635,24 @@ def _check_overlap(bag: Path, frames_s: tuple[float, float], power_s: tuple[floa
 
 FLOOR_TOLERANCE_M = 0.05  # the floor the depth sees may lie this far from the world's z = 0
 FLOOR_FRAMES = 8  # frames, spread over the walk, whose points find the floor
-FLOOR_PERCENTILE = 2.0  # of the points' world z: the floor, below the terrain's tops and above a few outliers
+FLOOR_PERCENTILE = 2.0  # of a frame's points' world z: its floor, below the terrain's tops and above a few outliers
 GROUND_Z_LIMIT_M = 100.0  # a floor farther from a world frame's origin is a mistake
 
 
 def _floor_z(tmp: Path, depth_t: np.ndarray, camera: Poses, frames: np.ndarray, k: np.ndarray) -> float:
-    """The world z (m) of the floor the walk's depth sees: the ``FLOOR_PERCENTILE``-th
-    percentile of the world z of every valid pixel of ``FLOOR_FRAMES`` kept frames (NaN
-    where they have no depth)."""
+    """The world z (m) of the floor the walk's depth sees: the median over ``FLOOR_FRAMES``
+    kept frames of each one's floor, the ``FLOOR_PERCENTILE``-th percentile of its valid
+    pixels' world z (a frame whose pose is off tilts its floor; the median leaves it out;
+    NaN where no frame has depth)."""
     intrinsics = {"fx": k[0], "fy": k[4], "cx": k[2], "cy": k[5]}
     heights = []
     for j in np.unique(np.linspace(0, len(frames) - 1, min(FLOOR_FRAMES, len(frames))).round().astype(int)):
         depth = cv2.imread(str(tmp / "depth" / f"{stamp(depth_t[j])}.png"), cv2.IMREAD_UNCHANGED) / DEPTH_SCALE
         points, _ = back_project(depth, intrinsics, np.inf)
-        heights.append(to_world(points, camera.position_m[frames[j]], camera.quat_xyzw[frames[j]])[:, 2])
-    heights = np.concatenate(heights)
-    return float(np.percentile(heights, FLOOR_PERCENTILE)) if heights.size else float("nan")
+        if len(points):
+            z = to_world(points, camera.position_m[frames[j]], camera.quat_xyzw[frames[j]])[:, 2]
+            heights.append(np.percentile(z, FLOOR_PERCENTILE))
+    return float(np.median(heights)) if heights else float("nan")
 
 
 def _check_floor(bag: Path, floor_z: float, world: str, ground_z: float | None) -> float:
@@ -663,7 +665,7 @@ def _check_floor(bag: Path, floor_z: float, world: str, ground_z: float | None) 
         return float(ground_z)
     if abs(floor_z) > FLOOR_TOLERANCE_M:  # NaN (no depth): nothing to check
         raise ros.RosError(f"{bag}: the floor the depth sees lies at z = {floor_z:.3f} m in frame {world!r} (the "
-                           f"{FLOOR_PERCENTILE:g}th percentile of {FLOOR_FRAMES} frames' points), not at 0; the "
+                           f"median of {FLOOR_FRAMES} frames' {FLOOR_PERCENTILE:g}th percentiles), not at 0; the "
                            f"geometric features take z = 0 as the floor: give --ground-z {floor_z:.3f}")
     return 0.0
 
