@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from sim.plant_kernels import holding_power_w
+
 TERMS = ("electronics", "standby", "holding", "motion", "ground", "sheet")
 G_M_S2 = 9.81  # standard gravity in every Cost of Transport, m/s^2
 
@@ -46,16 +48,17 @@ class EnergyBudget:
         self._electronics_w, self._standby_a = electronics_w, standby_a
         self._resistance = np.asarray(resistance_ohm, dtype=float)
         self._holding_speed = holding_speed_rad_s
+        self._scratch = np.empty_like(self._resistance)
         self.electronics_j = self.standby_j = self.holding_j = self.servo_j = 0.0
 
     def step(self, dt_s: float, bus_v: float, servo_current_a: float, motor_current_a: np.ndarray,
              speed_rad_s: np.ndarray) -> None:
         """Add one step of ``dt_s`` at bus voltage ``bus_v`` with the servos drawing
         ``servo_current_a`` in total (standby included)."""
-        still = np.abs(speed_rad_s) < self._holding_speed
         self.electronics_j += self._electronics_w * dt_s
         self.standby_j += self._standby_a * bus_v * dt_s
-        self.holding_j += float(np.dot(still * motor_current_a * motor_current_a, self._resistance)) * dt_s
+        self.holding_j += holding_power_w(speed_rad_s, motor_current_a, self._resistance, self._holding_speed,
+                                          self._scratch) * dt_s
         self.servo_j += servo_current_a * bus_v * dt_s
 
     def terms_j(self, ground_j: float, sheet_j: float) -> dict[str, float]:

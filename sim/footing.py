@@ -38,7 +38,7 @@ class FootingMonitor:
 
     def loaded(self, feet_m: np.ndarray) -> np.ndarray:
         d = self.robot.data
-        touching = np.isin(self._geoms, d.contact.geom[: d.ncon])
+        touching = (self._geoms[:, None] == d.contact.geom[: d.ncon].ravel()).any(axis=1)  # np.isin, cheaper
         if self.ground is not None:
             touching |= self.ground.force_n[:, 2] > self.load_n
         lifted = feet_m[:, 2] > self._start_z + self.lift_m

@@ -20,6 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.plant_kernels import (SERVO_INV_QUANTUM, SERVO_K_T, SERVO_MARGIN, SERVO_QUANTUM, SERVO_SLOPE_GAIN,
+                               SERVO_SLOPE_OFFSET, haswell_dot, servo_step)
+
 _RPM_TO_RAD_S = 2.0 * np.pi / 60.0
 
 
@@ -96,18 +99,21 @@ class ServoBank:
                 raise ValueError("resistance_spread > 0 needs an rng")
             spread = resistance_spread * rng.standard_normal(n)
         self.resistance_ohm = params.resistance_ohm * (1.0 + np.clip(spread, -0.2, 0.2))
-        self._k_e = params.back_emf_v_s_rad
-        self._k_t = params.torque_constant_nm_a
+        k_e, k_t = params.back_emf_v_s_rad, params.torque_constant_nm_a
         self._q = params.resolution_rad
         self._inv_q = 1.0 / self._q
-        self._margin = params.compliance_margin_units * self._q
+        margin = params.compliance_margin_units * self._q
         inv_slope = 1.0 / (params.compliance_slope_units * self._q)
-        self._slope_gain, self._slope_offset = inv_slope, params.punch - self._margin * inv_slope
+        self._constants = np.empty(6)
+        self._constants[[SERVO_INV_QUANTUM, SERVO_QUANTUM, SERVO_SLOPE_GAIN, SERVO_SLOPE_OFFSET, SERVO_MARGIN,
+                         SERVO_K_T]] = (self._inv_q, self._q, inv_slope, params.punch - margin * inv_slope, margin,
+                                        k_t)
         self._inv_r = 1.0 / self.resistance_ohm
-        self._emf_over_r = self._k_e / self.resistance_ohm
+        self._emf_over_r = k_e / self.resistance_ohm
         self._standby_total_a = n * params.standby_current_a
         self.duty = np.zeros(n)
         self.motor_current_a = np.zeros(n)
+        self._torque_nm = np.zeros(n)
 
     def quantise(self, angle_rad: np.ndarray) -> np.ndarray:
         """What the position register reads for ``angle_rad`` (0.29 deg steps, +-150 deg)."""
@@ -129,21 +135,19 @@ class ServoBank:
     def bus_current_a(self) -> float:
         """Net current of all servos from the battery, A. Regenerating servos feed the
         others on the shared bus; the bank as a whole never charges the battery."""
-        return max(float(np.dot(self.duty, self.motor_current_a)) + self._standby_total_a, 0.0)
+        return max(haswell_dot(self.duty, self.motor_current_a) + self._standby_total_a, 0.0)
 
     def step(
         self, goal_rad: np.ndarray, angle_rad: np.ndarray, speed_rad_s: np.ndarray, supply_v: float
     ) -> np.ndarray:
-        """Advance the controllers one physics step; return the output torques, N m.
+        """Advance the controllers one physics step; return the output torques, N m (the
+        bank's own array, overwritten by the next step).
 
         ``goal_rad`` must already be quantised (:meth:`quantise`, once per command).
         ``angle_rad`` and ``speed_rad_s`` are the true joint states; the controller sees
         the angle quantised (joint ranges lie inside the servo's +-150 deg, so no clip on
         this hot path), the back-EMF uses the true speed.
         """
-        error = goal_rad - np.rint(angle_rad * self._inv_q) * self._q
-        size = np.abs(error)
-        magnitude = np.minimum(1.0, size * self._slope_gain + self._slope_offset)
-        self.duty = np.copysign(magnitude * (size > self._margin), error)
-        self.motor_current_a = self.duty * (supply_v * self._inv_r) - speed_rad_s * self._emf_over_r
-        return self._k_t * self.motor_current_a
+        servo_step(goal_rad, angle_rad, speed_rad_s, supply_v, self._constants, self._inv_r, self._emf_over_r,
+                   self.duty, self.motor_current_a, self._torque_nm)
+        return self._torque_nm

@@ -51,7 +51,9 @@ def _bare_rtf(steps: int) -> dict[str, float]:
 
 
 def bench_physics() -> dict[str, Any]:
-    """Real-time factor (simulated s per wall s) of an adaptive walk vs bare ``mj_step``."""
+    """Real-time factor (simulated s per wall s) of an adaptive walk vs bare ``mj_step``,
+    after a short walk that loads the compiled kernels (once per process, about 0.2 s)."""
+    _walk_rtf("black_rough", "adaptive", 0.1)
     walk = _walk_rtf("flat", "adaptive", PHYSICS_SIM_S)
     bare = _bare_rtf(walk["steps"])
     out = {
