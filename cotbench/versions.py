@@ -52,19 +52,34 @@ def blas_core() -> str | None:
     return ", ".join(cores) if cores else None
 
 
+@cache
+def numpy_simd() -> str | None:
+    """numpy's CPU dispatch targets that run on this machine (``sim.SIMD_CEILING`` unless
+    numpy was imported before ``sim`` or ``cotbench``, or ``NPY_DISABLE_CPU_FEATURES`` says
+    otherwise); None where this numpy does not say."""
+    try:
+        from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+    except ImportError:
+        return None
+    return ", ".join(t for t in __cpu_dispatch__ if __cpu_features__.get(t)) or "baseline"
+
+
 def software() -> dict[str, str | None]:
     """The versions recorded with every episode, dataset, benchmark result and report
-    (None: not installed), the BLAS kernels, the Python version and the platform."""
+    (None: not installed), the BLAS kernels, numpy's SIMD loops, the Python version and the
+    platform."""
     return {"cotbench": __version__, **{name: installed(name) for name in NUMERIC_PACKAGES},
-            "blas": blas_core(), "python": platform.python_version(), "platform": platform.platform()}
+            "blas": blas_core(), "simd": numpy_simd(), "python": platform.python_version(),
+            "platform": platform.platform()}
 
 
 @cache
 def numeric_versions() -> tuple[tuple[str, str | None], ...]:
-    """The installed versions of :data:`NUMERIC_PACKAGES` and the BLAS kernels (cache keys
-    hold them: another version of a dependency, or other kernels, recomputes what it may
-    have moved)."""
-    return (*((name, installed(name)) for name in NUMERIC_PACKAGES), ("blas", blas_core()))
+    """The installed versions of :data:`NUMERIC_PACKAGES`, the BLAS kernels and numpy's SIMD
+    loops (cache keys hold them: another version of a dependency, or other kernels or loops,
+    recomputes what it may have moved)."""
+    return (*((name, installed(name)) for name in NUMERIC_PACKAGES), ("blas", blas_core()),
+            ("simd", numpy_simd()))
 
 
 @cache
@@ -79,11 +94,11 @@ def locked() -> dict[str, str]:
 
 
 def _locked_blas() -> dict[str, str]:
-    """The BLAS kernels the README's numbers were measured with, where this machine can run
-    them (an x86-64 with AVX2: ``sim.BLAS_CORE``)."""
+    """The BLAS kernels and numpy's SIMD loops the README's numbers were measured with, where
+    this machine can run them (an x86-64 with AVX2: ``sim.BLAS_CORE``, ``sim.SIMD_CEILING``)."""
     import sim
 
-    return {"blas": sim.BLAS_CORE} if sim.BLAS_PINNED else {}
+    return {"blas": sim.BLAS_CORE, "simd": sim.SIMD_CEILING} if sim.BLAS_PINNED else {}
 
 
 def drift(versions: dict[str, str | None] | None = None) -> dict[str, tuple[str | None, str]]:
@@ -93,7 +108,7 @@ def drift(versions: dict[str, str | None] | None = None) -> dict[str, tuple[str 
     out = {}
     for name, pin in locked().items():
         have = versions.get(name)
-        if name == "blas" and "blas" not in versions:  # a record from before the kernels were recorded
+        if name in ("blas", "simd") and name not in versions:  # a record from before they were recorded
             continue
         same = have is not None and (have.startswith(pin + ".") or have == pin) if name == "python" else have == pin
         if not same:
@@ -106,7 +121,7 @@ def drift_line(versions: dict[str, str | None] | None = None) -> str | None:
     moved = drift(versions)
     if not moved:
         return None
-    blas = moved.pop("blas", None)
+    blas, simd = moved.pop("blas", None), moved.pop("simd", None)
     lines = []
     if moved:
         listed = ", ".join(f"{name} {have or 'absent'} (lock {pin})" for name, (have, pin) in moved.items())
@@ -115,4 +130,10 @@ def drift_line(versions: dict[str, str | None] | None = None) -> str | None:
     if blas:
         lines.append(f"OpenBLAS runs {blas[0] or 'no'} kernels, not {blas[1]}'s: numbers may differ from the "
                      f"README's (import sim or cotbench before numpy, or set OPENBLAS_CORETYPE={blas[1]})")
+    if simd:
+        import sim
+
+        lines.append(f"numpy runs its {simd[0] or 'unknown'} loops, not only {simd[1]}: numbers may differ from the "
+                     f"README's (import sim or cotbench before numpy, or set "
+                     f"NPY_DISABLE_CPU_FEATURES=\"{sim.SIMD_ABOVE_CEILING}\")")
     return "; ".join(lines)

@@ -1,5 +1,7 @@
 """The versions on record and the lock: what a run outside the lock says."""
 
+import math
+
 from cotbench.experiments.report import run_lines
 from cotbench.versions import LOCK, NUMERIC_PACKAGES, drift, drift_line, locked, software
 
@@ -14,7 +16,8 @@ def test_the_lock_pins_every_numeric_package_and_a_python():
     import sim
 
     pins = locked()
-    assert set(pins) == {*NUMERIC_PACKAGES, "python", *(["blas"] if sim.BLAS_PINNED else [])} and all(pins.values())
+    assert set(pins) == {*NUMERIC_PACKAGES, "python", *(["blas", "simd"] if sim.BLAS_PINNED else [])}
+    assert all(pins.values())
     assert "uv pip compile" in LOCK.read_text().splitlines()[1]  # made by a tool, the command on record
 
 
@@ -53,3 +56,20 @@ def test_one_blas_kernel_on_every_machine_that_runs_it_and_a_run_on_others_says_
     line = drift_line({**under, "blas": "SkylakeX"})
     assert "OpenBLAS runs SkylakeX kernels, not Haswell's" in line and "OPENBLAS_CORETYPE=Haswell" in line
     assert drift_line({k: v for k, v in under.items() if k != "blas"}) is None  # a record from before: no word
+
+
+def test_numpy_runs_at_most_its_avx2_loops_where_haswell_kernels_run_and_a_run_on_others_says_so():
+    import numpy as np
+
+    import sim
+
+    if not sim.BLAS_PINNED:
+        return
+    assert software()["simd"] == sim.SIMD_CEILING  # conftest imported sim before numpy
+    # arccos is one of the loops whose AVX-512 version rounds otherwise: this one is libm's
+    assert np.arccos(np.float64(0.8255111545554434)) == math.acos(0.8255111545554434)
+    under = {**locked(), "python": locked()["python"] + ".7"}
+    line = drift_line({**under, "simd": "X86_V3, X86_V4, AVX512_ICL"})
+    assert "numpy runs its X86_V3, X86_V4, AVX512_ICL loops, not only X86_V3" in line
+    assert f'NPY_DISABLE_CPU_FEATURES="{sim.SIMD_ABOVE_CEILING}"' in line
+    assert drift_line({k: v for k, v in under.items() if k != "simd"}) is None  # a record from before: no word
