@@ -6,7 +6,9 @@ the workers are spawned processes (MuJoCo and OpenGL state stay out of the paren
 with ``scheduler`` the jobs go to the Dask cluster at that address (``cotbench[dask]``),
 whose workers must see the same files (a shared filesystem). A scheduler with no worker
 is waited for, with a message, for up to ``Scheduler.timeout_s``; then the run ends with
-one line. A task timeout holds on both: a local worker interrupts its task by SIGALRM; a
+one line, and so does a worker that computes with other versions or other arithmetic than
+the run (:func:`cotbench.versions.numeric_versions`: another numpy, BLAS kernels or SIMD
+loops would give other numbers under the run's record). A task timeout holds on both: a local worker interrupts its task by SIGALRM; a
 Dask worker, which runs tasks in threads that no signal reaches, runs the task in a thread
 of its own and gives it up at the deadline, whatever the task is blocked in.
 
@@ -32,10 +34,14 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import Any
 
+from cotbench.versions import numeric_versions
+
 PARENT_POLL_S = 0.5  # how often a worker checks that its parent is alive
 SCHEDULER_TIMEOUT_S = 60.0  # how long a run waits for a Dask worker to join, by default
 SCHEDULER_TIMEOUT_RANGE_S = (1.0, 86_400.0)  # what it may be told: a second at least, a day at most
 WORKERS = (1, 1024)  # local worker processes a run may be given
+# what ``import sim`` sets before numpy loads; a Dask worker that imports numpy first needs them from its shell
+ARITHMETIC_VARIABLES = ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES")
 
 
 @dataclass(frozen=True)
@@ -208,11 +214,25 @@ def _dask(fn: Callable[[Any], Any], jobs: Sequence[Any], scheduler: str | Schedu
         raise ClusterError(f"cannot reach the Dask scheduler at {scheduler} ({exc})") from None
     with client:
         _wait_for_a_worker(client, scheduler)
+        _refuse_unlike_workers(client.run(numeric_versions))
         if initializer is not None:
             client.run(initializer)
         futures = client.map(fn, list(jobs), pure=False)
         for future in futures if ordered else dask_completed(futures):
             yield functools.partial(_dask_result, future)
+
+
+def _refuse_unlike_workers(theirs: dict[str, tuple[tuple[str, str | None], ...]]) -> None:
+    """One line naming the first worker (of ``{address: numeric_versions()}``) whose
+    versions or arithmetic differ from this process's, and how."""
+    ours = dict(numeric_versions())
+    for address, versions in sorted(theirs.items()):
+        unlike = [f"{name} {have} (here {ours.get(name)})" for name, have in versions if ours.get(name) != have]
+        if unlike:
+            pins = " ".join(f'{k}="{os.environ[k]}"' for k in ARITHMETIC_VARIABLES if k in os.environ)
+            raise ClusterError(f"the Dask worker {address} computes with {', '.join(unlike)}: its numbers would "
+                               f"not be this run's (install it through the lock"
+                               f"{f', and start it with {pins}' if pins else ''})")
 
 
 def _wait_for_a_worker(client: Any, scheduler: Scheduler) -> None:

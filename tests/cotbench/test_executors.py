@@ -74,3 +74,20 @@ def test_a_task_timeout_holds_on_a_dask_cluster_and_names_the_task(task):
 
 def _named(job: float) -> str:
     return f"job {job}"
+
+
+def test_a_dask_worker_with_other_arithmetic_is_refused_in_one_line(monkeypatch):
+    """A worker whose OpenBLAS runs other kernels than this process's would compute other
+    numbers under this run's record: the run ends naming it, before any task."""
+    distributed = pytest.importorskip("distributed")
+    import sim
+    from cotbench.executors import ClusterError
+
+    if not sim.BLAS_PINNED:
+        pytest.skip("no x86-64 with AVX2: no kernels are pinned here")
+    monkeypatch.setenv("OPENBLAS_CORETYPE", "Prescott")  # what the worker's shell says (it loads numpy at once)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        monkeypatch.setenv("OPENBLAS_CORETYPE", sim.BLAS_CORE)  # this process's, as the message names it
+        with pytest.raises(ClusterError, match=r"^the Dask worker tcp://\S+ computes with blas \w+ "
+                                               r"\(here Haswell\): .*OPENBLAS_CORETYPE=\"Haswell\""):
+            list(run_jobs(_pid, [0], scheduler=cluster.scheduler_address))
