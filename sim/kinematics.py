@@ -3,6 +3,11 @@
 The geometry (mount points, mount yaw, coxa/femur/tibia lengths) is read from the
 compiled MuJoCo model, so ``hexapod.xml`` is its only source. All positions are in the
 torso (body) frame: x forward, y left, z up, metres; angles in radians.
+
+Forward and inverse kinematics run every control tick, so they are compiled (numba), leg by
+leg, operation for operation the numpy expressions they replaced: numpy's float64 loops
+under ``sim``'s pin (AVX2) are libm's, as numba's are, so the joint angles are the same bit
+for bit (``tests/sim/test_kinematics.py``); a tenth of the numpy calls' time.
 """
 
 from __future__ import annotations
@@ -10,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import mujoco
+import numba
 import numpy as np
 
 LEG_NAMES: tuple[str, ...] = ("lf", "lm", "lr", "rf", "rm", "rr")
@@ -45,12 +51,8 @@ class LegGeometry:
 
     def forward(self, q: np.ndarray) -> np.ndarray:
         """Foot positions (6, 3) in the torso frame from joint angles (18,) or (6, 3)."""
-        q = np.asarray(q, dtype=float).reshape(6, 3)
-        a, b = q[:, 1], q[:, 1] + q[:, 2]
-        rho = self.coxa_m + self.femur_m * np.cos(a) + self.tibia_m * np.cos(b)
-        z = self.femur_m * np.sin(a) + self.tibia_m * np.sin(b)
-        yaw = self.mount_yaw_rad + q[:, 0]
-        return self.mount_m + np.stack([rho * np.cos(yaw), rho * np.sin(yaw), z], axis=1)
+        return _forward(np.ascontiguousarray(q, dtype=float).reshape(18), self.mount_m, self.mount_yaw_rad,
+                        self.coxa_m, self.femur_m, self.tibia_m)
 
     def inverse(self, feet: np.ndarray) -> np.ndarray:
         """Joint angles (18,) placing the feet (6, 3) in the torso frame, knee up.
@@ -58,16 +60,8 @@ class LegGeometry:
         Unreachable targets are pulled onto the workspace boundary (the leg stretches
         towards them) rather than producing NaN.
         """
-        d = np.asarray(feet, dtype=float) - self.mount_m
-        coxa = _wrap(np.arctan2(d[:, 1], d[:, 0]) - self.mount_yaw_rad)
-        rho = np.hypot(d[:, 0], d[:, 1]) - self.coxa_m
-        z = d[:, 2]
-        l2, l3 = self.femur_m, self.tibia_m
-        dist2 = np.clip(rho**2 + z**2, (l3 - l2) ** 2 * 1.0001, (l2 + l3) ** 2 * 0.9999)
-        cos_knee = (dist2 - l2**2 - l3**2) / (2.0 * l2 * l3)
-        knee = -np.arccos(np.clip(cos_knee, -1.0, 1.0))
-        femur = np.arctan2(z, rho) - np.arctan2(l3 * np.sin(knee), l2 + l3 * np.cos(knee))
-        return np.stack([coxa, femur, knee], axis=1).reshape(18)
+        return _inverse(np.asarray(feet, dtype=float), self.mount_m, self.mount_yaw_rad, self.coxa_m,
+                        self.femur_m, self.tibia_m)
 
     def radial_stance(self, radius_m: float, height_m: float) -> np.ndarray:
         """Feet (6, 3) at ``radius_m`` from each coxa axis along the mount direction,
@@ -77,5 +71,33 @@ class LegGeometry:
         return np.column_stack([xy, np.full(6, -height_m)])
 
 
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    return (angle + np.pi) % (2.0 * np.pi) - np.pi
+@numba.njit(cache=True)
+def _forward(q, mount, mount_yaw, coxa_m, femur_m, tibia_m):
+    feet = np.empty((6, 3))
+    for leg in range(6):
+        a = q[3 * leg + 1]
+        b = q[3 * leg + 1] + q[3 * leg + 2]
+        rho = coxa_m + femur_m * np.cos(a) + tibia_m * np.cos(b)
+        z = femur_m * np.sin(a) + tibia_m * np.sin(b)
+        yaw = mount_yaw[leg] + q[3 * leg]
+        feet[leg, 0] = mount[leg, 0] + rho * np.cos(yaw)
+        feet[leg, 1] = mount[leg, 1] + rho * np.sin(yaw)
+        feet[leg, 2] = mount[leg, 2] + z
+    return feet
+
+
+@numba.njit(cache=True)
+def _inverse(feet, mount, mount_yaw, coxa_m, l2, l3):
+    reach_min, reach_max = (l3 - l2) ** 2 * 1.0001, (l2 + l3) ** 2 * 0.9999  # squared, just inside the workspace
+    q = np.empty(18)
+    for leg in range(6):
+        dx, dy, z = feet[leg, 0] - mount[leg, 0], feet[leg, 1] - mount[leg, 1], feet[leg, 2] - mount[leg, 2]
+        coxa = (np.arctan2(dy, dx) - mount_yaw[leg] + np.pi) % (2.0 * np.pi) - np.pi  # wrapped to [-pi, pi)
+        rho = np.hypot(dx, dy) - coxa_m
+        dist2 = min(max(rho**2 + z**2, reach_min), reach_max)
+        cos_knee = (dist2 - l2**2 - l3**2) / (2.0 * l2 * l3)
+        knee = -np.arccos(min(max(cos_knee, -1.0), 1.0))
+        q[3 * leg] = coxa
+        q[3 * leg + 1] = np.arctan2(z, rho) - np.arctan2(l3 * np.sin(knee), l2 + l3 * np.cos(knee))
+        q[3 * leg + 2] = knee
+    return q
