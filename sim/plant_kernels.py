@@ -80,3 +80,18 @@ def holding_power_w(speed_rad_s, motor_current_a, resistance_ohm, holding_speed_
         still = 1.0 if abs(speed_rad_s[i]) < holding_speed_rad_s else 0.0
         scratch[i] = still * motor_current_a[i] * motor_current_a[i]
     return haswell_dot(scratch, resistance_ohm)
+
+
+@numba.njit(cache=True)
+def quantise(angle_rad, half_range_rad, inv_quantum, quantum):
+    """``np.round(np.clip(angle_rad, -half, half) * inv_quantum) * quantum`` (numpy's clip:
+    a NaN stays, a bound is taken only where the angle is strictly beyond it)."""
+    out = np.empty(angle_rad.shape[0])
+    for i in range(angle_rad.shape[0]):
+        a = angle_rad[i]
+        if not (a > -half_range_rad or a != a):
+            a = -half_range_rad
+        if not (a < half_range_rad or a != a):
+            a = half_range_rad
+        out[i] = np.rint(a * inv_quantum) * quantum
+    return out

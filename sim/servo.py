@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.plant_kernels import (SERVO_INV_QUANTUM, SERVO_K_T, SERVO_MARGIN, SERVO_QUANTUM, SERVO_SLOPE_GAIN,
-                               SERVO_SLOPE_OFFSET, haswell_dot, servo_step)
+                               SERVO_SLOPE_OFFSET, haswell_dot, quantise, servo_step)
 
 _RPM_TO_RAD_S = 2.0 * np.pi / 60.0
 
@@ -102,6 +102,7 @@ class ServoBank:
         k_e, k_t = params.back_emf_v_s_rad, params.torque_constant_nm_a
         self._q = params.resolution_rad
         self._inv_q = 1.0 / self._q
+        self._half_range_rad = params.half_range_rad
         margin = params.compliance_margin_units * self._q
         inv_slope = 1.0 / (params.compliance_slope_units * self._q)
         self._constants = np.empty(6)
@@ -117,8 +118,8 @@ class ServoBank:
 
     def quantise(self, angle_rad: np.ndarray) -> np.ndarray:
         """What the position register reads for ``angle_rad`` (0.29 deg steps, +-150 deg)."""
-        half = self.params.half_range_rad
-        return np.round(np.clip(angle_rad, -half, half) * self._inv_q) * self._q
+        angle = np.asarray(angle_rad, dtype=float)
+        return quantise(angle.ravel(), self._half_range_rad, self._inv_q, self._q).reshape(angle.shape)
 
     @property
     def load(self) -> np.ndarray:

@@ -47,3 +47,19 @@ def test_servo_step_is_the_numpy_expressions():
         assert np.array_equal(got, torque) and np.array_equal(bank.duty, duty)
         assert np.array_equal(np.signbit(bank.duty), np.signbit(duty))
         assert np.array_equal(bank.motor_current_a, current)
+
+
+def test_quantise_is_numpys_round_of_the_clip_signed_zeros_and_nans_included():
+    bank = ServoBank(18, AX12A(), 0.03, np.random.default_rng(1))
+    half, q = bank.params.half_range_rad, bank.params.resolution_rad
+    specials = np.array([0.0, -0.0, np.nan, np.inf, -np.inf, half, -half, 2 * half, -2 * half, 1e-300, -1e-300])
+    rng = np.random.default_rng(2)
+    for k in range(2000):
+        x = rng.uniform(-1.5 * half, 1.5 * half, 18)
+        if k % 2:
+            x[rng.integers(0, 18, 6)] = rng.choice(specials, 6)
+        if k % 5 == 0:
+            x = np.round(x / q * 2.0) / 2.0 * q  # ties between two register values
+        want, got = np.round(np.clip(x, -half, half) * (1.0 / q)) * q, bank.quantise(x)
+        assert np.array_equal(got, want, equal_nan=True) and np.array_equal(np.signbit(got), np.signbit(want)), k
+    assert bank.quantise(x.reshape(6, 3)).shape == (6, 3)
