@@ -13,6 +13,7 @@ heading +x; a route hands the gait one segment after another (``Gait.line``).
 from __future__ import annotations
 
 import enum
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
@@ -320,7 +321,10 @@ def _over_ground(foot_m: np.ndarray, obs: Proprioception) -> np.ndarray:
 
 
 def _smoothstep(a: np.ndarray | float) -> np.ndarray | float:
-    a = np.clip(a, 0.0, 1.0)
+    if isinstance(a, float):  # a phase's progress: the scalar form of numpy's clip, without its call overhead
+        a = 0.0 if a < 0.0 else (1.0 if a > 1.0 else a)
+    else:
+        a = np.clip(a, 0.0, 1.0)
     return a * a * (3.0 - 2.0 * a)
 
 
@@ -345,8 +349,8 @@ def _rot_y(a: float) -> np.ndarray:
 
 def euler_zyx(q_wxyz: np.ndarray) -> tuple[float, float, float]:
     """Roll, pitch and yaw (ZYX Euler), rad, from a body -> world quaternion."""
-    w, x, y, z = q_wxyz
-    roll = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    pitch = np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
-    yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return float(roll), float(pitch), float(yaw)
+    w, x, y, z = (float(c) for c in q_wxyz)
+    sin_pitch = 2.0 * (w * y - z * x)
+    sin_pitch = -1.0 if sin_pitch < -1.0 else (1.0 if sin_pitch > 1.0 else sin_pitch)
+    return (math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)), math.asin(sin_pitch),
+            math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))

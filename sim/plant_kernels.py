@@ -89,9 +89,9 @@ def quantise(angle_rad, half_range_rad, inv_quantum, quantum):
     out = np.empty(angle_rad.shape[0])
     for i in range(angle_rad.shape[0]):
         a = angle_rad[i]
-        if not (a > -half_range_rad or a != a):
+        if a < -half_range_rad:
             a = -half_range_rad
-        if not (a < half_range_rad or a != a):
+        elif a > half_range_rad:
             a = half_range_rad
         out[i] = np.rint(a * inv_quantum) * quantum
     return out
