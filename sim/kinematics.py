@@ -94,10 +94,15 @@ def _inverse(feet, mount, mount_yaw, coxa_m, l2, l3):
         dx, dy, z = feet[leg, 0] - mount[leg, 0], feet[leg, 1] - mount[leg, 1], feet[leg, 2] - mount[leg, 2]
         coxa = (np.arctan2(dy, dx) - mount_yaw[leg] + np.pi) % (2.0 * np.pi) - np.pi  # wrapped to [-pi, pi)
         rho = np.hypot(dx, dy) - coxa_m
-        dist2 = min(max(rho**2 + z**2, reach_min), reach_max)
-        cos_knee = (dist2 - l2**2 - l3**2) / (2.0 * l2 * l3)
-        knee = -np.arccos(min(max(cos_knee, -1.0), 1.0))
+        dist2 = _clip(rho**2 + z**2, reach_min, reach_max)
+        knee = -np.arccos(_clip((dist2 - l2**2 - l3**2) / (2.0 * l2 * l3), -1.0, 1.0))
         q[3 * leg] = coxa
         q[3 * leg + 1] = np.arctan2(z, rho) - np.arctan2(l3 * np.sin(knee), l2 + l3 * np.cos(knee))
         q[3 * leg + 2] = knee
     return q
+
+
+@numba.njit(cache=True)
+def _clip(x, low, high):
+    """``np.clip`` of one number: a bound only where ``x`` is beyond it, NaN kept."""
+    return low if x < low else (high if x > high else x)

@@ -79,3 +79,6 @@ def test_the_compiled_kinematics_are_the_numpy_arithmetic_bit_for_bit():
         q = rng.uniform(-3.0, 3.0, 18)
         assert np.array_equal(g.forward(q), _numpy_forward(g, q)), k
     assert np.array_equal(g.forward(q.reshape(6, 3)), g.forward(q))
+    feet[2, 1] = np.nan  # a bad target stays visible
+    assert np.array_equal(g.inverse(feet), _numpy_inverse(g, feet), equal_nan=True)
+    assert np.isnan(g.inverse(feet)[6:9]).all() and not np.isnan(np.delete(g.inverse(feet), [6, 7, 8])).any()
