@@ -12,6 +12,7 @@ it (servo position error).
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from sim.robot import Hexapod
@@ -31,18 +32,18 @@ class FootingMonitor:
         self._start_xy = np.zeros((n, 2))
         self._start_z = np.zeros(n)
         self._sinkage = np.zeros(n)
+        self._no_soil = np.zeros(0)  # no soft layer pushes a foot
         self._swings = 0
         self.slips_m: list[float] = []
         self.sinkages_m: list[float] = []
         self.delays_s: list[float] = []
 
     def loaded(self, feet_m: np.ndarray) -> np.ndarray:
+        """Whether each foot is in a stance now (feet_m: (6, 3) world positions, m)."""
         d = self.robot.data
-        touching = (self._geoms[:, None] == d.contact.geom[: d.ncon].ravel()).any(axis=1)  # np.isin, cheaper
-        if self.ground is not None:
-            touching |= self.ground.force_n[:, 2] > self.load_n
-        lifted = feet_m[:, 2] > self._start_z + self.lift_m
-        return np.where(self._loaded, ~lifted, touching)
+        pushed = self.ground.force_n[:, 2] if self.ground is not None else self._no_soil
+        return _loaded(self._geoms, d.contact.geom[: d.ncon].ravel(), pushed, self.load_n, feet_m[:, 2],
+                       self._start_z, self.lift_m, self._loaded)
 
     def update(self, swings: int | None, swing_leg: int | None) -> None:
         """``swings``/``swing_leg``: the adaptive gait's ended swings and its current leg
@@ -51,6 +52,12 @@ class FootingMonitor:
         now = self.loaded(feet)
         if self.ground is not None:
             self._sinkage = np.maximum(self._sinkage, np.where(now, self.ground.sinkage_m, 0.0))
+        if swings is not None and swings > self._swings or (now != self._loaded).any():
+            self._record(t, feet, now, swings, swing_leg)
+        self._loaded = now
+
+    def _record(self, t: float, feet: np.ndarray, now: np.ndarray, swings: int | None, swing_leg: int | None) -> None:
+        """The stances that began or ended this tick, and a detected touch-down's delay."""
         for leg in np.flatnonzero(now & ~self._loaded):
             self._since_s[leg], self._start_xy[leg], self._sinkage[leg] = t, feet[leg, :2], 0.0
             self._start_z[leg] = feet[leg, 2]
@@ -61,7 +68,6 @@ class FootingMonitor:
             self._swings = swings
             if now[swing_leg]:
                 self.delays_s.append(t - float(self._since_s[swing_leg]))
-        self._loaded = now
 
     def summary(self) -> dict[str, float]:
         """Means over the walk: sinkage per stance (mm), slip per stance, i.e. per stride
@@ -71,3 +77,20 @@ class FootingMonitor:
 
         return {"sinkage_per_stance_mm": mean(self.sinkages_m, 1e3), "stance_slip_mm": mean(self.slips_m, 1e3),
                 "touchdown_delay_s": mean(self.delays_s, 1.0), "stances": len(self.slips_m)}
+
+
+@numba.njit(cache=True)
+def _loaded(geoms, contact_geoms, pushed_n, load_n, feet_z, start_z, lift_m, was_loaded):
+    """A loaded foot stays loaded until it has lifted ``lift_m`` above where its stance
+    began; an unloaded one becomes loaded when its geom is in a contact or the soil
+    (``pushed_n``: each foot's upward force, N; empty: no soil) pushes it over ``load_n``."""
+    now = np.empty(geoms.shape[0], np.bool_)
+    for leg in range(geoms.shape[0]):
+        if was_loaded[leg]:
+            now[leg] = not feet_z[leg] > start_z[leg] + lift_m
+        else:
+            touching = pushed_n.shape[0] > 0 and pushed_n[leg] > load_n
+            for g in contact_geoms:
+                touching = touching or g == geoms[leg]
+            now[leg] = touching
+    return now
