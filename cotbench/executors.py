@@ -34,14 +34,13 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import Any
 
+import sim
 from cotbench.versions import numeric_versions
 
 PARENT_POLL_S = 0.5  # how often a worker checks that its parent is alive
 SCHEDULER_TIMEOUT_S = 60.0  # how long a run waits for a Dask worker to join, by default
 SCHEDULER_TIMEOUT_RANGE_S = (1.0, 86_400.0)  # what it may be told: a second at least, a day at most
 WORKERS = (1, 1024)  # local worker processes a run may be given
-# what ``import sim`` sets before numpy loads; a Dask worker that imports numpy first needs them from its shell
-ARITHMETIC_VARIABLES = ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES")
 
 
 @dataclass(frozen=True)
@@ -229,7 +228,7 @@ def _refuse_unlike_workers(theirs: dict[str, tuple[tuple[str, str | None], ...]]
     for address, versions in sorted(theirs.items()):
         unlike = [f"{name} {have} (here {ours.get(name)})" for name, have in versions if ours.get(name) != have]
         if unlike:
-            pins = " ".join(f'{k}="{os.environ[k]}"' for k in ARITHMETIC_VARIABLES if k in os.environ)
+            pins = " ".join(f'{k}="{os.environ[k]}"' for k in sim.PINS if k in os.environ)  # a worker's shell needs them
             raise ClusterError(f"the Dask worker {address} computes with {', '.join(unlike)}: its numbers would "
                                f"not be this run's (install it through the lock"
                                f"{f', and start it with {pins}' if pins else ''})")

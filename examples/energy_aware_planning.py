@@ -29,6 +29,7 @@ import os
 import time
 from pathlib import Path
 
+import sim  # noqa: F401  first: it pins numpy's arithmetic (BLAS kernels, SIMD loops) before numpy loads
 import numpy as np
 
 CELL_M = 0.8

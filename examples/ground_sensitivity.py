@@ -28,6 +28,7 @@ import json
 import os
 from pathlib import Path
 
+import sim  # noqa: F401  first: it pins numpy's arithmetic (BLAS kernels, SIMD loops) before numpy loads
 import numpy as np
 
 

@@ -20,6 +20,7 @@ import json
 import os
 from concurrent.futures import ProcessPoolExecutor
 
+import sim  # noqa: F401  first: it pins numpy's arithmetic (BLAS kernels, SIMD loops) before numpy loads
 import numpy as np
 
 # the CoT's statistics of a walk: what a planner pays, the peaks, the non-peak level

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 
+import sim  # noqa: F401  first: it pins numpy's arithmetic (BLAS kernels, SIMD loops) before numpy loads
 import gymnasium as gym
 
 import sim.envs  # noqa: F401  registers HexapodTerrain-v0

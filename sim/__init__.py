@@ -7,6 +7,8 @@ either variable yourself to override it.
 
 import os
 import platform
+import sys
+import warnings
 
 # Headless rendering by default (Mesa llvmpipe on CPU, the GPU where there is one).
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -28,8 +30,6 @@ def _has_avx2() -> bool:
 
 
 BLAS_PINNED = platform.machine() == "x86_64" and _has_avx2()  # where Haswell's kernels run
-if BLAS_PINNED:
-    os.environ.setdefault("OPENBLAS_CORETYPE", BLAS_CORE)
 
 # numpy picks its float64 loops by the CPU too: on an AVX-512 machine its exp, log, tan,
 # arcsin, arccos, arctan, arctan2 and power run vectorised versions whose results differ in
@@ -51,5 +51,16 @@ def _numpy_names_targets_by_level() -> bool:
         return False
 
 
+# the environment defaults that pin the arithmetic here (none where Haswell's kernels cannot run)
+PINS = {"OPENBLAS_CORETYPE": BLAS_CORE} if BLAS_PINNED else {}
 if BLAS_PINNED and _numpy_names_targets_by_level():
-    os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", SIMD_ABOVE_CEILING)
+    PINS["NPY_DISABLE_CPU_FEATURES"] = SIMD_ABOVE_CEILING
+# numpy loaded before this module could pin its arithmetic (a script importing numpy or
+# gymnasium first): this process, and every worker it forks, computes with the machine's own
+_LOADED_TOO_EARLY = "numpy" in sys.modules and any(name not in os.environ for name in PINS)
+for _name, _value in PINS.items():
+    os.environ.setdefault(_name, _value)
+if _LOADED_TOO_EARLY:
+    warnings.warn("numpy was imported before sim: its BLAS kernels and SIMD loops are this machine's, not the "
+                  "pinned ones, so numbers may differ from the README's (import sim or cotbench first, or set "
+                  + " ".join(f'{k}="{v}"' for k, v in PINS.items()) + ")", RuntimeWarning, stacklevel=2)

@@ -1,6 +1,9 @@
 """The versions on record and the lock: what a run outside the lock says."""
 
 import math
+from pathlib import Path
+
+import pytest
 
 from cotbench.experiments.report import run_lines
 from cotbench.versions import LOCK, NUMERIC_PACKAGES, drift, drift_line, locked, software
@@ -73,3 +76,46 @@ def test_numpy_runs_at_most_its_avx2_loops_where_haswell_kernels_run_and_a_run_o
     assert "numpy runs its X86_V3, X86_V4, AVX512_ICL loops, not only X86_V3" in line
     assert f'NPY_DISABLE_CPU_FEATURES="{sim.SIMD_ABOVE_CEILING}"' in line
     assert drift_line({k: v for k, v in under.items() if k != "simd"}) is None  # a record from before: no word
+
+
+def _without_pins() -> dict[str, str]:
+    """This process's environment less the variables ``sim`` pins (as a shell that never set them)."""
+    import os
+
+    import sim
+
+    return {k: v for k, v in os.environ.items() if k not in sim.PINS}
+
+
+def test_a_process_that_imports_numpy_before_sim_is_told_its_arithmetic_is_not_pinned():
+    import subprocess
+    import sys
+
+    import sim
+
+    if not sim.PINS:
+        pytest.skip("no x86-64 with AVX2: nothing is pinned here")
+    said = subprocess.run([sys.executable, "-c", "import numpy, sim"], env=_without_pins(), capture_output=True,
+                          text=True).stderr
+    assert "RuntimeWarning: numpy was imported before sim" in said and 'OPENBLAS_CORETYPE="Haswell"' in said
+    said = subprocess.run([sys.executable, "-c", "import sim, numpy"], env=_without_pins(), capture_output=True,
+                          text=True).stderr
+    assert "numpy was imported before sim" not in said
+
+
+@pytest.mark.parametrize("example", sorted(p.name for p in (Path(__file__).parents[2] / "examples").glob("*.py")
+                                           if p.name != "__init__.py"))
+def test_every_example_pins_the_arithmetic_before_numpy_loads(example):
+    """An example's own imports (its main not run) load sim before numpy (sys.modules keeps
+    the order of loading): the tables it makes, and its forked workers, compute as the
+    README's numbers were computed."""
+    import subprocess
+    import sys
+
+    path = Path(__file__).parents[2] / "examples" / example
+    code = ("import importlib.util, sys; s = importlib.util.spec_from_file_location('example', %r); "
+            "s.loader.exec_module(importlib.util.module_from_spec(s)); loaded = list(sys.modules); "
+            "print('numpy' not in loaded or 'sim' in loaded and loaded.index('sim') < loaded.index('numpy'))"
+            % str(path))
+    run = subprocess.run([sys.executable, "-c", code], env=_without_pins(), capture_output=True, text=True)
+    assert run.stdout.strip() == "True", run.stderr[-500:]
