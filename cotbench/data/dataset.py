@@ -467,10 +467,13 @@ def _terrain_problems(ep: Path, meta: dict[str, Any], labels: np.ndarray, georef
     ones the map holds, and a walk said to be on one terrain type has it in its map."""
     ids = set(np.unique(labels).tolist()) - {georef["no_terrain"]}
     mapped = sorted(georef["classes"].get(str(i), f"id {i}") for i in ids)
-    listed = meta.get("terrain_types")
+    listed, named = meta.get("terrain_types"), meta.get("terrain")
+    if listed is not None and not (isinstance(listed, list) and all(isinstance(t, str) for t in listed)):
+        return [f"{ep / 'meta.json'}: key 'terrain_types': {listed!r}, expected a list of terrain type names"]
+    if not isinstance(named, str):
+        return [f"{ep / 'meta.json'}: key 'terrain': {named!r}, expected a terrain type's or a course's name"]
     if listed is not None and sorted(listed) != mapped:
         return [f"{ep / 'meta.json'}: key 'terrain_types': {listed}, but terrain_labels.png holds {mapped}"]
-    named = meta["terrain"]
     if named in georef["classes"].values() and named not in mapped:
         return [f"{ep / 'meta.json'}: key 'terrain': {named!r}, but terrain_labels.png holds only {mapped}"]
     if not recorded(meta) and meta.get("course") is None and named not in georef["classes"].values():

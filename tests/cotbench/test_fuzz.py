@@ -228,15 +228,26 @@ EPISODE_FILES = ["meta.json", "rgb.txt", "depth.txt", "groundtruth.txt", "trajec
                  "terrain_labels.png", "terrain_labels.json", "rgb", "depth"]
 
 
-def _check_dataset(tiny_dataset, tmp_path, mutation):
-    from cotbench.perception.pairs import walk_pairs
-
+def _fresh_copy(tiny_dataset, tmp_path):
     data = tmp_path / "data"
     if data.exists():
         shutil.rmtree(data)
     shutil.copytree(tiny_dataset, data)
+    return data
+
+
+def _check_dataset(tiny_dataset, tmp_path, mutation):
+    data = _fresh_copy(tiny_dataset, tmp_path)
     name, how, seed = mutation
     _mutate(data / "walk-flat-0" / name, how, seed)
+    _refused_or_finite(data)
+
+
+def _refused_or_finite(data):
+    """validate names every problem in one line each, and the reader refuses in one line
+    what validate names, or reads finite numbers."""
+    from cotbench.perception.pairs import walk_pairs
+
     problems = validate(data)
     assert all(isinstance(p, str) and "\n" not in p for p in problems)
     try:
@@ -252,6 +263,18 @@ def _check_dataset(tiny_dataset, tmp_path, mutation):
 @given(mutation=mutations(EPISODE_FILES))
 def test_mutated_datasets_are_refused_or_read_to_finite_numbers(tiny_dataset, tmp_path, mutation):
     _check_dataset(tiny_dataset, tmp_path, mutation)
+
+
+@pytest.mark.parametrize("value", [float("nan"), [1, "x"]], ids=["nan", "wrong_type"])
+def test_every_meta_key_made_nan_or_of_the_wrong_type_is_refused_or_read_to_finite_numbers(tiny_dataset, tmp_path,
+                                                                                          value):
+    """Each key of a walk's meta.json in turn (the random search above found terrain_types
+    = NaN giving a traceback)."""
+    meta = json.loads((tiny_dataset / "walk-flat-0" / "meta.json").read_text())
+    for key in sorted(meta):
+        data = _fresh_copy(tiny_dataset, tmp_path)
+        (data / "walk-flat-0" / "meta.json").write_text(json.dumps({**meta, key: value}))
+        _refused_or_finite(data)
 
 
 @pytest.mark.stress
