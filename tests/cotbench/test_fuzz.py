@@ -19,7 +19,10 @@ from cotbench.data.recipe import RecipeError, load_recipe
 from tests.recipes import flat_tripod_walk
 
 NASTY_NUMBERS = ["-1", "0", "nan", "inf", "-inf", "1e9", "1e-12", "", "x", "3.5", "99999999999999999999"]
-CI = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+# the suite's draws are the same every run (a failure reproduces, and the suite does not pass or fail by the
+# draw); the stress run (-m stress) explores at random
+CI = settings(max_examples=30, deadline=None, derandomize=True,
+              suppress_health_check=[HealthCheck.function_scoped_fixture])
 LONG = settings(max_examples=3000, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 TIME_LIMIT_S = 30.0
 
