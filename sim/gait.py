@@ -320,11 +320,13 @@ def _over_ground(foot_m: np.ndarray, obs: Proprioception) -> np.ndarray:
     return obs.base_xy_m + _rotate_z(_levelled(foot_m[None], roll, pitch), obs.base_yaw_rad)[0, :2]
 
 
+def _clip(x: float, low: float, high: float) -> float:
+    """``np.clip`` of one float without its call overhead: a bound only where ``x`` is beyond it."""
+    return low if x < low else (high if x > high else x)
+
+
 def _smoothstep(a: np.ndarray | float) -> np.ndarray | float:
-    if isinstance(a, float):  # a phase's progress: the scalar form of numpy's clip, without its call overhead
-        a = 0.0 if a < 0.0 else (1.0 if a > 1.0 else a)
-    else:
-        a = np.clip(a, 0.0, 1.0)
+    a = _clip(a, 0.0, 1.0) if isinstance(a, float) else np.clip(a, 0.0, 1.0)  # a phase's progress: a float
     return a * a * (3.0 - 2.0 * a)
 
 
@@ -350,7 +352,6 @@ def _rot_y(a: float) -> np.ndarray:
 def euler_zyx(q_wxyz: np.ndarray) -> tuple[float, float, float]:
     """Roll, pitch and yaw (ZYX Euler), rad, from a body -> world quaternion."""
     w, x, y, z = (float(c) for c in q_wxyz)
-    sin_pitch = 2.0 * (w * y - z * x)
-    sin_pitch = -1.0 if sin_pitch < -1.0 else (1.0 if sin_pitch > 1.0 else sin_pitch)
-    return (math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)), math.asin(sin_pitch),
+    return (math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)),
+            math.asin(_clip(2.0 * (w * y - z * x), -1.0, 1.0)),
             math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
