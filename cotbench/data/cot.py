@@ -67,7 +67,8 @@ def cot_statistics(power_time_s: np.ndarray, power_w: np.ndarray, pose_time_s: n
     whole walk where None or never true): the median (the non-peak level), inter-quartile
     range and 90th percentile (the peaks) of the valid smoothed CoT, and the energy per
     metre as a CoT, ``E / (m g d)`` (what a planner pays: the battery energy, trapezoid
-    over the power log, over the planar distance made good). None where there is none."""
+    over the power log, over the planar distance made good); and the speed over the
+    section, ``d / t`` (m/s). None where there is none."""
     cot = cot_series(power_time_s, power_w, pose_time_s, xy_m, mass_kg)
     section = np.ones(power_w.shape, bool) if section is None or not section.any() else section
     on_section = cot.valid & section
@@ -76,7 +77,7 @@ def cot_statistics(power_time_s: np.ndarray, power_w: np.ndarray, pose_time_s: n
     return {"cot_median": round(float(median), 3) if values.size else None,
             "cot_iqr": round(float(q3 - q1), 3) if values.size else None,
             "cot_p90": round(float(peaks), 3) if values.size else None,
-            "cot_energy_per_m": _energy_per_m(power_time_s, power_w, pose_time_s, xy_m, mass_kg, section)}
+            **_made_good(power_time_s, power_w, pose_time_s, xy_m, mass_kg, section)}
 
 
 def walk_statistics(log) -> dict[str, float | None]:
@@ -88,15 +89,19 @@ def walk_statistics(log) -> dict[str, float | None]:
     return cot_statistics(log.power_time_s, log.power_w, log.time_s, log.position_m[:, :2], log.mass_kg, course)
 
 
-def _energy_per_m(power_time_s: np.ndarray, power_w: np.ndarray, pose_time_s: np.ndarray, xy_m: np.ndarray,
-                  mass_kg: float, section: np.ndarray) -> float | None:
+def _made_good(power_time_s: np.ndarray, power_w: np.ndarray, pose_time_s: np.ndarray, xy_m: np.ndarray,
+               mass_kg: float, section: np.ndarray) -> dict[str, float | None]:
+    """Over the section's span of power samples: the energy per metre as a CoT and the
+    speed, from the planar distance made good between its ends (None without progress)."""
     first, last = np.flatnonzero(section)[[0, -1]]
     t = power_time_s[first:last + 1]
     ends = np.column_stack([np.interp(t[[0, -1]], pose_time_s, xy_m[:, j]) for j in range(2)])
     distance = float(np.linalg.norm(ends[1] - ends[0]))
     if distance <= 0.0:  # one sample, or no progress
-        return None
-    return round(walk_cot(float(np.trapezoid(power_w[first:last + 1], t)), mass_kg, distance), 3)
+        return {"cot_energy_per_m": None, "speed_m_s": None}
+    energy_j = float(np.trapezoid(power_w[first:last + 1], t))
+    return {"cot_energy_per_m": round(walk_cot(energy_j, mass_kg, distance), 3),
+            "speed_m_s": round(distance / float(t[-1] - t[0]), 4)}
 
 
 def _nan_median_filter(t: np.ndarray, x: np.ndarray, window_s: float) -> np.ndarray:

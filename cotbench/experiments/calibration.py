@@ -4,15 +4,17 @@ A targets file (TOML) is one of::
 
     source = "recorded"                  # a dataset's walks, per terrain type
     dataset = "robot-walks"              # relative to this file
-    statistics = ["median", "peaks"]     # optional: of median, peaks, energy (default all)
+    statistics = ["median", "peaks"]     # optional: of median, peaks, energy, speed (default all)
 
     source = "ordering"                  # ordinal constraints with margins
     constraints = ["black.peaks > 1.05 * flat.peaks", "grass.median < 1.15 * flat.median"]
 
-The statistics are a walk's CoT statistics (:func:`cotbench.data.cot.cot_statistics`):
-``median`` (the non-peak level), ``peaks`` (the 90th percentile), ``energy`` (the energy
-per metre as a CoT). A recorded target is the median over the dataset's walks on that
-terrain (simulated walks over the course proper, a robot's over the whole walk).
+The statistics are a walk's (:func:`cotbench.data.cot.cot_statistics`): ``median`` (the
+non-peak level of its CoT), ``peaks`` (the 90th percentile), ``energy`` (the energy per
+metre as a CoT) and ``speed`` (the distance made good over the time, m/s: CoT alone
+cannot tell a ground that slows the robot from one that costs it power). A recorded
+target is the median over the dataset's walks on that terrain (simulated walks over the
+course proper, a robot's over the whole walk).
 
 Every evaluation walks each target terrain on the same ``seeds`` (common random numbers)
 with the candidate's materials (``sim.terrain.materials``), ``length_m`` from the start
@@ -21,7 +23,8 @@ squared log shortfalls of the constraints (0 where all hold). The search is CMA-
 (``cma``, the ``baselines`` extra) on the parameters' search ranges scaled to [0, 1],
 starting at the built-in values. Every walk is kept in a JSON-lines cache beside the
 output: a rerun asks the same candidates in the same order and walks only what is
-missing. The output is a materials file: the search distribution's final mean (walked
+missing (a walk counts only for the code and arithmetic that walked it,
+:func:`walker_identity`). The output is a materials file: the search distribution's final mean (walked
 once more for its fit: under the walks' noise the lowest loss seen is the luckiest
 candidate, not the best estimate), and a ``calibration`` table with the targets, the fit
 and the spread of the best tenth of the candidates.
@@ -29,11 +32,13 @@ and the spread of the best tenth of the candidates.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -41,7 +46,8 @@ import numpy as np
 
 from sim.config import ConfigError, check_keys, key_error, read_toml
 
-STATISTICS = {"median": "cot_median", "peaks": "cot_p90", "energy": "cot_energy_per_m"}  # name -> summary key
+STATISTICS = {"median": "cot_median", "peaks": "cot_p90", "energy": "cot_energy_per_m",
+              "speed": "speed_m_s"}  # name -> summary key
 _CONSTRAINT = re.compile(r"^\s*(\w+)\.(\w+)\s*([<>])\s*(?:([0-9.]+(?:[eE][-+]?\d+)?)\s*\*\s*)?(\w+)\.(\w+)\s*$")
 BEST_SHARE = 0.1  # the spread of the best points: this share of the evaluations, at least 3
 FAILED_LOSS = 1e3  # a candidate whose walks give no CoT on a target terrain
@@ -199,17 +205,38 @@ def recorded_statistics(root: Path, keys: Sequence[str]) -> dict[str, dict[str, 
     return out
 
 
+@cache
+def walker_identity() -> str:
+    """What a cached walk stands on: every file of the ``sim`` package (its code, the robot
+    and the terrains' specs), the statistics' code and the arithmetic
+    (:func:`cotbench.versions.numeric_versions`)."""
+    import sim
+    from cotbench.data import cot
+    from cotbench.versions import numeric_versions
+
+    root = Path(sim.__file__).parent
+    digest = hashlib.sha1(json.dumps(numeric_versions()).encode())
+    for path in sorted(root.rglob("*")):
+        if path.is_file() and "__pycache__" not in path.parts and path.suffix != ".md":
+            digest.update(str(path.relative_to(root)).encode() + path.read_bytes())
+    digest.update(Path(cot.__file__).read_bytes())
+    return digest.hexdigest()[:16]
+
+
 class WalkCache:
-    """Walk summaries by job in a JSON-lines file (appended as they come; a rerun reads them)."""
+    """Walk summaries by job in a JSON-lines file (appended as they come; a rerun reads those
+    that :func:`walker_identity` made as it is now)."""
 
     def __init__(self, path: Path) -> None:
         self.path = path
+        self.walker = walker_identity()
         self.done: dict[str, dict[str, Any]] = {}
         if path.exists():
             for line in path.read_text().splitlines():
                 if line.strip():
                     row = json.loads(line)
-                    self.done[row["key"]] = row
+                    if row.get("walker") == self.walker:
+                        self.done[row["key"]] = row
 
     def run(self, jobs: Sequence[tuple], workers: int | None = None, scheduler: str | None = None,
             progress: Callable[[int], None] | None = None) -> None:
@@ -223,7 +250,7 @@ class WalkCache:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         with open(self.path, "a") as log:
             for result in run_jobs(ground_walk, todo, workers, scheduler, initializer=worker_init, ordered=False):
-                row = result()
+                row = {**result(), "walker": self.walker}
                 self.done[row["key"]] = row
                 log.write(json.dumps(row) + "\n")
                 log.flush()

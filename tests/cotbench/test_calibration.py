@@ -1,5 +1,5 @@
 """cotbench calibrate: targets, losses, the materials file it writes, a resumed search, and
-parameter recovery from recorded walks (``-m recovery``: not reached yet)."""
+parameter recovery from recorded walks (``-m recovery``)."""
 
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ import sys
 import numpy as np
 import pytest
 
-from cotbench.experiments.calibration import (STATISTICS, CalibrationError, Constraint, Targets, calibrate,
-                                              read_targets, recorded_statistics, write_materials)
+from cotbench.experiments.calibration import (STATISTICS, CalibrationError, Constraint, Targets, WalkCache, calibrate,
+                                              read_targets, recorded_statistics, walker_identity, write_materials)
 from sim.terrain.materials import Materials
 
 
@@ -119,6 +119,16 @@ def test_a_search_is_seeded_and_resumes_without_walking_again(tmp_path, monkeypa
     assert (tmp_path / "fit.toml.walks.jsonl").read_text().splitlines() == walks
 
 
+def test_a_walk_cached_by_other_code_or_arithmetic_is_not_read(tmp_path):
+    """A cached walk counts only under the walker identity that made it (the ``sim`` files,
+    the statistics' code and the arithmetic); a cache of before the identity is walked anew."""
+    path = tmp_path / "walks.jsonl"
+    rows = [{"key": "a", "walker": walker_identity()}, {"key": "b", "walker": "0" * 16}, {"key": "c"}]
+    path.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    assert list(WalkCache(path).done) == ["a"]
+    assert re.fullmatch("[0-9a-f]{16}", walker_identity())
+
+
 def test_parameters_are_checked(tmp_path):
     targets = read_targets(_write(tmp_path, 'source = "ordering"\nconstraints = ["black.median > flat.median"]\n'))
     with pytest.raises(CalibrationError, match="two or more"):
@@ -131,22 +141,23 @@ def test_parameters_are_checked(tmp_path):
             calibrate(targets, ["fabric.friction_deg", "fabric.janosi_m"], out, progress=False)
 
 
-# Two fabric parameters moved half their search range from the defaults: the friction angle (the sensitivity
-# study's strongest on black) and the layer's thickness (its third, another mechanism; the second, the Janosi
-# modulus, trades against the friction angle: a run with both found 37 deg and 1.8 mm for 30 deg and 4 mm).
-TRUTH = {"fabric.friction_deg": 30.0, "fabric.layer_thickness_m": 0.0075}
+# Two fabric parameters moved half their search range from the defaults: the friction angle and the Janosi
+# modulus, the sensitivity study's two strongest on black. On CoT alone they trade (each moves every CoT
+# statistic, in opposite senses: a run found 37 deg and 1.8 mm for 30 deg and 4 mm); the speed tells them apart
+# (on black/flat speed, Morris mu -0.13 for the friction against -0.04 for the modulus, noise 0.02, while on the
+# CoT their mu have opposite signs). The layer's thickness, tried before, moves no statistic in the mean (Morris
+# mu about 0, mu* near the noise floor).
+TRUTH = {"fabric.friction_deg": 30.0, "fabric.janosi_m": 0.0045}
 TOLERANCE = 0.25  # of each search range: half the way the truth lies from the default
 
 
 @pytest.mark.recovery
 def test_calibrate_recovers_two_fabric_parameters_from_recorded_walks(tmp_path):
     """Four walks on black made with two fabric parameters moved, read as recorded targets
-    (the median of each statistic over them); calibrate from the defaults, on four seeds of
-    its own, finds both within a quarter of their search ranges. The walks' own spread
-    sets what this can resolve: one 0.8 m walk's CoT varies by about 3.5 (7 %) between
-    seeds, and these parameters move black's peaks by 0.09-0.31 of flat's per Morris step.
-    Not reached (25 min here): the search ends at 12.0 deg and 3.0 mm (loss 0.0019, the
-    lowest seen 0.00037), a corner that matches the recorded peaks as well as the truth."""
+    (the median of each statistic over them, the speed among them); calibrate from the
+    defaults, on four seeds of its own, finds both within a quarter of their search ranges.
+    The walks' own spread sets what this can resolve: one 0.8 m walk's CoT varies by about
+    3.5 (7 %) between seeds."""
     from cotbench.data.generate import generate
     from cotbench.data.recipe import load_recipe
     from sim.terrain.materials import PARAMETERS
@@ -158,7 +169,7 @@ def test_calibrate_recovers_two_fabric_parameters_from_recorded_walks(tmp_path):
                                          '[[walk]]\nterrain = "black"\ndistance_m = 0.8\nrepeats = 4\n')
     generate(load_recipe(tmp_path / "walks.toml"), tmp_path / "robot", progress=False)
     targets = read_targets(_write(tmp_path, 'source = "recorded"\ndataset = "robot"\n'))
-    assert set(targets.recorded) == {"black"}
+    assert set(targets.recorded) == {"black"} and set(targets.recorded["black"]) == set(STATISTICS.values())
     record = calibrate(targets, list(TRUTH), tmp_path / "fit.toml", evaluations=30, seeds=4, length_m=0.8,
                        progress=False)
     found = Materials.read(tmp_path / "fit.toml").values
@@ -178,6 +189,7 @@ def test_recorded_statistics_of_a_dataset(tmp_path):
                                      '[[aerial]]\nterrain = "flat"\n')
     generate(load_recipe(tmp_path / "r.toml"), tmp_path / "d", progress=False)
     stats = recorded_statistics(tmp_path / "d", list(STATISTICS.values()))
-    assert list(stats) == ["flat"] and all(20.0 < v < 200.0 for v in stats["flat"].values())
+    assert list(stats) == ["flat"] and all(20.0 < v < 200.0 for k, v in stats["flat"].items() if k != "speed_m_s")
+    assert 0.01 < stats["flat"]["speed_m_s"] < 0.2  # m/s: the adaptive gait's few cm a second
     metas = [json.loads((tmp_path / "d" / f"walk-flat-{k}" / "meta.json").read_text()) for k in (0, 1)]
     assert all(m["kind"] == "walk" for m in metas) and np.isfinite(list(stats["flat"].values())).all()
