@@ -200,10 +200,20 @@ def _terminate(pool: ProcessPoolExecutor) -> None:
     pool.shutdown(wait=False, cancel_futures=True)
 
 
-def _dask(fn: Callable[[Any], Any], jobs: Sequence[Any], scheduler: str | Scheduler,
-          initializer: Callable[[], None] | None, ordered: bool) -> Iterable[Callable[[], Any]]:
+def check_cluster(scheduler: str | Scheduler) -> None:
+    """Raise :class:`ClusterError` now, before a run writes anything, where the cluster at
+    ``scheduler`` cannot serve it: Dask missing, the scheduler unreachable, no worker in
+    time, or a worker of other arithmetic (every later :func:`run_jobs` checks again)."""
+    with _client(scheduler):
+        pass
+
+
+@contextlib.contextmanager
+def _client(scheduler: str | Scheduler) -> Iterator[Any]:
+    """A Dask client of the scheduler, once a worker has joined and every worker computes as
+    this process does."""
     try:
-        from distributed import Client, as_completed as dask_completed
+        from distributed import Client
     except ImportError:
         raise ClusterError("--scheduler needs Dask: pip install 'cotbench[dask]'") from None
     scheduler = scheduler if isinstance(scheduler, Scheduler) else Scheduler(scheduler)
@@ -214,6 +224,14 @@ def _dask(fn: Callable[[Any], Any], jobs: Sequence[Any], scheduler: str | Schedu
     with client:
         _wait_for_a_worker(client, scheduler)
         _refuse_unlike_workers(client.run(numeric_versions))
+        yield client
+
+
+def _dask(fn: Callable[[Any], Any], jobs: Sequence[Any], scheduler: str | Scheduler,
+          initializer: Callable[[], None] | None, ordered: bool) -> Iterable[Callable[[], Any]]:
+    with _client(scheduler) as client:
+        from distributed import as_completed as dask_completed
+
         if initializer is not None:
             client.run(initializer)
         futures = client.map(fn, list(jobs), pure=False)

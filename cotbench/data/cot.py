@@ -80,13 +80,19 @@ def cot_statistics(power_time_s: np.ndarray, power_w: np.ndarray, pose_time_s: n
             **_made_good(power_time_s, power_w, pose_time_s, xy_m, mass_kg, section)}
 
 
-def walk_statistics(log) -> dict[str, float | None]:
+def walk_statistics(log, pose_rate_hz: float | None = None) -> dict[str, float | None]:
     """:func:`cot_statistics` of a simulated walk (``sim.episode.WalkLog``) over the course
     proper: the torso at x >= 0, past the flat start pad (the whole walk if it never got
-    there, or if it followed a path)."""
-    x_at_power = np.interp(log.power_time_s, log.time_s, log.position_m[:, 0])
+    there, or if it followed a path). ``pose_rate_hz``: its poses as a recording at that
+    rate keeps them (each frame at the first tick at or after its time), so the walk is
+    measured as a recorded one is; None: every control tick's."""
+    time_s, position_m = log.time_s, log.position_m
+    if pose_rate_hz is not None:
+        kept = np.unique(np.searchsorted(time_s + 1e-9, np.arange(0.0, time_s[-1], 1.0 / pose_rate_hz)))
+        time_s, position_m = time_s[kept[kept < time_s.size]], position_m[kept[kept < time_s.size]]
+    x_at_power = np.interp(log.power_time_s, time_s, position_m[:, 0])
     course = (x_at_power >= 0.0) & (log.config.path is None)
-    return cot_statistics(log.power_time_s, log.power_w, log.time_s, log.position_m[:, :2], log.mass_kg, course)
+    return cot_statistics(log.power_time_s, log.power_w, time_s, position_m[:, :2], log.mass_kg, course)
 
 
 def _made_good(power_time_s: np.ndarray, power_w: np.ndarray, pose_time_s: np.ndarray, xy_m: np.ndarray,

@@ -27,7 +27,7 @@ from tqdm import tqdm
 from cotbench import __version__
 from cotbench.data.dataset import (DEPTH_SCALE, FORMAT, UNITS, EpisodeWriter, is_complete, provenance_of,
                                    remove_partials)
-from cotbench.executors import ClusterError, TaskTimeout, run_jobs
+from cotbench.executors import ClusterError, TaskTimeout, check_cluster, run_jobs
 from cotbench.locks import output_lock
 from cotbench.data.recipe import EpisodeJob, Recipe
 from cotbench.plugins import terrain_identities
@@ -204,6 +204,11 @@ def generate_many(datasets: list[tuple[Recipe, Path]], workers: int | None = Non
     tasks on one pool or cluster, so no dataset waits for another's last episode. An
     episode running past ``task_timeout_s`` ends the run, naming it (local workers; what
     it wrote is removed, the finished episodes stay)."""
+    if scheduler is not None:
+        try:
+            check_cluster(scheduler)  # a cluster that cannot serve the run refuses it before a file is written
+        except ClusterError as exc:
+            raise GenerateError(str(exc)) from None
     for _, out in datasets:
         _prepare(out)
     with contextlib.ExitStack() as locks:

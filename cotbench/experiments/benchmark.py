@@ -42,7 +42,7 @@ from cotbench.data import cot
 from cotbench.experiments import learners, scenarios
 from cotbench.perception import descriptors, features, pairs, pointcloud, storage
 from cotbench.data.episode import Episode
-from cotbench.executors import local_pool, run_jobs
+from cotbench.executors import check_cluster, local_pool, run_jobs
 from cotbench.locks import output_lock
 from cotbench.perception.features import colour, context, geometric, image
 from cotbench.experiments.learners import Learner
@@ -296,6 +296,8 @@ def run_grids(grids: list[tuple[Grid, Path]], workers: int | None = None, progre
         inside = Path(out).resolve()
         if inside == Path(grid.dataset).resolve() or Path(grid.dataset).resolve() in inside.parents:
             raise ValueError(f"{out}: inside the dataset {grid.dataset}; give results a folder of their own")
+    if scheduler is not None:
+        check_cluster(scheduler)  # before a lock or a result is written
     workers = workers or os.cpu_count() or 1
     where = {"workers": workers, "scheduler": scheduler}
     with contextlib.ExitStack() as held:

@@ -18,7 +18,9 @@ course proper, a robot's over the whole walk).
 
 Every evaluation walks each target terrain on the same ``seeds`` (common random numbers)
 with the candidate's materials (``sim.terrain.materials``), ``length_m`` from the start
-pad. The loss is the mean squared log ratio to the recorded targets, or the sum of the
+pad, and is measured as the recorded walks were: from its poses at their rate (a walk's
+peaks depend on it: at the 0.5 Hz of a test's frames they read 4-9 % above the control
+rate's). The loss is the mean squared log ratio to the recorded targets, or the sum of the
 squared log shortfalls of the constraints (0 where all hold). The search is CMA-ES
 (``cma``, the ``baselines`` extra) on the parameters' search ranges scaled to [0, 1],
 starting at the built-in values. Every walk is kept in a JSON-lines cache beside the
@@ -88,6 +90,7 @@ class Targets:
     source: str  # "recorded" or "ordering"
     recorded: dict[str, dict[str, float]]  # terrain -> statistic key -> target (recorded)
     constraints: tuple[Constraint, ...]  # (ordering)
+    pose_rate_hz: float | None = None  # the recorded walks' pose rate (median), which the fit's walks keep
 
     @property
     def terrains(self) -> tuple[str, ...]:
@@ -159,16 +162,17 @@ def read_targets(path: str | Path) -> Targets:
     if not isinstance(raw.get("dataset"), str):
         raise key_error(CalibrationError, path, "dataset", "a dataset folder (relative to this file)",
                         raw.get("dataset"))
-    recorded = recorded_statistics(path.parent / raw["dataset"], [STATISTICS[s] for s in chosen])
+    recorded, pose_rate_hz = recorded_statistics(path.parent / raw["dataset"], [STATISTICS[s] for s in chosen])
     if not recorded:
         raise key_error(CalibrationError, path, "dataset", "a dataset with walks on terrain types (none has one)",
                         raw["dataset"])
-    return Targets(path, source, recorded, ())
+    return Targets(path, source, recorded, (), pose_rate_hz)
 
 
-def recorded_statistics(root: Path, keys: Sequence[str]) -> dict[str, dict[str, float]]:
-    """Per terrain type, the median over the dataset's single-terrain walks of each statistic;
-    a simulated walk over its course proper (x >= 0 of its trajectory), a robot's whole walk."""
+def recorded_statistics(root: Path, keys: Sequence[str]) -> tuple[dict[str, dict[str, float]], float | None]:
+    """Per terrain type, the median over the dataset's single-terrain walks of each statistic
+    (a simulated walk over its course proper, x >= 0 of its trajectory; a robot's whole
+    walk), and the median pose rate of those walks' trajectories (Hz; None without walks)."""
     from cotbench.data.cot import cot_statistics
     from cotbench.data.dataset import DatasetError, episode_names
     from cotbench.data.episode import Episode
@@ -179,6 +183,7 @@ def recorded_statistics(root: Path, keys: Sequence[str]) -> dict[str, dict[str, 
     except DatasetError as exc:
         raise CalibrationError(str(exc)) from None
     by_terrain: dict[str, list[dict[str, Any]]] = {}
+    rates = []
     for name in names:
         try:
             episode = Episode.open(root / name)
@@ -192,6 +197,8 @@ def recorded_statistics(root: Path, keys: Sequence[str]) -> dict[str, dict[str, 
         except ValueError:
             continue  # a robot's walk on ground that is no terrain type
         t_traj, p_traj, _ = episode.poses("trajectory")
+        if t_traj.size > 1 and t_traj[-1] > t_traj[0]:
+            rates.append((t_traj.size - 1) / float(t_traj[-1] - t_traj[0]))
         pt, power_w = episode.power()
         section = None if episode.recorded else np.interp(pt, t_traj, p_traj[:, 0]) >= 0.0
         by_terrain.setdefault(terrain, []).append(
@@ -202,7 +209,7 @@ def recorded_statistics(root: Path, keys: Sequence[str]) -> dict[str, dict[str, 
                for k in keys if any(w[k] is not None for w in walks)}
         if len(row) == len(keys):
             out[terrain] = row
-    return out
+    return out, float(np.median(rates)) if rates else None
 
 
 @cache
@@ -261,9 +268,12 @@ class WalkCache:
         return self.done[walk_key(job)]
 
 
-def walk_job(terrain: str, seed: int, length_m: float, values: dict[str, float]) -> tuple:
-    """A walk on ``terrain`` with the ground ``values`` that act on it (sorted, exact)."""
-    return terrain, int(seed), float(length_m), tuple(sorted((k, float(v)) for k, v in values.items()))
+def walk_job(terrain: str, seed: int, length_m: float, values: dict[str, float],
+             pose_rate_hz: float | None = None) -> tuple:
+    """A walk on ``terrain`` with the ground ``values`` that act on it (sorted, exact), its
+    statistics from its poses at ``pose_rate_hz`` (None: the control rate's)."""
+    return (terrain, int(seed), float(length_m), tuple(sorted((k, float(v)) for k, v in values.items())),
+            None if pose_rate_hz is None else float(pose_rate_hz))
 
 
 def walk_key(job: tuple) -> str:
@@ -276,9 +286,9 @@ def ground_walk(job: tuple) -> dict[str, Any]:
     from sim.episode import WalkConfig, walk
     from sim.terrain.materials import Materials
 
-    terrain, seed, length_m, values = job
+    terrain, seed, length_m, values, pose_rate_hz = job
     log = walk(WalkConfig(terrain=terrain, distance_m=length_m, seed=seed, materials=Materials(dict(values))))
-    statistics = walk_statistics(log)
+    statistics = walk_statistics(log, pose_rate_hz)
     return {"key": walk_key(job), "status": log.status, "wall_time_s": round(log.wall_time_s, 3),
             "mean_speed_m_s": round(log.mean_speed_m_s, 4),
             **{k: statistics[k] for k in STATISTICS.values()}}
@@ -323,6 +333,10 @@ def calibrate(targets: Targets, parameters: Sequence[str], out: Path, evaluation
                                f"{', '.join(PARAMETERS)}")
     if out.is_dir():
         raise CalibrationError(f"{out}: a directory; give the materials file to write")
+    if scheduler is not None:
+        from cotbench.executors import check_cluster
+
+        check_cluster(scheduler)  # before the cache or its folder is written
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -338,7 +352,8 @@ def calibrate(targets: Targets, parameters: Sequence[str], out: Path, evaluation
         return {p: float(low + xi * (high - low)) for p, xi, (low, high) in zip(parameters, x, ranges)}
 
     def jobs_of(values: dict[str, float]) -> dict[str, list[tuple]]:
-        return {t: [walk_job(t, s, length_m, {p: values[p] for p in acts[t]}) for s in range(seeds)]
+        return {t: [walk_job(t, s, length_m, {p: values[p] for p in acts[t]}, targets.pose_rate_hz)
+                    for s in range(seeds)]
                 for t in terrains}
 
     x0 = [(PARAMETERS[p].default - low) / (high - low) for p, (low, high) in zip(parameters, ranges)]
@@ -367,6 +382,7 @@ def calibrate(targets: Targets, parameters: Sequence[str], out: Path, evaluation
     top = [history[i][0] for i in order[:max(3, math.ceil(BEST_SHARE * len(history)))]]
     record = {"targets": str(targets.path.resolve()), "source": targets.source, "parameters": list(parameters),
               "seeds": seeds, "length_m": length_m, "seed": seed, "evaluations": len(history),
+              **({"pose_rate_hz": targets.pose_rate_hz} if targets.pose_rate_hz is not None else {}),
               "loss": targets.loss(stats), "lowest_loss_seen": history[order[0]][1], "fit": targets.fit(stats),
               "spread": {p: [min(v[p] for v in top), max(v[p] for v in top)] for p in parameters}}
     write_materials(out, favourite, record)

@@ -188,8 +188,35 @@ def test_recorded_statistics_of_a_dataset(tmp_path):
                                      'height_px = 48\n[[walk]]\nterrain = "flat"\ndistance_m = 0.45\nrepeats = 2\n'
                                      '[[aerial]]\nterrain = "flat"\n')
     generate(load_recipe(tmp_path / "r.toml"), tmp_path / "d", progress=False)
-    stats = recorded_statistics(tmp_path / "d", list(STATISTICS.values()))
+    stats, pose_rate_hz = recorded_statistics(tmp_path / "d", list(STATISTICS.values()))
+    assert pose_rate_hz == pytest.approx(0.5, rel=0.02)  # the poses come with the frames
     assert list(stats) == ["flat"] and all(20.0 < v < 200.0 for k, v in stats["flat"].items() if k != "speed_m_s")
     assert 0.01 < stats["flat"]["speed_m_s"] < 0.2  # m/s: the adaptive gait's few cm a second
     metas = [json.loads((tmp_path / "d" / f"walk-flat-{k}" / "meta.json").read_text()) for k in (0, 1)]
     assert all(m["kind"] == "walk" for m in metas) and np.isfinite(list(stats["flat"].values())).all()
+
+
+def test_a_walk_measured_at_a_recording_rate_reads_as_its_recording(tmp_path):
+    """The same walk as a recorded episode (its seeds), its statistics from its poses at the
+    frames' rate: those of the episode's true base poses (the files keep 1e-6 m), where the
+    control rate's read otherwise."""
+    from cotbench.data.cot import cot_statistics, walk_statistics
+    from cotbench.data.episode import Episode
+    from cotbench.data.generate import generate
+    from cotbench.data.recipe import load_recipe
+    from sim.episode import WalkConfig, walk
+
+    (tmp_path / "r.toml").write_text('[dataset]\nname = "r"\nseed = 0\n[recording]\nrate_hz = 0.5\nwidth_px = 32\n'
+                                     'height_px = 24\n[[walk]]\nterrain = "flat"\ndistance_m = 0.45\n')
+    generate(load_recipe(tmp_path / "r.toml"), tmp_path / "d", progress=False)
+    episode = Episode.open(tmp_path / "d" / "walk-flat-0")
+    t, p, _ = episode.poses("base_groundtruth")
+    pt, power_w = episode.power()
+    recorded = cot_statistics(pt, power_w, t, p[:, :2], episode.meta["robot"]["mass_kg"],
+                              np.interp(pt, t, p[:, 0]) >= 0.0)
+    log = walk(WalkConfig(terrain="flat", distance_m=0.45, seed=episode.meta["seed"],
+                          terrain_seed=episode.meta["terrain_seed"]))
+    sampled, every_tick = walk_statistics(log, 0.5), walk_statistics(log)
+    for key, value in recorded.items():  # the IQR, a difference of two percentiles, to 0.1
+        assert sampled[key] == pytest.approx(value, rel=2e-3, abs=0.1 if key == "cot_iqr" else 0.0), key
+    assert max(abs(every_tick[k] / v - 1.0) for k, v in recorded.items() if k != "cot_iqr") > 4e-3

@@ -76,11 +76,14 @@ def _named(job: float) -> str:
     return f"job {job}"
 
 
-def test_a_dask_worker_with_other_arithmetic_is_refused_in_one_line(monkeypatch):
+def test_a_dask_worker_with_other_arithmetic_is_refused_in_one_line(monkeypatch, tmp_path):
     """A worker whose OpenBLAS runs other kernels than this process's would compute other
-    numbers under this run's record: the run ends naming it, before any task."""
+    numbers under this run's record: the run ends naming it, before any task, and a
+    generation before it writes a file."""
     distributed = pytest.importorskip("distributed")
     import sim
+    from cotbench.data.generate import GenerateError, generate
+    from cotbench.data.recipe import load_recipe
     from cotbench.executors import ClusterError
 
     if not sim.BLAS_PINNED:
@@ -91,3 +94,9 @@ def test_a_dask_worker_with_other_arithmetic_is_refused_in_one_line(monkeypatch)
         with pytest.raises(ClusterError, match=r"^the Dask worker tcp://\S+ computes with blas \w+ "
                                                r"\(here Haswell\): .*OPENBLAS_CORETYPE=\"Haswell\""):
             list(run_jobs(_pid, [0], scheduler=cluster.scheduler_address))
+        (tmp_path / "r.toml").write_text('[dataset]\nname = "r"\nseed = 0\n[[walk]]\nterrain = "flat"\n'
+                                         'distance_m = 0.3\n')
+        with pytest.raises(GenerateError, match=r"^the Dask worker tcp://\S+ computes with blas"):
+            generate(load_recipe(tmp_path / "r.toml"), tmp_path / "d", scheduler=cluster.scheduler_address,
+                     progress=False)
+        assert not (tmp_path / "d").exists()
