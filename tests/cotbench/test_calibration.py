@@ -141,23 +141,23 @@ def test_parameters_are_checked(tmp_path):
             calibrate(targets, ["fabric.friction_deg", "fabric.janosi_m"], out, progress=False)
 
 
-# Two fabric parameters moved half their search range from the defaults: the friction angle and the Janosi
-# modulus, the sensitivity study's two strongest on black. On CoT alone they trade (each moves every CoT
-# statistic, in opposite senses: a run found 37 deg and 1.8 mm for 30 deg and 4 mm); the speed tells them apart
-# (on black/flat speed, Morris mu -0.13 for the friction against -0.04 for the modulus, noise 0.02, while on the
-# CoT their mu have opposite signs). The layer's thickness, tried before, moves no statistic in the mean (Morris
-# mu about 0, mu* near the noise floor).
-TRUTH = {"fabric.friction_deg": 30.0, "fabric.janosi_m": 0.0045}
-TOLERANCE = 0.25  # of each search range: half the way the truth lies from the default
+# Two fabric parameters moved from the defaults (17 deg, 2 mm): the friction angle and the Janosi modulus, the
+# sensitivity study's two strongest on black. On CoT alone they trade (a run found 37 deg and 1.8 mm for 30 deg and
+# 4 mm); the speed tells them apart where the foot slips: at 13-22 deg a walk's speed falls from 0.022 to 0.017
+# m/s, while the modulus moves the CoT (its median and energy by 3-5 % per mm at 19 deg). Above about 22 deg the
+# foot grips, the speed is flat, and the modulus hardly acts: from 30 deg and 4.5 mm the search found 30.4 deg
+# (recovered) and 1.5 mm (not: every candidate at 22-35 deg and 1-3.7 mm fits within the walks' noise).
+TRUTH = {"fabric.friction_deg": 13.0, "fabric.janosi_m": 0.004}
+RECOVERED = 0.5  # each parameter ends at least half the way from its default to the truth
 
 
 @pytest.mark.recovery
 def test_calibrate_recovers_two_fabric_parameters_from_recorded_walks(tmp_path):
     """Four walks on black made with two fabric parameters moved, read as recorded targets
     (the median of each statistic over them, the speed among them); calibrate from the
-    defaults, on four seeds of its own, finds both within a quarter of their search ranges.
-    The walks' own spread sets what this can resolve: one 0.8 m walk's CoT varies by about
-    3.5 (7 %) between seeds."""
+    defaults, on four seeds of its own, ends at least half the way from the defaults to
+    both. The walks' own spread sets what this can resolve: one 0.8 m walk's CoT varies by
+    about 3.5 (7 %) between seeds."""
     from cotbench.data.generate import generate
     from cotbench.data.recipe import load_recipe
     from sim.terrain.materials import PARAMETERS
@@ -174,8 +174,7 @@ def test_calibrate_recovers_two_fabric_parameters_from_recorded_walks(tmp_path):
                        progress=False)
     found = Materials.read(tmp_path / "fit.toml").values
     for name, value in TRUTH.items():
-        p = PARAMETERS[name]
-        assert abs(found[name] - value) <= TOLERANCE * (p.high - p.low), (name, found[name], record)
+        assert abs(found[name] - value) <= RECOVERED * abs(PARAMETERS[name].default - value), (name, found, record)
 
 
 def test_recorded_statistics_of_a_dataset(tmp_path):
