@@ -26,10 +26,10 @@ squared log shortfalls of the constraints (0 where all hold). The search is CMA-
 starting at the built-in values. Every walk is kept in a JSON-lines cache beside the
 output: a rerun asks the same candidates in the same order and walks only what is
 missing (a walk counts only for the code and arithmetic that walked it,
-:func:`walker_identity`). The output is a materials file: the search distribution's final mean (walked
-once more for its fit: under the walks' noise the lowest loss seen is the luckiest
-candidate, not the best estimate), and a ``calibration`` table with the targets, the fit
-and the spread of the best tenth of the candidates.
+:func:`walker_identity`). The output is a materials file: the search distribution's
+final mean (walked once more for its fit: under the walks' noise the lowest loss seen is
+the luckiest candidate, not the best estimate), and a ``calibration`` table with the
+targets, the fit and the spread of the best tenth of the candidates.
 """
 
 from __future__ import annotations
