@@ -89,7 +89,8 @@ def walk_statistics(log, pose_rate_hz: float | None = None) -> dict[str, float |
     time_s, position_m = log.time_s, log.position_m
     if pose_rate_hz is not None:
         kept = np.unique(np.searchsorted(time_s + 1e-9, np.arange(0.0, time_s[-1], 1.0 / pose_rate_hz)))
-        time_s, position_m = time_s[kept[kept < time_s.size]], position_m[kept[kept < time_s.size]]
+        kept = kept[kept < time_s.size]  # the recorder's rule (``sim.recording.WalkScan``), 1e-9 s of slack
+        time_s, position_m = time_s[kept], position_m[kept]
     x_at_power = np.interp(log.power_time_s, time_s, position_m[:, 0])
     course = (x_at_power >= 0.0) & (log.config.path is None)
     return cot_statistics(log.power_time_s, log.power_w, time_s, position_m[:, :2], log.mass_kg, course)
