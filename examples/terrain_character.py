@@ -1,6 +1,7 @@
 """The track's character: every terrain type x several seeds, adaptive gait, 3 m each.
 
     python examples/terrain_character.py --seeds 5 --workers 2
+    python examples/terrain_character.py --seeds 10 --materials ground.toml   # on a fitted ground
 
 Prints three Markdown tables: success rate, the CoT on three statistics (median over
 runs of each run's energy per metre E / (m g d), of its peaks, the 90th percentile of its
@@ -32,17 +33,18 @@ RATIOS = tuple((top, bottom, figure) for top, bottom in PAIRS for figure in STAT
     ("black", "flat", "mean_speed_m_s"),)
 
 
-def _one(job: tuple[str, int, float]) -> dict:
+def _one(job: tuple) -> dict:
     from cotbench.cli.summary import walk_summary
     from sim.episode import WalkConfig, walk
 
-    terrain, seed, length = job
-    return walk_summary(walk(WalkConfig(terrain=terrain, distance_m=length, seed=seed)))
+    terrain, seed, length, materials = job
+    return walk_summary(walk(WalkConfig(terrain=terrain, distance_m=length, seed=seed, materials=materials)))
 
 
 def main() -> None:
     from sim.energy import TERMS
     from sim.terrain import TERRAIN_TYPES
+    from sim.terrain.materials import MaterialsError, as_materials
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5)
@@ -50,8 +52,13 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=os.cpu_count())
     parser.add_argument("--json", help="also write every run's summary to this file")
     parser.add_argument("--figure", help="draw the energy budget per terrain to this PNG")
+    parser.add_argument("--materials", help="a materials file (TOML) for the ground (default: the built-in)")
     args = parser.parse_args()
-    jobs = [(t, s, args.length) for t in TERRAIN_TYPES for s in range(args.seeds)]
+    try:
+        materials = as_materials(args.materials)
+    except MaterialsError as exc:
+        raise SystemExit(f"terrain_character: {exc}") from None
+    jobs = [(t, s, args.length, materials) for t in TERRAIN_TYPES for s in range(args.seeds)]
     with ProcessPoolExecutor(args.workers) as pool:
         runs = list(pool.map(_one, jobs))
     if args.json:

@@ -209,6 +209,15 @@ def _render_pairs(n: int) -> float:
         return time.perf_counter() - start
 
 
+def _vga_frame() -> np.ndarray:
+    """The walking robot's VGA colour image at the start of a walk on blocks."""
+    from sim.sensors import RGBDCamera
+
+    walk = Walk(WalkConfig(terrain="blocks"))
+    with RGBDCamera(walk.robot.model, "rgbd") as camera:
+        return camera.capture(walk.robot.data, np.random.default_rng(0))[0]
+
+
 def bench_render() -> dict[str, Any]:
     """VGA RGB + depth pairs per second: one process, and one process per core."""
     import multiprocessing
@@ -388,7 +397,31 @@ def bench_features(cloud_points: int = 500_000, warm_frames: int = 30, frames: i
         out[f"{name}_ms"] = round(1000 * (time.perf_counter() - start), 1)
         total += out[f"{name}_ms"]
     out["step_ms_merge_sampling_all_cloud_features"] = round(total, 1)
-    return out
+    return {**out, **_slic_ms(frames)}
+
+
+def _slic_ms(rounds: int) -> dict[str, float]:
+    """SLIC of a rendered VGA frame (the image features' segments), ms, median of
+    ``rounds`` alternated with the anchor, scikit-image's own."""
+    from skimage.segmentation import slic as anchor
+
+    from cotbench.perception.features.colour import to_lab
+    from cotbench.perception.features.image import SLIC_COMPACTNESS, SLIC_SEGMENTS
+    from cotbench.perception.features.superpixels import slic
+
+    rgb = _vga_frame().astype(np.float32) / 255.0
+    lab = to_lab(rgb.reshape(-1, 3)).reshape(rgb.shape)
+    runs = {"slic_vga_ms": lambda: slic(lab, SLIC_SEGMENTS, SLIC_COMPACTNESS),
+            "slic_vga_ms_scikit_image": lambda: anchor(lab, n_segments=SLIC_SEGMENTS, compactness=SLIC_COMPACTNESS,
+                                                       convert2lab=False, start_label=0, channel_axis=-1)}
+    runs["slic_vga_ms"]()  # compiled code loaded: not a frame's cost
+    times: dict[str, list[float]] = {name: [] for name in runs}
+    for _ in range(rounds):
+        for name, run in runs.items():
+            start = time.perf_counter()
+            run()
+            times[name].append(1000 * (time.perf_counter() - start))
+    return {name: round(float(np.median(t)), 1) for name, t in times.items()}
 
 
 _DASK_RECIPE = """[dataset]

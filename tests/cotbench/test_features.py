@@ -88,6 +88,46 @@ def test_slic_features_of_a_two_colour_image_give_the_two_colours():
     assert extract("ab-S", ctx, np.zeros((2, 3))).shape == (2, 2)
 
 
+def _rendered_lab(terrain):
+    from cotbench.perception.features.colour import to_lab
+    from sim.episode import Walk, WalkConfig
+    from sim.sensors import RGBDCamera
+
+    walk = Walk(WalkConfig(terrain=terrain))
+    with RGBDCamera(walk.robot.model, "rgbd") as camera:
+        rgb = camera.capture(walk.robot.data, np.random.default_rng(0))[0].astype(np.float32) / 255.0
+    return to_lab(rgb.reshape(-1, 3)).reshape(rgb.shape)
+
+
+def _lab(img):
+    from cotbench.perception.features.colour import to_lab
+
+    rgb = img.astype(np.float32) / 255.0
+    return to_lab(rgb.reshape(-1, 3)).reshape(rgb.shape)
+
+
+def test_the_compiled_slic_gives_scikit_images_labels_label_for_label():
+    from skimage.segmentation import slic as reference
+
+    from cotbench.perception.features.image import SLIC_COMPACTNESS, SLIC_SEGMENTS
+    from cotbench.perception.features.superpixels import slic
+
+    noise = RNG.integers(0, 256, (240, 320, 3)).astype(np.uint8)
+    stripes = np.repeat((np.arange(640) // 50 % 2 * 255).astype(np.uint8)[None, :, None], 480, 0).repeat(3, 2)
+    images = {"blocks, rendered": _rendered_lab("blocks"), "black_rough, rendered": _rendered_lab("black_rough"),
+              "noise": _lab(noise), "smooth": _lab(cv2.GaussianBlur(noise, (31, 31), 8)),
+              "stripes (exact ties)": _lab(stripes), "uniform": _lab(np.full((60, 80, 3), 128, np.uint8)),
+              "tiny": _lab(noise[:5, :7])}
+    for name, lab in images.items():
+        for segments, compactness in ((SLIC_SEGMENTS, SLIC_COMPACTNESS), (50, 3.0)):
+            want = reference(lab, n_segments=segments, compactness=compactness, convert2lab=False, start_label=0,
+                             channel_axis=-1)
+            got = slic(lab, segments, compactness)
+            assert got.dtype == want.dtype and np.array_equal(got, want), (name, segments, int((got != want).sum()))
+    with pytest.raises(ValueError, match="non-finite"):
+        slic(np.full((8, 8, 3), np.nan), 4, 10.0)
+
+
 def test_degenerate_neighbourhoods_give_finite_documented_fallbacks():
     sparse = np.array([[0.0, 0.0, 0.0], [5.0, 5.0, 0.0]])
     out = extract("Set", _ctx(sparse), sparse[:1])

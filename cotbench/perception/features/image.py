@@ -2,7 +2,8 @@
 image (they need the image, so aerial scans have none).
 
 - ``RGB-S`` (3, 0-1), ``Lab-S`` (3, OpenCV Lab), ``ab-S`` (2): channel means of the
-  pixel's SLIC segment; SLIC (scikit-image) segments the image in (OpenCV's) Lab, SLIC_SEGMENTS per image.
+  pixel's SLIC segment; SLIC (scikit-image's, compiled: :mod:`.superpixels`) segments the
+  image in (OpenCV's) Lab, SLIC_SEGMENTS per image.
 - ``Wave`` (3): Daubechies-2 level-1 DWT of the grey image (PyWavelets); the energy
   (mean squared coefficient) of the horizontal, vertical and diagonal detail responses
   over the WAVE_WINDOW_PX x WAVE_WINDOW_PX neighbourhood of the raw image, from integral
@@ -13,10 +14,10 @@ from __future__ import annotations
 
 import numpy as np
 import pywt
-from skimage.segmentation import slic
 
 from cotbench.perception.features.colour import to_lab
 from cotbench.perception.features.context import FeatureContext
+from cotbench.perception.features.superpixels import slic
 
 SLIC_SEGMENTS = 200
 SLIC_COMPACTNESS = 10.0
@@ -35,8 +36,7 @@ def _segment_means(ctx: FeatureContext) -> tuple[np.ndarray, np.ndarray]:
     if "slic" not in ctx.cache:
         rgb = ctx.image.astype(np.float32) / 255.0
         lab = to_lab(rgb.reshape(-1, 3)).reshape(rgb.shape)
-        labels = slic(lab, n_segments=SLIC_SEGMENTS, compactness=SLIC_COMPACTNESS, convert2lab=False,
-                      start_label=0, channel_axis=-1)
+        labels = slic(lab, SLIC_SEGMENTS, SLIC_COMPACTNESS)
         counts = np.bincount(labels.ravel())
         means = np.stack([np.bincount(labels.ravel(), rgb[..., c].ravel()) for c in range(3)], axis=1)
         ctx.cache["slic"] = (labels, means / np.maximum(counts, 1)[:, None])

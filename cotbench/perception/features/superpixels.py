@@ -1,0 +1,151 @@
+"""SLIC superpixels of a colour image (Achanta et al. 2012), compiled: scikit-image's
+``skimage.segmentation.slic`` for a 2-D image of three channels and no mask, label for
+label.
+
+It runs scikit-image 0.26's algorithm in its arithmetic for a float64 image: the image
+rescaled to [0, 1] and by ``1 / compactness``, a regular grid of centres
+(``skimage.util.regular_grid``), k-means windows of +/- two grid steps, every distance and
+centre in float64 in the same order of operations (the grid step as a C float, as
+scikit-image passes it), ties to the lower label, then the connectivity pass (a segment
+under half the mean size joins its last-seen neighbour).
+What differs is only the layout: the channels as planes and the assignment loop over a
+row, which the compiler vectorises (no fast-math, so each pixel's arithmetic is the
+scalar one). ``tests/cotbench/test_features.py`` checks the labels against scikit-image's
+on rendered frames and edge cases.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from skimage.util import regular_grid
+
+MAX_ITERATIONS = 10  # k-means passes (scikit-image's max_num_iter)
+MIN_SIZE_FACTOR, MAX_SIZE_FACTOR = 0.5, 3.0  # the connectivity pass's bounds, in mean segment sizes
+
+
+def slic(image: np.ndarray, n_segments: int, compactness: float) -> np.ndarray:
+    """Labels (H, W, intp, from 0) of ``image`` (H, W, 3, taken as float64), as
+    ``skimage.segmentation.slic(image, n_segments, compactness, convert2lab=False,
+    start_label=0, channel_axis=-1)`` gives them for that float64 image."""
+    image = np.array(image, dtype=np.float64)
+    if image.ndim != 3 or image.shape[2] != 3:
+        raise ValueError(f"slic: expected an (H, W, 3) image, got shape {image.shape}")
+    low, high = image.min(), image.max()
+    if not (np.isfinite(low) and np.isfinite(high)):
+        raise ValueError("slic: the image has non-finite values")
+    image -= low
+    if high != low:
+        image /= high - low
+    height, width = image.shape[:2]
+    grid = regular_grid((1, height, width), n_segments)
+    rows, cols = np.mgrid[:height, :width]
+    centres_y, centres_x = rows[grid[1:]].ravel(), cols[grid[1:]].ravel()
+    count = centres_y.size
+    centres = np.zeros((count, 5))  # y, x, then the three channels
+    centres[:, 0], centres[:, 1] = centres_y, centres_x
+    step = np.float32(max(float(s.step) if s.step is not None else 1.0 for s in grid))  # a C float there
+    weight = 1.0 / float(step * step)  # 1 / S^2
+    planes = np.ascontiguousarray(np.moveaxis(image * (1.0 / compactness), 2, 0))
+    steps = regular_grid((1, height, width), count)
+    step_y, step_x = (int(s.step if s.step is not None else 1) for s in steps[1:])
+    labels = _assign(planes, centres, step_y, step_x, weight, MAX_ITERATIONS)
+    size = height * width / count
+    return _connect(labels, int(MIN_SIZE_FACTOR * size), int(MAX_SIZE_FACTOR * size))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _assign(planes, centres, step_y, step_x, weight, iterations):
+    """k-means over windows of +/- 2 grid steps; ``centres`` (k, 5: y, x, channels) are updated."""
+    _, height, width = planes.shape
+    labels = np.zeros((height, width), dtype=np.int32)
+    distance = np.empty((height, width))
+    dx2 = np.empty(width)
+    for _ in range(iterations):
+        distance[:, :] = np.inf
+        change = False
+        for k in range(centres.shape[0]):
+            cy, cx = centres[k, 0], centres[k, 1]
+            if cy != cy or cx != cx:  # an empty segment's centre (0 / 0): no pixel is nearer to it
+                continue
+            y_low = int(max(cy - float(2 * step_y), 0.0))
+            y_high = int(min(cy + float(2 * step_y) + 1.0, float(height)))
+            x_low = int(max(cx - float(2 * step_x), 0.0))
+            x_high = int(min(cx + float(2 * step_x) + 1.0, float(width)))
+            c0, c1, c2 = centres[k, 2], centres[k, 3], centres[k, 4]
+            for x in range(x_low, x_high):
+                d = cx - float(x)
+                dx2[x] = d * d
+            for y in range(y_low, y_high):
+                dy = cy - float(y)
+                dzy = 0.0 + dy * dy  # scikit-image's (dz + dy + dx), dz = 0 in 2-D
+                p0, p1, p2 = planes[0, y], planes[1, y], planes[2, y]
+                row_distance, row_labels = distance[y], labels[y]
+                moved = False
+                for x in range(x_low, x_high):
+                    t0, t1, t2 = p0[x] - c0, p1[x] - c1, p2[x] - c2
+                    d = (dzy + dx2[x]) * weight + (((0.0 + t0 * t0) + t1 * t1) + t2 * t2)
+                    closer = row_distance[x] > d
+                    row_distance[x] = d if closer else row_distance[x]
+                    row_labels[x] = k if closer else row_labels[x]
+                    moved |= closer
+                change |= moved
+        if not change:
+            break
+        sums = np.zeros(centres.shape)
+        counts = np.zeros(centres.shape[0], dtype=np.int64)
+        for y in range(height):
+            for x in range(width):
+                k = labels[y, x]
+                counts[k] += 1
+                sums[k, 0] += float(y)
+                sums[k, 1] += float(x)
+                for c in range(3):
+                    sums[k, 2 + c] += planes[c, y, x]
+        for k in range(centres.shape[0]):
+            n = float(counts[k])
+            for c in range(5):
+                centres[k, c] = sums[k, c] / n
+    return labels
+
+
+@numba.njit(cache=True)
+def _connect(labels, min_size, max_size):
+    """Relabel 4-connected components in raster order; one under ``min_size`` pixels joins
+    the last labelled neighbour its breadth-first search met (scikit-image's rule)."""
+    height, width = labels.shape
+    out = np.full((height, width), -1, dtype=np.intp)
+    queue = np.empty((max(max_size, 1), 2), dtype=np.intp)
+    step_y = (0, 0, 1, -1)
+    step_x = (1, -1, 0, 0)
+    new = 0
+    for y in range(height):
+        for x in range(width):
+            if out[y, x] >= 0:
+                continue
+            adjacent = new
+            label = labels[y, x]
+            out[y, x] = new
+            size, visited = 1, 0
+            queue[0, 0], queue[0, 1] = y, x
+            while visited < size < max_size:
+                for i in range(4):
+                    yy, xx = queue[visited, 0] + step_y[i], queue[visited, 1] + step_x[i]
+                    if 0 <= xx < width and 0 <= yy < height:
+                        if labels[yy, xx] == label and out[yy, xx] == -1:
+                            out[yy, xx] = new
+                            queue[size, 0], queue[size, 1] = yy, xx
+                            size += 1
+                            if size >= max_size:
+                                break
+                        elif out[yy, xx] >= 0 and out[yy, xx] != new:
+                            adjacent = out[yy, xx]
+                visited += 1
+            if size < min_size:
+                for i in range(size):
+                    out[queue[i, 0], queue[i, 1]] = adjacent
+            else:
+                new += 1
+    return out
