@@ -24,6 +24,7 @@ from skimage.util import regular_grid
 
 MAX_ITERATIONS = 10  # k-means passes (scikit-image's max_num_iter)
 MIN_SIZE_FACTOR, MAX_SIZE_FACTOR = 0.5, 3.0  # the connectivity pass's bounds, in mean segment sizes
+_TILE = 16  # pixels a side of the tiles whose bounds let a segment skip them
 
 
 def slic(image: np.ndarray, n_segments: int, compactness: float) -> np.ndarray:
@@ -58,40 +59,61 @@ def slic(image: np.ndarray, n_segments: int, compactness: float) -> np.ndarray:
 
 @numba.njit(cache=True, error_model="numpy")
 def _assign(planes, centres, step_y, step_x, weight, iterations):
-    """k-means over windows of +/- 2 grid steps; ``centres`` (k, 5: y, x, channels) are updated."""
+    """k-means over windows of +/- 2 grid steps; ``centres`` (k, 5: y, x, channels) are updated.
+
+    Each pass gives every pixel the segment of least distance, the lowest label on a tie:
+    what scikit-image's loop over the segments in order gives. It visits each segment's own
+    core first, then the rest of its window tile by tile, skipping a tile where the spatial
+    term alone exceeds every pixel's best distance so far (the colour term is >= 0, and
+    rounding is monotonic, so no pixel there could change)."""
     _, height, width = planes.shape
     labels = np.zeros((height, width), dtype=np.int32)
     distance = np.empty((height, width))
-    dx2 = np.empty(width)
+    tiles_y, tiles_x = (height + _TILE - 1) // _TILE, (width + _TILE - 1) // _TILE
+    bound = np.empty((tiles_y, tiles_x))  # an upper bound of the best distance in each tile
+    count = centres.shape[0]
+    window = np.zeros((count, 4), dtype=np.int64)  # y_low, y_high, x_low, x_high
+    dy2, dx2 = np.empty(height), np.empty(width)
     for _ in range(iterations):
         distance[:, :] = np.inf
-        change = False
-        for k in range(centres.shape[0]):
+        for k in range(count):
             cy, cx = centres[k, 0], centres[k, 1]
             if cy != cy or cx != cx:  # an empty segment's centre (0 / 0): no pixel is nearer to it
+                window[k] = 0
                 continue
-            y_low = int(max(cy - float(2 * step_y), 0.0))
-            y_high = int(min(cy + float(2 * step_y) + 1.0, float(height)))
-            x_low = int(max(cx - float(2 * step_x), 0.0))
-            x_high = int(min(cx + float(2 * step_x) + 1.0, float(width)))
-            c0, c1, c2 = centres[k, 2], centres[k, 3], centres[k, 4]
+            window[k, 0] = int(max(cy - float(2 * step_y), 0.0))
+            window[k, 1] = int(min(cy + float(2 * step_y) + 1.0, float(height)))
+            window[k, 2] = int(max(cx - float(2 * step_x), 0.0))
+            window[k, 3] = int(min(cx + float(2 * step_x) + 1.0, float(width)))
+        change = False
+        for k in range(count):  # the cores: a tight bound everywhere before the windows
+            if window[k, 1] > window[k, 0]:
+                y, x = int(centres[k, 0]), int(centres[k, 1])
+                change |= _visit(planes, centres, k, weight, labels, distance, dy2, dx2,
+                                 max(window[k, 0], y - step_y // 2), min(window[k, 1], y + step_y // 2 + 1),
+                                 max(window[k, 2], x - step_x // 2), min(window[k, 3], x + step_x // 2 + 1))
+        for ty in range(tiles_y):
+            for tx in range(tiles_x):
+                bound[ty, tx] = distance[ty * _TILE:(ty + 1) * _TILE, tx * _TILE:(tx + 1) * _TILE].max()
+        for k in range(count):
+            y_low, y_high, x_low, x_high = window[k, 0], window[k, 1], window[k, 2], window[k, 3]
+            if y_high <= y_low:
+                continue
+            cy, cx = centres[k, 0], centres[k, 1]
+            for y in range(y_low, y_high):
+                d = cy - float(y)
+                dy2[y] = 0.0 + d * d  # scikit-image's (dz + dy + dx), dz = 0 in 2-D
             for x in range(x_low, x_high):
                 d = cx - float(x)
                 dx2[x] = d * d
-            for y in range(y_low, y_high):
-                dy = cy - float(y)
-                dzy = 0.0 + dy * dy  # scikit-image's (dz + dy + dx), dz = 0 in 2-D
-                p0, p1, p2 = planes[0, y], planes[1, y], planes[2, y]
-                row_distance, row_labels = distance[y], labels[y]
-                moved = False
-                for x in range(x_low, x_high):
-                    t0, t1, t2 = p0[x] - c0, p1[x] - c1, p2[x] - c2
-                    d = (dzy + dx2[x]) * weight + (((0.0 + t0 * t0) + t1 * t1) + t2 * t2)
-                    closer = row_distance[x] > d
-                    row_distance[x] = d if closer else row_distance[x]
-                    row_labels[x] = k if closer else row_labels[x]
-                    moved |= closer
-                change |= moved
+            for ty in range(y_low // _TILE, (y_high - 1) // _TILE + 1):
+                y0, y1 = max(y_low, ty * _TILE), min(y_high, (ty + 1) * _TILE)
+                for tx in range(x_low // _TILE, (x_high - 1) // _TILE + 1):
+                    x0, x1 = max(x_low, tx * _TILE), min(x_high, (tx + 1) * _TILE)
+                    if (dy2[y0:y1].min() + dx2[x0:x1].min()) * weight > bound[ty, tx]:
+                        continue
+                    change |= _visit(planes, centres, k, weight, labels, distance, dy2, dx2, y0, y1, x0, x1, False)
+                    bound[ty, tx] = distance[ty * _TILE:(ty + 1) * _TILE, tx * _TILE:(tx + 1) * _TILE].max()
         if not change:
             break
         sums = np.zeros(centres.shape)
@@ -109,6 +131,33 @@ def _assign(planes, centres, step_y, step_x, weight, iterations):
             for c in range(5):
                 centres[k, c] = sums[k, c] / n
     return labels
+
+
+@numba.njit(cache=True, inline="always")
+def _visit(planes, centres, k, weight, labels, distance, dy2, dx2, y_low, y_high, x_low, x_high, fill=True):
+    """Offer segment ``k`` to the pixels of rows y_low..y_high-1, columns x_low..x_high-1;
+    ``fill``: its squared offsets dy2, dx2 there are computed first. True where one moved."""
+    cy, cx = centres[k, 0], centres[k, 1]
+    if fill:
+        for y in range(y_low, y_high):
+            d = cy - float(y)
+            dy2[y] = 0.0 + d * d
+        for x in range(x_low, x_high):
+            d = cx - float(x)
+            dx2[x] = d * d
+    c0, c1, c2 = centres[k, 2], centres[k, 3], centres[k, 4]
+    moved = False
+    for y in range(y_low, y_high):
+        p0, p1, p2 = planes[0, y], planes[1, y], planes[2, y]
+        row_distance, row_labels, spatial = distance[y], labels[y], dy2[y]
+        for x in range(x_low, x_high):
+            t0, t1, t2 = p0[x] - c0, p1[x] - c1, p2[x] - c2
+            d = (spatial + dx2[x]) * weight + (((0.0 + t0 * t0) + t1 * t1) + t2 * t2)
+            closer = d < row_distance[x] or (d == row_distance[x] and k < row_labels[x])
+            row_distance[x] = d if closer else row_distance[x]
+            row_labels[x] = k if closer else row_labels[x]
+            moved |= closer
+    return moved
 
 
 @numba.njit(cache=True)
