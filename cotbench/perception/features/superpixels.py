@@ -8,15 +8,14 @@ rescaled to [0, 1] and by ``1 / compactness``, a regular grid of centres
 centre in float64 in the same order of operations (the grid step as a C float, as
 scikit-image passes it), ties to the lower label, then the connectivity pass (a segment
 under half the mean size joins its last-seen neighbour).
-What differs is only the layout: the channels as planes and the assignment loop over a
-row, which the compiler vectorises (no fast-math, so each pixel's arithmetic is the
-scalar one). ``tests/cotbench/test_features.py`` checks the labels against scikit-image's
-on rendered frames and edge cases.
+What differs is the order of the work, never its arithmetic: the channels as planes, the
+segments offered to the pixels block by block and only where the spatial term alone can
+still beat a pixel's best (``_assign``), each row's loop vectorised (no fast-math: every
+pixel's arithmetic is the scalar one). ``tests/cotbench/test_features.py`` checks the
+labels against scikit-image's on rendered frames and edge cases.
 """
 
 from __future__ import annotations
-
-import math
 
 import numba
 import numpy as np
@@ -24,7 +23,8 @@ from skimage.util import regular_grid
 
 MAX_ITERATIONS = 10  # k-means passes (scikit-image's max_num_iter)
 MIN_SIZE_FACTOR, MAX_SIZE_FACTOR = 0.5, 3.0  # the connectivity pass's bounds, in mean segment sizes
-_TILE = 16  # pixels a side of the tiles whose bounds let a segment skip them
+_PIECE = 16  # columns of the row pieces whose bounds let a segment skip them
+_BLOCK = (32, 64)  # rows, columns of the blocks visited one after the other (in cache)
 
 
 def slic(image: np.ndarray, n_segments: int, compactness: float) -> np.ndarray:
@@ -61,21 +61,25 @@ def slic(image: np.ndarray, n_segments: int, compactness: float) -> np.ndarray:
 def _assign(planes, centres, step_y, step_x, weight, iterations):
     """k-means over windows of +/- 2 grid steps; ``centres`` (k, 5: y, x, channels) are updated.
 
-    Each pass gives every pixel the segment of least distance, the lowest label on a tie:
-    what scikit-image's loop over the segments in order gives. It visits each segment's own
-    core first, then the rest of its window tile by tile, skipping a tile where the spatial
-    term alone exceeds every pixel's best distance so far (the colour term is >= 0, and
-    rounding is monotonic, so no pixel there could change)."""
+    Each pass gives every pixel the segment of least distance among those whose window
+    holds it, the lowest label on a tie: what scikit-image's loop over the segments in
+    order gives (a pixel there takes a segment strictly nearer than its best so far).
+    Every segment is first offered to its own grid cell; the largest of those distances
+    in each _PIECE columns of a row bounds every pixel's least distance there. Then block
+    by block (its pixels stay in cache) each segment whose window meets the block is
+    offered, in each row only to the span of pieces where the spatial term alone is
+    within the bound: no pixel outside could take it (the colour term is >= 0 and
+    rounding is monotonic)."""
     _, height, width = planes.shape
     labels = np.zeros((height, width), dtype=np.int32)
     distance = np.empty((height, width))
-    tiles_y, tiles_x = (height + _TILE - 1) // _TILE, (width + _TILE - 1) // _TILE
-    bound = np.empty((tiles_y, tiles_x))  # an upper bound of the best distance in each tile
+    pieces = (width + _PIECE - 1) // _PIECE
+    bound = np.empty((height, pieces))
+    nearest = np.empty(pieces)  # a segment's least squared column offset in each piece
     count = centres.shape[0]
     window = np.zeros((count, 4), dtype=np.int64)  # y_low, y_high, x_low, x_high
     dy2, dx2 = np.empty(height), np.empty(width)
     for _ in range(iterations):
-        distance[:, :] = np.inf
         for k in range(count):
             cy, cx = centres[k, 0], centres[k, 1]
             if cy != cy or cx != cx:  # an empty segment's centre (0 / 0): no pixel is nearer to it
@@ -85,35 +89,39 @@ def _assign(planes, centres, step_y, step_x, weight, iterations):
             window[k, 1] = int(min(cy + float(2 * step_y) + 1.0, float(height)))
             window[k, 2] = int(max(cx - float(2 * step_x), 0.0))
             window[k, 3] = int(min(cx + float(2 * step_x) + 1.0, float(width)))
+        distance[:, :] = np.inf
         change = False
-        for k in range(count):  # the cores: a tight bound everywhere before the windows
+        for k in range(count):  # each segment over its own grid cell
             if window[k, 1] > window[k, 0]:
                 y, x = int(centres[k, 0]), int(centres[k, 1])
-                change |= _visit(planes, centres, k, weight, labels, distance, dy2, dx2,
-                                 max(window[k, 0], y - step_y // 2), min(window[k, 1], y + step_y // 2 + 1),
-                                 max(window[k, 2], x - step_x // 2), min(window[k, 3], x + step_x // 2 + 1))
-        for ty in range(tiles_y):
-            for tx in range(tiles_x):
-                bound[ty, tx] = distance[ty * _TILE:(ty + 1) * _TILE, tx * _TILE:(tx + 1) * _TILE].max()
-        for k in range(count):
-            y_low, y_high, x_low, x_high = window[k, 0], window[k, 1], window[k, 2], window[k, 3]
-            if y_high <= y_low:
-                continue
-            cy, cx = centres[k, 0], centres[k, 1]
-            for y in range(y_low, y_high):
-                d = cy - float(y)
-                dy2[y] = 0.0 + d * d  # scikit-image's (dz + dy + dx), dz = 0 in 2-D
-            for x in range(x_low, x_high):
-                d = cx - float(x)
-                dx2[x] = d * d
-            for ty in range(y_low // _TILE, (y_high - 1) // _TILE + 1):
-                y0, y1 = max(y_low, ty * _TILE), min(y_high, (ty + 1) * _TILE)
-                for tx in range(x_low // _TILE, (x_high - 1) // _TILE + 1):
-                    x0, x1 = max(x_low, tx * _TILE), min(x_high, (tx + 1) * _TILE)
-                    if (dy2[y0:y1].min() + dx2[x0:x1].min()) * weight > bound[ty, tx]:
+                y0, y1 = max(window[k, 0], y - step_y // 2), min(window[k, 1], y + step_y // 2 + 1)
+                x0, x1 = max(window[k, 2], x - step_x // 2), min(window[k, 3], x + step_x // 2 + 1)
+                _offsets(centres[k, 0], centres[k, 1], dy2, dx2, y0, y1, x0, x1)
+                for y in range(y0, y1):
+                    change |= _offer_row(planes, centres, k, weight, labels, distance, dy2, dx2, y, x0, x1)
+        for y in range(height):
+            for piece in range(pieces):
+                bound[y, piece] = distance[y, piece * _PIECE:(piece + 1) * _PIECE].max()
+        for block_y in range(0, height, _BLOCK[0]):
+            for block_x in range(0, width, _BLOCK[1]):
+                for k in range(count):
+                    y0, y1 = max(window[k, 0], block_y), min(window[k, 1], block_y + _BLOCK[0])
+                    x0, x1 = max(window[k, 2], block_x), min(window[k, 3], block_x + _BLOCK[1])
+                    if y0 >= y1 or x0 >= x1:
                         continue
-                    change |= _visit(planes, centres, k, weight, labels, distance, dy2, dx2, y0, y1, x0, x1, False)
-                    bound[ty, tx] = distance[ty * _TILE:(ty + 1) * _TILE, tx * _TILE:(tx + 1) * _TILE].max()
+                    _offsets(centres[k, 0], centres[k, 1], dy2, dx2, y0, y1, x0, x1)
+                    first_piece, last_piece = x0 // _PIECE, (x1 - 1) // _PIECE
+                    for piece in range(first_piece, last_piece + 1):
+                        nearest[piece] = dx2[max(x0, piece * _PIECE):min(x1, (piece + 1) * _PIECE)].min()
+                    for y in range(y0, y1):
+                        first, last = first_piece, last_piece
+                        while first <= last and (dy2[y] + nearest[first]) * weight > bound[y, first]:
+                            first += 1
+                        while last >= first and (dy2[y] + nearest[last]) * weight > bound[y, last]:
+                            last -= 1
+                        if first <= last:
+                            _offer_row(planes, centres, k, weight, labels, distance, dy2, dx2, y,
+                                       max(x0, first * _PIECE), min(x1, (last + 1) * _PIECE))
         if not change:
             break
         sums = np.zeros(centres.shape)
@@ -133,31 +141,34 @@ def _assign(planes, centres, step_y, step_x, weight, iterations):
     return labels
 
 
-@numba.njit(cache=True, inline="always")
-def _visit(planes, centres, k, weight, labels, distance, dy2, dx2, y_low, y_high, x_low, x_high, fill=True):
-    """Offer segment ``k`` to the pixels of rows y_low..y_high-1, columns x_low..x_high-1;
-    ``fill``: its squared offsets dy2, dx2 there are computed first. True where one moved."""
-    cy, cx = centres[k, 0], centres[k, 1]
-    if fill:
-        for y in range(y_low, y_high):
-            d = cy - float(y)
-            dy2[y] = 0.0 + d * d
-        for x in range(x_low, x_high):
-            d = cx - float(x)
-            dx2[x] = d * d
-    c0, c1, c2 = centres[k, 2], centres[k, 3], centres[k, 4]
-    moved = False
+@numba.njit(cache=True)
+def _offsets(cy, cx, dy2, dx2, y_low, y_high, x_low, x_high):
+    """The squared offsets of rows y_low..y_high-1 and columns x_low..x_high-1 from (cy, cx)."""
     for y in range(y_low, y_high):
-        p0, p1, p2 = planes[0, y], planes[1, y], planes[2, y]
-        row_distance, row_labels, spatial = distance[y], labels[y], dy2[y]
-        for x in range(x_low, x_high):
-            t0, t1, t2 = p0[x] - c0, p1[x] - c1, p2[x] - c2
-            d = (spatial + dx2[x]) * weight + (((0.0 + t0 * t0) + t1 * t1) + t2 * t2)
-            closer = d < row_distance[x] or (d == row_distance[x] and k < row_labels[x])
-            row_distance[x] = d if closer else row_distance[x]
-            row_labels[x] = k if closer else row_labels[x]
-            moved |= closer
-    return moved
+        d = cy - float(y)
+        dy2[y] = 0.0 + d * d  # scikit-image's (dz + dy + dx), dz = 0 in 2-D
+    for x in range(x_low, x_high):
+        d = cx - float(x)
+        dx2[x] = d * d
+
+
+@numba.njit(cache=True)
+def _offer_row(planes, centres, k, weight, labels, distance, dy2, dx2, y, x_low, x_high):
+    """Segment ``k`` to the pixels of row ``y``, columns x_low..x_high-1: each takes it
+    where nearer than its best so far, or as near with a lower label; True where one did."""
+    c0, c1, c2 = centres[k, 2], centres[k, 3], centres[k, 4]
+    p0, p1, p2 = planes[0, y], planes[1, y], planes[2, y]
+    row_distance, row_labels, spatial = distance[y], labels[y], dy2[y]
+    label, taken = np.int32(k), 0
+    for x in range(np.uint64(x_low), np.uint64(x_high)):  # unsigned: no wrap-around test, so it vectorises
+        t0, t1, t2 = p0[x] - c0, p1[x] - c1, p2[x] - c2
+        d = (spatial + dx2[x]) * weight + (((0.0 + t0 * t0) + t1 * t1) + t2 * t2)
+        best, held = row_distance[x], row_labels[x]
+        closer = (d < best) | ((d == best) & (label < held))
+        row_distance[x] = min(best, d)  # d >= +0: the same value as the test's choice
+        row_labels[x] = label if closer else held
+        taken += closer
+    return taken > 0
 
 
 @numba.njit(cache=True)
