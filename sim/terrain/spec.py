@@ -230,8 +230,10 @@ def _toward(contact: Contact, bare: Contact, weight: float) -> Contact:
 # for every value: sim/terrain/README.md ("Deformable ground").
 TURF = SoilSpec(bekker_kphi=Range(3.5e7, 4.5e7), bekker_n=1.0, elastic_k_pa_m=5.0e7, damping_pa_s_m=2.0e4,
                 cohesion_pa=1.0e3, friction_deg=Range(40.0, 44.0), janosi_m=0.006)
+# The fabric's friction angle and Janosi modulus are calibrated to the thesis' terrain ordering (cotbench
+# calibrate, docs/results/thesis-ground.toml: 12.02 deg and 3.24 mm, rounded; sim/terrain/README.md).
 FABRIC = SoilSpec(bekker_kphi=Range(3.5e6, 4.5e6), bekker_n=1.0, elastic_k_pa_m=1.0e7, damping_pa_s_m=2.0e4,
-                  cohesion_pa=0.0, friction_deg=Range(15.0, 19.0), janosi_m=0.002)
+                  cohesion_pa=0.0, friction_deg=Range(10.6, 13.4), janosi_m=0.0032)
 FABRIC_SHEET = SheetSpec(membrane_n_m=Range(800.0, 2500.0), areal_density_kg_m2=0.1, stick_m=5e-4)
 TURF_ON_PVC = Contact(friction=Range(0.6, 0.7))  # latex turf backing on PVC
 FABRIC_ON_PVC = Contact(friction=Range(0.3, 0.4))

@@ -141,13 +141,13 @@ def test_parameters_are_checked(tmp_path):
             calibrate(targets, ["fabric.friction_deg", "fabric.janosi_m"], out, progress=False)
 
 
-# Two fabric parameters moved from the defaults (17 deg, 2 mm): the friction angle and the Janosi modulus, the
-# sensitivity study's two strongest on black. On CoT alone they trade (a run found 37 deg and 1.8 mm for 30 deg and
-# 4 mm); the speed tells them apart where the foot slips: at 13-22 deg a walk's speed falls from 0.022 to 0.017
-# m/s, while the modulus moves the CoT (its median and energy by 3-5 % per mm at 19 deg). Above about 22 deg the
-# foot grips, the speed is flat, and the modulus hardly acts: from 30 deg and 4.5 mm the search found 30.4 deg
-# (recovered) and 1.5 mm (not: every candidate at 22-35 deg and 1-3.7 mm fits within the walks' noise).
-TRUTH = {"fabric.friction_deg": 13.0, "fabric.janosi_m": 0.004}
+# Two fabric parameters moved from the defaults (12 deg, 3.2 mm, calibrated to the thesis' ordering): the friction
+# angle and the Janosi modulus, the sensitivity study's two strongest on black. On CoT alone they trade (a run found 37
+# deg and 1.8 mm for 30 deg and 4 mm); the speed tells them apart where the foot slips: at 13-22 deg a walk's speed
+# falls from 0.022 to 0.017 m/s, while the modulus moves the CoT (its median and energy by 3-5 % per mm at 19 deg).
+# Above about 22 deg the foot grips, the speed is flat, and the modulus hardly acts: from 30 deg and 4.5 mm the search
+# found 30.4 deg (recovered) and 1.5 mm (not: every candidate at 22-35 deg and 1-3.7 mm fits within the walks' noise).
+TRUTH = {"fabric.friction_deg": 16.0, "fabric.janosi_m": 0.005}
 RECOVERED = 0.5  # each parameter ends at least half the way from its default to the truth
 
 
