@@ -42,6 +42,26 @@ def test_the_bundled_thesis_ordering_reads():
                                                                         "grass_rough", "black_rough"}
 
 
+def test_the_built_in_fabric_is_the_calibration_on_record_rounded():
+    """The built-in friction angle and Janosi modulus are the search's answer on record
+    (docs/results/thesis-ground.toml) rounded to 0.1 deg and 0.1 mm, a fit to the bundled
+    targets with every constraint met."""
+    from pathlib import Path
+
+    from cotbench.cli.calibrate import BUNDLED
+    from sim.config import read_toml
+    from sim.terrain.materials import PARAMETERS
+
+    record = Path(__file__).parents[2] / "docs" / "results" / "thesis-ground.toml"
+    fitted = Materials.read(record).values
+    assert set(fitted) == {"fabric.friction_deg", "fabric.janosi_m"}
+    assert abs(PARAMETERS["fabric.friction_deg"].default - fitted["fabric.friction_deg"]) < 0.05
+    assert abs(PARAMETERS["fabric.janosi_m"].default - fitted["fabric.janosi_m"]) < 5e-5
+    calibration = read_toml(CalibrationError, record, "materials")["calibration"]
+    assert set(calibration["fit"]) == {str(c) for c in read_targets(BUNDLED["thesis-ordering"]).constraints}
+    assert calibration["loss"] == 0.0
+
+
 def test_losses_by_hand(tmp_path):
     stats = {"black": {"cot_p90": 50.0, "cot_median": 40.0}, "flat": {"cot_p90": 60.0, "cot_median": 30.0}}
     above = Constraint(("black", "cot_p90"), ("flat", "cot_p90"), 1.05, 1)
