@@ -5,8 +5,8 @@ asserts what the deformable ground gives (turf costs what PVC costs, the blocks 
 CI checks that every 1 m walk of its reproduce dataset finishes, ``test_benchmark``, and
 that soft ground takes energy, ``test_ground``); the thesis' ordering, on the statistic each of its sentences names
 (the black the costliest flat setup on the peaks, black_rough the costliest of the six
-on the peaks and the median), is checked by ``-m thesis_targets`` (see the README's
-terrain table for how far the simulation is from it).
+on the peaks and the median), is checked by ``-m thesis_targets``: the fabric's grip is
+calibrated to it (the README's terrain table has the intervals over ten seeds).
 """
 
 import multiprocessing
