@@ -17,8 +17,9 @@ from the start pad (-0.3, 0) to (2.1, 0) are walked on the same terrain, no came
 
 Prints per seed: energy (J), time (s) and path length (m) of each walk, and the
 costmap's mean absolute error against the CoT walked on all three paths; then the mean
-saving of the planned path against the straight one. Writes one figure per seed (the
-costmap, the terrain outlines and the three paths) and ``results.json``.
+savings of the planned path and of the oracle's against the straight one. Writes one
+figure per seed (the costmap, the terrain outlines and the three paths) and
+``results.json``.
 """
 
 from __future__ import annotations
@@ -183,7 +184,7 @@ def main() -> None:
     print("| seed | middle row | learning walks | straight J / s / m | planned J / s / m | oracle J / s / m "
           "| costmap MAE |")
     print("|---|---|---|---|---|---|---|")
-    savings = []
+    savings = {"planned": [], "oracle": []}
     for r in results:
         w = r["walks"]
         cols = [f"{w[k]['energy_j']:.0f} / {w[k]['time_s']:.0f} / {w[k]['length_m']:.2f}"
@@ -191,9 +192,12 @@ def main() -> None:
                 else f"n/a ({', '.join(r['unmeasured'])} not walked)" for k in ("straight", "planned", "oracle")]
         learning = ", ".join(r["learning_walks"].values())
         print(f"| {r['seed']} | {' '.join(r['rows'][1])} | {learning} | {' | '.join(cols)} | {r['costmap_mae']:.2f} |")
-        savings.append(1.0 - w["planned"]["energy_j"] / w["straight"]["energy_j"])
-    print(f"\nmean saving of planned vs straight: {100 * np.mean(savings):.1f} %; "
-          f"wall time {time.perf_counter() - start:.0f} s")
+        for k, saved in savings.items():
+            if k in w:
+                saved.append(1.0 - w[k]["energy_j"] / w["straight"]["energy_j"])
+    print("\nmean saving against the straight line: "
+          + "; ".join(f"{k} {100 * np.mean(saved):.1f} %" for k, saved in savings.items())
+          + f"; wall time {time.perf_counter() - start:.0f} s")
 
 
 if __name__ == "__main__":
