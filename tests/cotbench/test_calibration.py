@@ -167,6 +167,8 @@ def test_parameters_are_checked(tmp_path):
 # falls from 0.022 to 0.017 m/s, while the modulus moves the CoT (its median and energy by 3-5 % per mm at 19 deg).
 # Above about 22 deg the foot grips, the speed is flat, and the modulus hardly acts: from 30 deg and 4.5 mm the search
 # found 30.4 deg (recovered) and 1.5 mm (not: every candidate at 22-35 deg and 1-3.7 mm fits within the walks' noise).
+# On the calibrated defaults this search ended at 16.6 deg and 4.10 mm: the modulus 49.8 % of the way, so this test
+# fails by 0.004 mm (the best tenth of the candidates at 3.9-4.0 mm; on the ground before, 0.2-1.0 mm low each time).
 TRUTH = {"fabric.friction_deg": 16.0, "fabric.janosi_m": 0.005}
 RECOVERED = 0.5  # each parameter ends at least half the way from its default to the truth
 
