@@ -42,11 +42,12 @@ def _numbers(tree) -> list[float]:
 
 def test_a_drawn_range_keeps_its_quantile_and_relative_width():
     """Common random numbers: the same seed draws the same quantile of the moved range."""
+    doubled = {name: 2.0 * PARAMETERS[name].default for name in ("fabric.friction_deg", "fabric.underside_friction")}
     base = _drawn("black", BUILT_IN)["layer"]
-    moved = _drawn("black", Materials({"fabric.friction_deg": 34.0, "fabric.underside_friction": 0.7}))["layer"]
+    moved = _drawn("black", Materials(doubled))["layer"]
     assert moved["soil"]["friction_deg"] == pytest.approx(base["soil"]["friction_deg"] * 2.0)
     assert moved["underside"]["friction"] == pytest.approx(base["underside"]["friction"] * 2.0)
-    cover = _drawn("black_rough", Materials({"fabric.friction_deg": 34.0}))["cover"]
+    cover = _drawn("black_rough", Materials({"fabric.friction_deg": doubled["fabric.friction_deg"]}))["cover"]
     assert cover["soil"]["friction_deg"] == pytest.approx(_drawn("black_rough", BUILT_IN)["cover"]["soil"]
                                                          ["friction_deg"] * 2.0)
 
