@@ -15,7 +15,6 @@ from pathlib import Path
 
 import numba
 import numpy as np
-from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from cotbench.data.pinhole import back_project, to_world
@@ -29,44 +28,85 @@ _TILE_Y_BITS = _COORD_BITS - TILE_BITS
 _VIEW_SLACK_M, _VIEW_SLACK_PX = 1e-6, 1e-3  # the compiled view test's margins (rounding is ~1e-13 of them)
 
 
-def _tree(points: np.ndarray) -> cKDTree:
-    return cKDTree(points, balanced_tree=False, compact_nodes=False)
+def _cells(points: np.ndarray, cell_m: float) -> np.ndarray:
+    """Integer cell coordinates (n, 3), offset to be non-negative, of ``points`` in cells of side ``cell_m``."""
+    c = np.floor(points / cell_m).astype(np.int64) + (1 << (_COORD_BITS - 1))
+    if len(c) and (c.min() < 0 or c.max() >= 1 << _COORD_BITS):
+        raise ValueError(f"point cloud reaches farther than {cell_m * (1 << (_COORD_BITS - 1)):.0f} m from the origin")
+    return c
 
 
-def _has_neighbours(tree: cKDTree, points: np.ndarray, count: int, radius_m: float) -> np.ndarray:
-    """Whether each point has at least ``count`` tree points within ``radius_m`` (the
-    count-th nearest is that close; cheaper than counting whole balls).
+@numba.njit(cache=True, inline="always")
+def _key(cx: int, cy: int, cz: int) -> int:
+    """The sort key of cell (cx, cy, cz): :func:`cell_keys`'s packing of one cell."""
+    low = (1 << TILE_BITS) - 1
+    return ((cx >> TILE_BITS) << (_LOW_BITS + _TILE_Y_BITS) | (cy >> TILE_BITS) << _LOW_BITS
+            | (cx & low) << (TILE_BITS + _COORD_BITS) | (cy & low) << _COORD_BITS | cz)
 
-    Points in spatial order (as sorted cell keys give them) are searched every other
-    one; a point between two searched ones is settled by the triangle inequality where
-    it can be (its neighbour's count-th nearest, d, with d + |step| < radius, is within
-    the radius of it too) and searched only where it cannot."""
-    if tree.n < count:
-        return np.zeros(len(points), bool)
 
-    def kth(p: np.ndarray) -> np.ndarray:
-        return tree.query(p, k=[count], distance_upper_bound=radius_m)[0][:, 0]
+@numba.njit(cache=True)
+def _column_runs(cell: np.ndarray, keys: np.ndarray, runs: np.ndarray) -> None:
+    """In place: ``runs`` (25, 2) = where in the sorted cell ``keys`` each column of the
+    5 x 5 x 5 cells around ``cell`` starts and ends (a column at one (x, y) is one run of
+    keys). A neighbour's cell is at most two cells away on each axis: a cell's side is
+    under radius / sqrt(3), more than half the radius."""
+    top = (1 << _COORD_BITS) - 1
+    z_low, z_high = max(cell[2] - 2, 0), min(cell[2] + 2, top)
+    k = 0
+    for cx in range(cell[0] - 2, cell[0] + 3):
+        for cy in range(cell[1] - 2, cell[1] + 3):
+            if 0 <= cx <= top and 0 <= cy <= top:
+                runs[k, 0] = np.searchsorted(keys, _key(cx, cy, z_low), side="left")
+                runs[k, 1] = np.searchsorted(keys, _key(cx, cy, z_high), side="right")
+            else:
+                runs[k, 0] = runs[k, 1] = 0
+            k += 1
 
-    searched = kth(points[::2])
-    out = np.zeros(len(points), bool)
-    out[::2] = np.isfinite(searched)
-    between = np.arange(1, len(points), 2)
-    bound = searched[between // 2] + np.linalg.norm(points[between] - points[between - 1], axis=1)
-    after = between[between + 1 < len(points)]
-    bound[:len(after)] = np.minimum(bound[:len(after)], searched[(after + 1) // 2]
-                                    + np.linalg.norm(points[after] - points[after + 1], axis=1))
-    settled = bound < radius_m * (1 - 1e-12)  # a margin for rounding: unsettled ones are searched
-    out[between[settled]] = True
-    out[between[~settled]] = np.isfinite(kth(points[between[~settled]]))
+
+@numba.njit(cache=True)
+def _neighbours_up_to(query: np.ndarray, runs: np.ndarray, order: np.ndarray, points: np.ndarray, radius2: float,
+                      wanted: int) -> int:
+    """How many of ``points`` (through ``order``, in the key ``runs``) lie nearer than the
+    radius (squared: ``radius2``) to ``query``, counted up to ``wanted``. The squared
+    distance is summed as scipy's cKDTree sums it (x, y, then z) and compared as it
+    compares (strictly below the squared radius), so the count is the tree's."""
+    found = 0
+    for k in range(len(runs)):
+        for j in range(runs[k, 0], runs[k, 1]):
+            p = order[j]
+            dx, dy, dz = points[p, 0] - query[0], points[p, 1] - query[1], points[p, 2] - query[2]
+            if dx * dx + dy * dy + dz * dz < radius2:
+                found += 1
+                if found == wanted:
+                    return found
+    return found
+
+
+@numba.njit(cache=True)
+def _have_neighbours(queries: np.ndarray, cells: np.ndarray, count: int, radius_m: float,
+                     keys: np.ndarray, order: np.ndarray, points: np.ndarray,
+                     extra_keys: np.ndarray, extra_order: np.ndarray, extra_points: np.ndarray) -> np.ndarray:
+    """Whether each of ``queries`` (in cells ``cells``, queries of one cell one after
+    another) has at least ``count`` neighbours nearer than ``radius_m`` among ``points``
+    and ``extra_points`` together."""
+    radius2 = radius_m * radius_m
+    out = np.zeros(len(queries), np.bool_)
+    runs, extra_runs = np.empty((25, 2), np.int64), np.empty((25, 2), np.int64)
+    for i in range(len(queries)):
+        if i == 0 or (cells[i] != cells[i - 1]).any():  # the runs of a cell are searched once
+            _column_runs(cells[i], keys, runs)
+            _column_runs(cells[i], extra_keys, extra_runs)
+        found = _neighbours_up_to(queries[i], runs, order, points, radius2, count)
+        if found < count:
+            found += _neighbours_up_to(queries[i], extra_runs, extra_order, extra_points, radius2, count - found)
+        out[i] = found >= count
     return out
 
 
 def cell_keys(points: np.ndarray, cell_m: float) -> np.ndarray:
     """Sort keys (int64) of the cells (side ``cell_m``) holding ``points``: equal keys,
     same cell; sorted keys group the cells by 2-D tile (the key's high bits)."""
-    c = np.floor(points / cell_m).astype(np.int64) + (1 << (_COORD_BITS - 1))
-    if len(c) and (c.min() < 0 or c.max() >= 1 << _COORD_BITS):
-        raise ValueError(f"point cloud reaches farther than {cell_m * (1 << (_COORD_BITS - 1)):.0f} m from the origin")
+    c = _cells(points, cell_m)
     low = (1 << TILE_BITS) - 1
     return ((c[:, 0] >> TILE_BITS) << (_LOW_BITS + _TILE_Y_BITS) | (c[:, 1] >> TILE_BITS) << _LOW_BITS
             | (c[:, 0] & low) << (TILE_BITS + _COORD_BITS) | (c[:, 1] & low) << _COORD_BITS | c[:, 2])
@@ -75,15 +115,6 @@ def cell_keys(points: np.ndarray, cell_m: float) -> np.ndarray:
 def _count(sorted_keys: np.ndarray, keys: np.ndarray) -> np.ndarray:
     """How many of ``sorted_keys`` equal each of ``keys``."""
     return np.searchsorted(sorted_keys, keys, "right") - np.searchsorted(sorted_keys, keys, "left")
-
-
-def _tiles_around(keys: np.ndarray) -> np.ndarray:
-    """Sorted tiles (key >> _LOW_BITS) of ``keys`` and their eight neighbours."""
-    tiles = np.unique(keys >> _LOW_BITS)
-    x, y = tiles >> _TILE_Y_BITS, tiles & ((1 << _TILE_Y_BITS) - 1)
-    steps = np.array([-1, 0, 1])
-    around = ((x[:, None, None] + steps[:, None]) << _TILE_Y_BITS) | (y[:, None, None] + steps)
-    return np.unique(around)
 
 
 def frame_cloud(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: dict, position_m: np.ndarray,
@@ -110,8 +141,8 @@ class MergedCloud:
     The gates are exact; a cell index makes them cheap. Points are kept in cells of side
     ``radius_m / sqrt(3)`` (any two in one cell are within the radius), so a new point
     whose own cell already holds enough points passes or fails a gate without a search;
-    only the others go to a KD-tree, built over the merged points of the tiles around
-    them (the thesis builds each tree over the whole cloud: the same answer, dearer).
+    only the others are searched, in compiled code, over the 5 x 5 x 5 cells around them
+    (the thesis builds a KD-tree over the whole cloud: the same answer, dearer).
     """
 
     def __init__(self, radius_m: float = 0.01, dense_count: int = 5, outlier_count: int = 3,
@@ -147,13 +178,13 @@ class MergedCloud:
         points, colours, keys = self._by_cell(points, colours)  # sorted lookups are several times faster
         in_cloud = _count(self._keys, keys)
         dense = in_cloud >= self.dense_count
-        dense[~dense] = self._search(points[~dense], keys[~dense], self.dense_count)
+        dense[~dense] = self._search(points[~dense], self.dense_count)
         points, colours, keys, in_cloud = points[~dense], colours[~dense], keys[~dense], in_cloud[~dense]
         if len(points) == 0:
             return 0
         # at least outlier_count neighbours besides the point itself
         kept = in_cloud + _count(keys, keys) > self.outlier_count
-        kept[~kept] = self._search(points[~kept], keys[~kept], self.outlier_count + 1, (points, keys))
+        kept[~kept] = self._search(points[~kept], self.outlier_count + 1, (points, keys))
         self._append(points[kept], colours[kept], keys[kept])
         self._cap(self.build_cap)
         return int(kept.sum())
@@ -164,24 +195,14 @@ class MergedCloud:
         order = np.argsort(keys, kind="stable")
         return points[order], colours[order], keys[order]
 
-    def _search(self, points: np.ndarray, keys: np.ndarray, count: int,
-                extra: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    def _search(self, points: np.ndarray, count: int, extra: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
         """Whether each point has ``count`` neighbours within the radius among the merged
-        points (and the ``extra`` points with their keys) of its tile and the adjacent ones."""
+        points (and the ``extra`` points with their sorted keys)."""
         if len(points) == 0:
             return np.zeros(0, bool)
-        tiles = _tiles_around(keys)
-        lo = np.searchsorted(self._keys, tiles << _LOW_BITS)
-        hi = np.searchsorted(self._keys, (tiles + 1) << _LOW_BITS)
-        starts = np.repeat(lo - np.cumsum(np.r_[0, (hi - lo)[:-1]]), hi - lo)
-        near = [self.points[self._order[starts + np.arange(len(starts))]]]
-        if extra is not None:
-            extra_points, extra_keys = extra
-            near.append(extra_points[np.isin(extra_keys >> _LOW_BITS, tiles)])
-        near = np.vstack(near)
-        if len(near) < count:
-            return np.zeros(len(points), bool)
-        return _has_neighbours(_tree(near), points, count, self.radius_m)
+        extra_points, extra_keys = extra if extra is not None else (np.empty((0, 3)), np.empty(0, np.int64))
+        return _have_neighbours(points, _cells(points, self._cell_m), count, self.radius_m, self._keys, self._order,
+                                self._points, extra_keys, np.arange(len(extra_keys)), extra_points)
 
     def _append(self, points: np.ndarray, colours: np.ndarray, keys: np.ndarray) -> None:
         """Store points given in cell-key order (``keys`` sorted) and index them."""
