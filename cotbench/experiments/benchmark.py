@@ -316,8 +316,14 @@ def run_grids(grids: list[tuple[Grid, Path]], workers: int | None = None, progre
         for result in _awaited(cells, [a for _, a in todo], _cell_label, _desc(grids, "cells"), progress):
             runs[next(saved)].save(result)
         learned = time.perf_counter()
-    for r in runs:
-        r.close(workers if scheduler is None else str(scheduler), paired - started, learned - paired)
+        for r in runs:
+            r.close()
+        # the reports (figures, most of their time) side by side on the local workers; a cluster's
+        # workers may not see these folders, so with a scheduler they are written here
+        report_s = ([f() for f in run_jobs(_timed_report, [r.out for r in runs], workers=workers)]
+                    if scheduler is None else [_timed_report(r.out) for r in runs])
+    for r, seconds in zip(runs, report_s):
+        r.timing(workers if scheduler is None else str(scheduler), paired - started, learned - paired, seconds)
     return [r.cells for r in runs]
 
 
@@ -368,20 +374,27 @@ class _Run:
         os.replace(tmp, path)
         self.cells.append(result)
 
-    def close(self, workers: int | str, pairs_s: float, cells_s: float) -> None:
-        """results.csv, predictions.csv, scenario.json, the report and timing.json."""
-        from cotbench.experiments.report import write_scenario_report
-
-        started = time.perf_counter()
+    def close(self) -> None:
+        """results.csv, predictions.csv and scenario.json: what the report reads."""
         _write_results(self.out, self.grid.plan.scenario, self.grid.plan, self.cells, self.stream, self.learn,
                        self.part_index)
-        write_scenario_report(self.out)
+
+    def timing(self, workers: int | str, pairs_s: float, cells_s: float, report_s: float) -> None:
+        """timing.json: the stages' wall times (s) and each learner's cell time."""
         by_learner = {spec: round(sum(c["wall_s"] for c in self.cells if c["learner"] == spec), 1)
                       for spec in (learner.spec for _, learner in self.grid.learners)}
         (self.out / "timing.json").write_text(json.dumps({
-            "pairs_s": round(pairs_s, 1), "cells_s": round(cells_s, 1),
-            "report_s": round(time.perf_counter() - started, 1), "cell_cpu_s_by_learner": by_learner,
-            "workers": workers}, indent=1))
+            "pairs_s": round(pairs_s, 1), "cells_s": round(cells_s, 1), "report_s": round(report_s, 1),
+            "cell_cpu_s_by_learner": by_learner, "workers": workers}, indent=1))
+
+
+def _timed_report(out: Path) -> float:
+    """Write a scenario folder's report (its tables and figures); return its wall time, s."""
+    from cotbench.experiments.report import write_scenario_report
+
+    started = time.perf_counter()
+    write_scenario_report(out)
+    return time.perf_counter() - started
 
 
 def _open_run(grid: Grid, out: Path) -> _Run:

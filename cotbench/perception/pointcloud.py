@@ -31,48 +31,63 @@ _VIEW_SLACK_M, _VIEW_SLACK_PX = 1e-6, 1e-3  # the compiled view test's margins (
 def _cells(points: np.ndarray, cell_m: float) -> np.ndarray:
     """Integer cell coordinates (n, 3), offset to be non-negative, of ``points`` in cells of side ``cell_m``."""
     c = np.floor(points / cell_m).astype(np.int64) + (1 << (_COORD_BITS - 1))
-    if len(c) and (c.min() < 0 or c.max() >= 1 << _COORD_BITS):
+    if len(c) and (c.min() < 2 or c.max() >= (1 << _COORD_BITS) - 2):  # a neighbour's cell is two cells on at most
         raise ValueError(f"point cloud reaches farther than {cell_m * (1 << (_COORD_BITS - 1)):.0f} m from the origin")
     return c
 
 
-@numba.njit(cache=True, inline="always")
-def _key(cx: int, cy: int, cz: int) -> int:
-    """The sort key of cell (cx, cy, cz): :func:`cell_keys`'s packing of one cell."""
-    low = (1 << TILE_BITS) - 1
-    return ((cx >> TILE_BITS) << (_LOW_BITS + _TILE_Y_BITS) | (cy >> TILE_BITS) << _LOW_BITS
-            | (cx & low) << (TILE_BITS + _COORD_BITS) | (cy & low) << _COORD_BITS | cz)
+_Z_MASK = (1 << _COORD_BITS) - 1  # a key's z cell
+_COLUMN_MASK = (1 << 2 * TILE_BITS) - 1  # a key's column within its tile, above the z bits
 
 
 @numba.njit(cache=True)
-def _column_runs(cell: np.ndarray, keys: np.ndarray, runs: np.ndarray) -> None:
-    """In place: ``runs`` (25, 2) = where in the sorted cell ``keys`` each column of the
-    5 x 5 x 5 cells around ``cell`` starts and ends (a column at one (x, y) is one run of
-    keys). A neighbour's cell is at most two cells away on each axis: a cell's side is
-    under radius / sqrt(3), more than half the radius."""
-    top = (1 << _COORD_BITS) - 1
-    z_low, z_high = max(cell[2] - 2, 0), min(cell[2] + 2, top)
+def _column_index(keys: np.ndarray, tiles: np.ndarray) -> np.ndarray:
+    """(len(tiles), 2^8, 2): where each column (x, y cell) of each of the sorted ``tiles``
+    starts and ends in the sorted cell ``keys`` (a column's keys are one run, by z)."""
+    index = np.zeros((len(tiles), _COLUMN_MASK + 1, 2), np.int64)
+    for t in range(len(tiles)):
+        j = np.searchsorted(keys, tiles[t] << _LOW_BITS)
+        end = np.searchsorted(keys, (tiles[t] + 1) << _LOW_BITS)
+        while j < end:
+            column, start = (keys[j] >> _COORD_BITS) & _COLUMN_MASK, j
+            while j < end and (keys[j] >> _COORD_BITS) & _COLUMN_MASK == column:
+                j += 1
+            index[t, column, 0], index[t, column, 1] = start, j
+    return index
+
+
+@numba.njit(cache=True)
+def _columns_around(cell: np.ndarray, tiles: np.ndarray, index: np.ndarray, runs: np.ndarray) -> None:
+    """In place: ``runs`` (25, 2) = the key runs (start, end) of the 5 x 5 columns around
+    ``cell``, from the column ``index`` over the sorted ``tiles``. A neighbour's cell is at
+    most two cells away on each axis (a cell's side is under radius / sqrt(3), more than
+    half the radius), so in a tile beside the cell's."""
+    low = (1 << TILE_BITS) - 1
     k = 0
     for cx in range(cell[0] - 2, cell[0] + 3):
         for cy in range(cell[1] - 2, cell[1] + 3):
-            if 0 <= cx <= top and 0 <= cy <= top:
-                runs[k, 0] = np.searchsorted(keys, _key(cx, cy, z_low), side="left")
-                runs[k, 1] = np.searchsorted(keys, _key(cx, cy, z_high), side="right")
-            else:
-                runs[k, 0] = runs[k, 1] = 0
+            t = np.searchsorted(tiles, (cx >> TILE_BITS) << _TILE_Y_BITS | (cy >> TILE_BITS))
+            column = (cx & low) << TILE_BITS | (cy & low)
+            runs[k, 0], runs[k, 1] = index[t, column, 0], index[t, column, 1]
             k += 1
 
 
 @numba.njit(cache=True)
-def _neighbours_up_to(query: np.ndarray, runs: np.ndarray, order: np.ndarray, points: np.ndarray, radius2: float,
-                      wanted: int) -> int:
-    """How many of ``points`` (through ``order``, in the key ``runs``) lie nearer than the
-    radius (squared: ``radius2``) to ``query``, counted up to ``wanted``. The squared
-    distance is summed as scipy's cKDTree sums it (x, y, then z) and compared as it
-    compares (strictly below the squared radius), so the count is the tree's."""
+def _neighbours_up_to(query: np.ndarray, z_cell: int, keys: np.ndarray, order: np.ndarray, points: np.ndarray,
+                      runs: np.ndarray, radius2: float, wanted: int) -> int:
+    """How many of ``points`` (through ``order``, in the column ``runs`` of the sorted cell
+    ``keys``, within two cells of ``z_cell``) lie nearer than the radius (squared:
+    ``radius2``) to ``query``, counted up to ``wanted``. The squared distance is summed as
+    scipy's cKDTree sums it (x, y, then z) and compared as it compares (strictly below the
+    squared radius), so the count is the tree's."""
     found = 0
     for k in range(len(runs)):
         for j in range(runs[k, 0], runs[k, 1]):
+            z = keys[j] & _Z_MASK
+            if z < z_cell - 2:
+                continue
+            if z > z_cell + 2:
+                break
             p = order[j]
             dx, dy, dz = points[p, 0] - query[0], points[p, 1] - query[1], points[p, 2] - query[2]
             if dx * dx + dy * dy + dz * dz < radius2:
@@ -83,22 +98,24 @@ def _neighbours_up_to(query: np.ndarray, runs: np.ndarray, order: np.ndarray, po
 
 
 @numba.njit(cache=True)
-def _have_neighbours(queries: np.ndarray, cells: np.ndarray, count: int, radius_m: float,
+def _have_neighbours(queries: np.ndarray, cells: np.ndarray, tiles: np.ndarray, count: int, radius_m: float,
                      keys: np.ndarray, order: np.ndarray, points: np.ndarray,
                      extra_keys: np.ndarray, extra_order: np.ndarray, extra_points: np.ndarray) -> np.ndarray:
-    """Whether each of ``queries`` (in cells ``cells``, queries of one cell one after
-    another) has at least ``count`` neighbours nearer than ``radius_m`` among ``points``
-    and ``extra_points`` together."""
+    """Whether each of ``queries`` (in cells ``cells``, those of one cell one after
+    another; their tiles and those beside them are the sorted ``tiles``) has at least
+    ``count`` neighbours nearer than ``radius_m`` among ``points`` and ``extra_points``."""
     radius2 = radius_m * radius_m
-    out = np.zeros(len(queries), np.bool_)
+    index, extra_index = _column_index(keys, tiles), _column_index(extra_keys, tiles)
     runs, extra_runs = np.empty((25, 2), np.int64), np.empty((25, 2), np.int64)
+    out = np.zeros(len(queries), np.bool_)
     for i in range(len(queries)):
-        if i == 0 or (cells[i] != cells[i - 1]).any():  # the runs of a cell are searched once
-            _column_runs(cells[i], keys, runs)
-            _column_runs(cells[i], extra_keys, extra_runs)
-        found = _neighbours_up_to(queries[i], runs, order, points, radius2, count)
+        if i == 0 or cells[i, 0] != cells[i - 1, 0] or cells[i, 1] != cells[i - 1, 1]:  # looked up once a column
+            _columns_around(cells[i], tiles, index, runs)
+            _columns_around(cells[i], tiles, extra_index, extra_runs)
+        found = _neighbours_up_to(queries[i], cells[i, 2], keys, order, points, runs, radius2, count)
         if found < count:
-            found += _neighbours_up_to(queries[i], extra_runs, extra_order, extra_points, radius2, count - found)
+            found += _neighbours_up_to(queries[i], cells[i, 2], extra_keys, extra_order, extra_points, extra_runs,
+                                       radius2, count - found)
         out[i] = found >= count
     return out
 
@@ -115,6 +132,15 @@ def cell_keys(points: np.ndarray, cell_m: float) -> np.ndarray:
 def _count(sorted_keys: np.ndarray, keys: np.ndarray) -> np.ndarray:
     """How many of ``sorted_keys`` equal each of ``keys``."""
     return np.searchsorted(sorted_keys, keys, "right") - np.searchsorted(sorted_keys, keys, "left")
+
+
+def _tiles_around(keys: np.ndarray) -> np.ndarray:
+    """Sorted tiles (key >> _LOW_BITS) of ``keys`` and their eight neighbours."""
+    tiles = np.unique(keys >> _LOW_BITS)
+    x, y = tiles >> _TILE_Y_BITS, tiles & ((1 << _TILE_Y_BITS) - 1)
+    steps = np.array([-1, 0, 1])
+    around = ((x[:, None, None] + steps[:, None]) << _TILE_Y_BITS) | (y[:, None, None] + steps)
+    return np.unique(around)
 
 
 def frame_cloud(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: dict, position_m: np.ndarray,
@@ -178,13 +204,13 @@ class MergedCloud:
         points, colours, keys = self._by_cell(points, colours)  # sorted lookups are several times faster
         in_cloud = _count(self._keys, keys)
         dense = in_cloud >= self.dense_count
-        dense[~dense] = self._search(points[~dense], self.dense_count)
+        dense[~dense] = self._search(points[~dense], keys[~dense], self.dense_count)
         points, colours, keys, in_cloud = points[~dense], colours[~dense], keys[~dense], in_cloud[~dense]
         if len(points) == 0:
             return 0
         # at least outlier_count neighbours besides the point itself
         kept = in_cloud + _count(keys, keys) > self.outlier_count
-        kept[~kept] = self._search(points[~kept], self.outlier_count + 1, (points, keys))
+        kept[~kept] = self._search(points[~kept], keys[~kept], self.outlier_count + 1, (points, keys))
         self._append(points[kept], colours[kept], keys[kept])
         self._cap(self.build_cap)
         return int(kept.sum())
@@ -195,14 +221,16 @@ class MergedCloud:
         order = np.argsort(keys, kind="stable")
         return points[order], colours[order], keys[order]
 
-    def _search(self, points: np.ndarray, count: int, extra: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
-        """Whether each point has ``count`` neighbours within the radius among the merged
-        points (and the ``extra`` points with their sorted keys)."""
+    def _search(self, points: np.ndarray, keys: np.ndarray, count: int,
+                extra: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+        """Whether each point (with its cell key) has ``count`` neighbours within the radius
+        among the merged points (and the ``extra`` points with their sorted keys)."""
         if len(points) == 0:
             return np.zeros(0, bool)
         extra_points, extra_keys = extra if extra is not None else (np.empty((0, 3)), np.empty(0, np.int64))
-        return _have_neighbours(points, _cells(points, self._cell_m), count, self.radius_m, self._keys, self._order,
-                                self._points, extra_keys, np.arange(len(extra_keys)), extra_points)
+        return _have_neighbours(points, _cells(points, self._cell_m), _tiles_around(keys), count, self.radius_m,
+                                self._keys, self._order, self._points, extra_keys, np.arange(len(extra_keys)),
+                                extra_points)
 
     def _append(self, points: np.ndarray, colours: np.ndarray, keys: np.ndarray) -> None:
         """Store points given in cell-key order (``keys`` sorted) and index them."""

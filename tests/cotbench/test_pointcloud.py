@@ -165,10 +165,10 @@ def test_merge_keeps_exactly_the_points_of_the_literal_rule():
 
 def test_the_compiled_gate_counts_as_the_kd_tree_does_at_the_radius():
     """Neighbours placed on the radius and one rounding either side of it: the compiled
-    count (cell runs) agrees with cKDTree's count-th nearest within the bound, point by point."""
+    count (the cells' columns) agrees with cKDTree's count-th nearest within the bound, point by point."""
     from scipy.spatial import cKDTree
 
-    from cotbench.perception.pointcloud import _cells, _have_neighbours, cell_keys
+    from cotbench.perception.pointcloud import _cells, _have_neighbours, _tiles_around, cell_keys
 
     rng = np.random.default_rng(5)
     radius, side = 0.01, 0.01 * CELL_PER_RADIUS
@@ -179,11 +179,12 @@ def test_the_compiled_gate_counts_as_the_kd_tree_does_at_the_radius():
     cloud = (queries[:, None] + directions * scale).reshape(-1, 3)
     keys = cell_keys(cloud, side)
     order = np.argsort(keys, kind="stable")
-    queries = queries[np.argsort(cell_keys(queries, side), kind="stable")]
+    query_keys = cell_keys(queries, side)
+    queries, query_keys = queries[np.argsort(query_keys, kind="stable")], np.sort(query_keys, kind="stable")
     tree, mixed = cKDTree(cloud), 0
     for count in (1, 3, 5, 8):
-        got = _have_neighbours(queries, _cells(queries, side), count, radius, keys[order], order, cloud,
-                               np.empty(0, np.int64), np.empty(0, np.int64), np.empty((0, 3)))
+        got = _have_neighbours(queries, _cells(queries, side), _tiles_around(query_keys), count, radius, keys[order],
+                               order, cloud, np.empty(0, np.int64), np.empty(0, np.int64), np.empty((0, 3)))
         expected = np.isfinite(tree.query(queries, k=[count], distance_upper_bound=radius)[0][:, 0])
         assert np.array_equal(got, expected), count
         mixed += 0 < got.sum() < len(got)
