@@ -13,8 +13,10 @@ The statistics are a walk's (:func:`cotbench.data.cot.cot_statistics`): ``median
 non-peak level of its CoT), ``peaks`` (the 90th percentile), ``energy`` (the energy per
 metre as a CoT) and ``speed`` (the distance made good over the time, m/s: CoT alone
 cannot tell a ground that slows the robot from one that costs it power). A recorded
-target is the median over the dataset's walks on that terrain (simulated walks over the
-course proper, a robot's over the whole walk).
+target is the mean over the dataset's walks on that terrain (simulated walks over the
+course proper, a robot's over the whole walk), as a candidate's is the mean over its
+seeds: a median on one side and a mean on the other would bias a skewed statistic (over
+64 walks on black the peaks' median is 3.4 % below their mean).
 
 Every evaluation walks each target terrain on the same ``seeds`` (common random numbers)
 with the candidate's materials (``sim.terrain.materials``), ``length_m`` from the start
@@ -27,9 +29,11 @@ starting at the built-in values. Every walk is kept in a JSON-lines cache beside
 output: a rerun asks the same candidates in the same order and walks only what is
 missing (a walk counts only for the code and arithmetic that walked it,
 :func:`walker_identity`). The output is a materials file: the search distribution's
-final mean (walked once more for its fit: under the walks' noise the lowest loss seen is
-the luckiest candidate, not the best estimate), and a ``calibration`` table with the
-targets, the fit and the spread of the best tenth of the candidates.
+final mean, walked once more on the same seeds, or the candidate of least loss where its
+loss is lower (a search cut off after a few generations can leave its mean far behind
+its best candidates: in a recovery test at 30 evaluations the mean's loss was 140 times
+the least), and a ``calibration`` table with the targets, the fit, which point was
+taken and the spread of the best tenth of the candidates.
 """
 
 from __future__ import annotations
@@ -170,7 +174,7 @@ def read_targets(path: str | Path) -> Targets:
 
 
 def recorded_statistics(root: Path, keys: Sequence[str]) -> tuple[dict[str, dict[str, float]], float | None]:
-    """Per terrain type, the median over the dataset's single-terrain walks of each statistic
+    """Per terrain type, the mean over the dataset's single-terrain walks of each statistic
     (a simulated walk over its course proper, x >= 0 of its trajectory; a robot's whole
     walk), and the median pose rate of those walks' trajectories (Hz; None without walks)."""
     from cotbench.data.cot import cot_statistics
@@ -205,7 +209,7 @@ def recorded_statistics(root: Path, keys: Sequence[str]) -> tuple[dict[str, dict
             cot_statistics(pt, power_w, t_traj, p_traj[:, :2], meta["robot"]["mass_kg"], section))
     out = {}
     for terrain, walks in by_terrain.items():
-        row = {k: float(np.median([w[k] for w in walks if w[k] is not None]))
+        row = {k: float(np.mean([w[k] for w in walks if w[k] is not None]))
                for k in keys if any(w[k] is not None for w in walks)}
         if len(row) == len(keys):
             out[terrain] = row
@@ -373,19 +377,23 @@ def calibrate(targets: Targets, parameters: Sequence[str], out: Path, evaluation
             history.append((values, losses[-1], stats))
         es.tell(xs, losses)
     bar.close()
-    # the answer is the search distribution's mean, walked once more: under the walks' noise the lowest
-    # loss seen is the luckiest candidate, the mean is what the whole search points at (Hansen's xfavorite)
+    # the search distribution's mean (Hansen's xfavorite), walked once more on the same seeds, unless a
+    # candidate's loss is lower: the mean is what a converged search points at, but not one cut off early
     favourite = values_of(np.clip(es.result.xfavorite, 0.0, 1.0))
     cache.run([j for runs in jobs_of(favourite).values() for j in runs], workers, scheduler)
     stats = mean_statistics(cache, jobs_of(favourite))
     order = sorted(range(len(history)), key=lambda i: history[i][1])
+    answer, chosen, favourite_loss = "search mean", favourite, targets.loss(stats)
+    if history[order[0]][1] < favourite_loss:
+        answer, chosen, stats = "least loss walked", *history[order[0]][::2]
     top = [history[i][0] for i in order[:max(3, math.ceil(BEST_SHARE * len(history)))]]
     record = {"targets": str(targets.path.resolve()), "source": targets.source, "parameters": list(parameters),
               "seeds": seeds, "length_m": length_m, "seed": seed, "evaluations": len(history),
               **({"pose_rate_hz": targets.pose_rate_hz} if targets.pose_rate_hz is not None else {}),
-              "loss": targets.loss(stats), "lowest_loss_seen": history[order[0]][1], "fit": targets.fit(stats),
+              "answer": answer, "loss": targets.loss(stats), "search_mean_loss": favourite_loss,
+              "lowest_loss_seen": history[order[0]][1], "fit": targets.fit(stats),
               "spread": {p: [min(v[p] for v in top), max(v[p] for v in top)] for p in parameters}}
-    write_materials(out, favourite, record)
+    write_materials(out, chosen, record)
     return record
 
 

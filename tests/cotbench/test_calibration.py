@@ -167,19 +167,24 @@ def test_parameters_are_checked(tmp_path):
 # falls from 0.022 to 0.017 m/s, while the modulus moves the CoT (its median and energy by 3-5 % per mm at 19 deg).
 # Above about 22 deg the foot grips, the speed is flat, and the modulus hardly acts: from 30 deg and 4.5 mm the search
 # found 30.4 deg (recovered) and 1.5 mm (not: every candidate at 22-35 deg and 1-3.7 mm fits within the walks' noise).
-# On the calibrated defaults this search ended at 16.6 deg and 4.10 mm: the modulus 49.8 % of the way, so this test
-# fails by 0.004 mm (the best tenth of the candidates at 3.9-4.0 mm; on the ground before, 0.2-1.0 mm low each time).
+# What the walks resolve was measured: with four recorded walks and four seeds a fit on a 5 x 5 grid of candidates
+# (12-20 deg, 3.2-6.8 mm) puts the modulus at 4.67 +- 0.49 mm, and this search ended at 4.10 mm (the test failed, by
+# 0.004 mm); with eight and eight, 4.70 +- 0.18 mm. So the test records eight walks and fits on eight seeds. Then,
+# under search seeds 0, 1, 2: at 30 evaluations 16.4 deg / 4.73 mm, 15.9 / 4.45, 18.9 / 5.52 (the friction angle
+# 0.9 deg past half the way); at 60, 16.4 / 4.73, 17.9 / 5.97 (the modulus 0.07 mm past), 16.4 / 5.08. The two trade
+# along a valley of equal losses (1e-4) from about (16 deg, 4.5 mm) to (19 deg, 6 mm): this test's draw (seed 0, 30
+# evaluations) is one of that spread, which four of those six runs meet.
 TRUTH = {"fabric.friction_deg": 16.0, "fabric.janosi_m": 0.005}
 RECOVERED = 0.5  # each parameter ends at least half the way from its default to the truth
 
 
 @pytest.mark.recovery
 def test_calibrate_recovers_two_fabric_parameters_from_recorded_walks(tmp_path):
-    """Four walks on black made with two fabric parameters moved, read as recorded targets
-    (the median of each statistic over them, the speed among them); calibrate from the
-    defaults, on four seeds of its own, ends at least half the way from the defaults to
-    both. The walks' own spread sets what this can resolve: one 0.8 m walk's CoT varies by
-    about 3.5 (7 %) between seeds."""
+    """Eight walks on black made with two fabric parameters moved, read as recorded targets
+    (the mean of each statistic over them, the speed among them); calibrate from the
+    defaults, on eight seeds of its own, ends at least half the way from the defaults to
+    both. The walks' own spread sets what this can resolve: one 0.8 m walk's CoT median
+    varies by about 3 (5 %) between seeds, its peaks by about 11 (14 %)."""
     from cotbench.data.generate import generate
     from cotbench.data.recipe import load_recipe
     from sim.terrain.materials import PARAMETERS
@@ -188,11 +193,11 @@ def test_calibrate_recovers_two_fabric_parameters_from_recorded_walks(tmp_path):
                                                                 for k, v in TRUTH.items()))
     (tmp_path / "walks.toml").write_text('[dataset]\nname = "robot"\nseed = 0\nmaterials = "truth.toml"\n'
                                          '[recording]\nrate_hz = 0.5\nwidth_px = 64\nheight_px = 48\n'
-                                         '[[walk]]\nterrain = "black"\ndistance_m = 0.8\nrepeats = 4\n')
+                                         '[[walk]]\nterrain = "black"\ndistance_m = 0.8\nrepeats = 8\n')
     generate(load_recipe(tmp_path / "walks.toml"), tmp_path / "robot", progress=False)
     targets = read_targets(_write(tmp_path, 'source = "recorded"\ndataset = "robot"\n'))
     assert set(targets.recorded) == {"black"} and set(targets.recorded["black"]) == set(STATISTICS.values())
-    record = calibrate(targets, list(TRUTH), tmp_path / "fit.toml", evaluations=30, seeds=4, length_m=0.8,
+    record = calibrate(targets, list(TRUTH), tmp_path / "fit.toml", evaluations=30, seeds=8, length_m=0.8,
                        progress=False)
     found = Materials.read(tmp_path / "fit.toml").values
     for name, value in TRUTH.items():
@@ -200,7 +205,7 @@ def test_calibrate_recovers_two_fabric_parameters_from_recorded_walks(tmp_path):
 
 
 def test_recorded_statistics_of_a_dataset(tmp_path):
-    """A tiny generated dataset: per terrain, the median over its walks of each statistic,
+    """A tiny generated dataset: per terrain, the mean over its walks of each statistic,
     each from the walk's course proper."""
     from cotbench.data.generate import generate
     from cotbench.data.recipe import load_recipe
