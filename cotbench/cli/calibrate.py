@@ -51,7 +51,7 @@ def handle(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
                            args.workers, scheduler_of(args), progress=sys.stderr.isatty())
     except (CalibrationError, ClusterError, OSError) as exc:
         parser.error(str(exc))
-    print_result({"materials": args.out, **{k: record[k] for k in ("source", "evaluations", "loss")},
+    print_result({"materials": args.out, **{k: record[k] for k in ("source", "evaluations", "answer", "loss")},
                   "fit": record["fit"], "spread": record["spread"]}, args.json)
     return 0
 
