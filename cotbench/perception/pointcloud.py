@@ -56,32 +56,38 @@ def _column_index(keys: np.ndarray, tiles: np.ndarray) -> np.ndarray:
     return index
 
 
+# the 5 x 5 column offsets around a cell, nearest first: a count that reaches its goal stops sooner
+_AROUND = np.array(sorted(((dx, dy) for dx in range(-2, 3) for dy in range(-2, 3)), key=lambda d: d[0] ** 2 + d[1] ** 2))
+
+
 @numba.njit(cache=True)
-def _columns_around(cell: np.ndarray, tiles: np.ndarray, index: np.ndarray, runs: np.ndarray) -> None:
-    """In place: ``runs`` (25, 2) = the key runs (start, end) of the 5 x 5 columns around
-    ``cell``, from the column ``index`` over the sorted ``tiles``. A neighbour's cell is at
-    most two cells away on each axis (a cell's side is under radius / sqrt(3), more than
-    half the radius), so in a tile beside the cell's."""
+def _column_run(cell: np.ndarray, k: int, tiles: np.ndarray, index: np.ndarray, runs: np.ndarray) -> None:
+    """In place: ``runs[k]`` = the key run (start, end) of the column at offset
+    ``_AROUND[k]`` from ``cell``, from the column ``index`` over the sorted ``tiles``. A
+    neighbour's cell is at most two cells away on each axis (a cell's side is under
+    radius / sqrt(3), more than half the radius), so in a tile beside the cell's."""
     low = (1 << TILE_BITS) - 1
-    k = 0
-    for cx in range(cell[0] - 2, cell[0] + 3):
-        for cy in range(cell[1] - 2, cell[1] + 3):
-            t = np.searchsorted(tiles, (cx >> TILE_BITS) << _TILE_Y_BITS | (cy >> TILE_BITS))
-            column = (cx & low) << TILE_BITS | (cy & low)
-            runs[k, 0], runs[k, 1] = index[t, column, 0], index[t, column, 1]
-            k += 1
+    cx, cy = cell[0] + _AROUND[k, 0], cell[1] + _AROUND[k, 1]
+    t = np.searchsorted(tiles, (cx >> TILE_BITS) << _TILE_Y_BITS | (cy >> TILE_BITS))
+    column = (cx & low) << TILE_BITS | (cy & low)
+    runs[k, 0], runs[k, 1] = index[t, column, 0], index[t, column, 1]
 
 
 @numba.njit(cache=True)
-def _neighbours_up_to(query: np.ndarray, z_cell: int, keys: np.ndarray, order: np.ndarray, points: np.ndarray,
-                      runs: np.ndarray, radius2: float, wanted: int) -> int:
-    """How many of ``points`` (through ``order``, in the column ``runs`` of the sorted cell
-    ``keys``, within two cells of ``z_cell``) lie nearer than the radius (squared:
-    ``radius2``) to ``query``, counted up to ``wanted``. The squared distance is summed as
-    scipy's cKDTree sums it (x, y, then z) and compared as it compares (strictly below the
-    squared radius), so the count is the tree's."""
-    found = 0
-    for k in range(len(runs)):
+def _neighbours_up_to(query: np.ndarray, cell: np.ndarray, keys: np.ndarray, order: np.ndarray, points: np.ndarray,
+                      tiles: np.ndarray, index: np.ndarray, runs: np.ndarray, looked_up: np.ndarray,
+                      radius2: float, wanted: int) -> int:
+    """How many of ``points`` (through ``order``, in the 5 x 5 x 5 cells around ``cell`` of
+    the sorted cell ``keys``) lie nearer than the radius (squared: ``radius2``) to
+    ``query``, counted up to ``wanted``. The columns' runs are looked up as they are
+    reached (``runs``, ``looked_up``: kept for the next query in the same column). The
+    squared distance is summed as scipy's cKDTree sums it (x, y, then z) and compared as
+    it compares (strictly below the squared radius), so the count is the tree's."""
+    found, z_cell = 0, cell[2]
+    for k in range(len(_AROUND)):
+        if not looked_up[k]:
+            _column_run(cell, k, tiles, index, runs)
+            looked_up[k] = True
         for j in range(runs[k, 0], runs[k, 1]):
             z = keys[j] & _Z_MASK
             if z < z_cell - 2:
@@ -106,16 +112,17 @@ def _have_neighbours(queries: np.ndarray, cells: np.ndarray, tiles: np.ndarray, 
     ``count`` neighbours nearer than ``radius_m`` among ``points`` and ``extra_points``."""
     radius2 = radius_m * radius_m
     index, extra_index = _column_index(keys, tiles), _column_index(extra_keys, tiles)
-    runs, extra_runs = np.empty((25, 2), np.int64), np.empty((25, 2), np.int64)
+    runs, extra_runs = np.empty((len(_AROUND), 2), np.int64), np.empty((len(_AROUND), 2), np.int64)
+    looked_up, extra_looked_up = np.zeros(len(_AROUND), np.bool_), np.zeros(len(_AROUND), np.bool_)
     out = np.zeros(len(queries), np.bool_)
     for i in range(len(queries)):
-        if i == 0 or cells[i, 0] != cells[i - 1, 0] or cells[i, 1] != cells[i - 1, 1]:  # looked up once a column
-            _columns_around(cells[i], tiles, index, runs)
-            _columns_around(cells[i], tiles, extra_index, extra_runs)
-        found = _neighbours_up_to(queries[i], cells[i, 2], keys, order, points, runs, radius2, count)
+        if i > 0 and (cells[i, 0] != cells[i - 1, 0] or cells[i, 1] != cells[i - 1, 1]):  # another column
+            looked_up[:], extra_looked_up[:] = False, False
+        found = _neighbours_up_to(queries[i], cells[i], keys, order, points, tiles, index, runs, looked_up,
+                                  radius2, count)
         if found < count:
-            found += _neighbours_up_to(queries[i], cells[i, 2], extra_keys, extra_order, extra_points, extra_runs,
-                                       radius2, count - found)
+            found += _neighbours_up_to(queries[i], cells[i], extra_keys, extra_order, extra_points, tiles,
+                                       extra_index, extra_runs, extra_looked_up, radius2, count - found)
         out[i] = found >= count
     return out
 
