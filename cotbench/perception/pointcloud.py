@@ -160,12 +160,13 @@ def frame_cloud(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: dict, position
 
 def random_thirds(n: int, cap: int, rng: np.random.Generator) -> np.ndarray:
     """Indices (sorted) left of ``n`` points after removing a random third until at most ``cap``."""
-    keep = np.arange(n)
-    while len(keep) > cap:
-        drop = np.zeros(len(keep), bool)
-        drop[rng.choice(len(keep), len(keep) // 3, replace=False)] = True
-        keep = keep[~drop]
-    return keep
+    keep, size = None, n
+    while size > cap:
+        kept = np.ones(size, bool)
+        kept[rng.choice(size, size // 3, replace=False)] = False
+        left = np.flatnonzero(kept)  # of the points left before this round
+        keep, size = (left if keep is None else keep[left]), len(left)
+    return np.arange(n) if keep is None else keep
 
 
 class MergedCloud:
