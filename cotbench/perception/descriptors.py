@@ -45,11 +45,12 @@ def _pixels(points: np.ndarray, position: np.ndarray, quat: np.ndarray, k: dict)
 def sample_in_view(points: np.ndarray, subset: np.ndarray | None, position_m: np.ndarray, quat_xyzw: np.ndarray,
                    intrinsics: dict, samples: int, rng: np.random.Generator) -> np.ndarray:
     """Indices of up to ``samples`` points of interest (:func:`sample_points`) among the
-    cloud points (of the sorted ``subset``, when given) a camera at this pose sees."""
+    cloud points (of ``subset``, when given) a camera at this pose sees."""
     seen = visible(points, position_m, quat_xyzw, intrinsics, VIEW_MIN_RANGE_M, WALK_RANGE_M)
-    if subset is not None:  # only those in the subset (both sorted)
-        at = np.minimum(np.searchsorted(subset, seen), len(subset) - 1)
-        seen = seen[subset[at] == seen]
+    if subset is not None:  # only those in the subset (seen stays sorted)
+        member = np.zeros(len(points), bool)
+        member[subset] = True
+        seen = seen[member[seen]]
     return seen[sample_points(points[seen], samples, rng)] if len(seen) else seen
 
 

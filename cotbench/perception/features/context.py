@@ -110,7 +110,7 @@ class FeatureContext:
         if key not in self.cache:
             out = []
             for idx in self.tree.query_ball_point(centres, radius_m, return_sorted=False):
-                idx = np.asarray(idx, int)
+                idx = np.fromiter(idx, np.int64, len(idx))  # a list of ints: fromiter knows the type and the length
                 if len(idx) > MAX_NEIGHBOURS:
                     idx = self.rng.choice(idx, MAX_NEIGHBOURS, replace=False)
                 out.append(idx)
