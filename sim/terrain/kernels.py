@@ -223,49 +223,56 @@ def sheet_node(geometry: np.ndarray, x: float, y: float) -> int:
 
 
 @numba.njit(cache=True)
-def _relax_sheet_node(nodes: np.ndarray, geometry: np.ndarray, c: int, i: int, j: int) -> float:
-    """Gauss-Seidel update of node ``c`` = (i, j): membrane springs to its neighbours'
-    present displacements, the feet's force (linearised: ``force - tangent (u - start)``)
-    and the floor's bristle friction; returns the friction work of its slide (J)."""
-    u, anchor = nodes[:, SHEET_UX:SHEET_UY + 1], nodes[:, SHEET_AX:SHEET_AY + 1]
-    force_x, force_y, tangent = nodes[c, SHEET_FX], nodes[c, SHEET_FY], nodes[c, SHEET_TANGENT]
-    start_x, start_y, load_n = nodes[c, SHEET_SX], nodes[c, SHEET_SY], nodes[c, SHEET_LOAD]
-    nx, ny = int(geometry[_SNX]), int(geometry[_SNY])
-    k1, k2 = geometry[_K1], geometry[_K2]
+def _relax_sheet_node(nodes: np.ndarray, c: int, i: int, j: int, nx: int, ny: int, k1: float, k2: float,
+                      friction: float, own_n: float, stick: float) -> float:
+    """Gauss-Seidel update of node ``c`` = (i, j) of an ``nx`` x ``ny`` sheet (lattice
+    springs ``k1``, ``k2``, N/m; floor friction, a node's own weight, N, stick range, m):
+    membrane springs to its neighbours' present displacements, the feet's force
+    (linearised: ``force - tangent (u - start)``) and the floor's bristle friction; returns
+    the friction work of its slide (J)."""
+    tangent = nodes[c, SHEET_TANGENT]
     axx, ayy, axy = tangent, tangent, 0.0  # the node's stiffness (2 x 2, symmetric; the feet's is isotropic) ...
-    bx, by = force_x + tangent * start_x, force_y + tangent * start_y  # ... and its load
+    bx = nodes[c, SHEET_FX] + tangent * nodes[c, SHEET_SX]  # ... and its load
+    by = nodes[c, SHEET_FY] + tangent * nodes[c, SHEET_SY]
     # nearest neighbours along x and along y: each cell gives k1 / 2 to each of its four sides,
     # so a side on the sheet's edge (one cell) has half an inner side's stiffness
     kx = 0.5 * k1 * ((j > 0) + (j < ny - 1))
     ky = 0.5 * k1 * ((i > 0) + (i < nx - 1))
-    for di in (-1, 1):
-        if 0 <= i + di < nx:
-            axx += kx
-            bx += kx * u[c + di, 0]
-        if 0 <= j + di < ny:
-            ayy += ky
-            by += ky * u[c + di * nx, 1]
-    for di in (-1, 1):  # diagonals: k2 e e^T with e = (di, dj) / sqrt(2)
-        for dj in (-1, 1):
-            if 0 <= i + di < nx and 0 <= j + dj < ny:
-                n = c + dj * nx + di
-                s = 0.5 * k2
-                along = u[n, 0] + di * dj * u[n, 1]
-                axx += s
-                ayy += s
-                axy += s * di * dj
-                bx += s * along
-                by += s * di * dj * along
-    mu_n, stick = geometry[_MU] * (load_n + geometry[_OWN]), geometry[_STICK]
+    left, right, below, above = i > 0, i < nx - 1, j > 0, j < ny - 1
+    if left:
+        axx += kx
+        bx += kx * nodes[c - 1, SHEET_UX]
+    if below:
+        ayy += ky
+        by += ky * nodes[c - nx, SHEET_UY]
+    if right:
+        axx += kx
+        bx += kx * nodes[c + 1, SHEET_UX]
+    if above:
+        ayy += ky
+        by += ky * nodes[c + nx, SHEET_UY]
+    # diagonals: k2 e e^T with e = (di, dj) / sqrt(2), summed in the order (-1, -1), (-1, 1),
+    # (1, -1), (1, 1); ``sign`` = di dj
+    s = 0.5 * k2
+    for on, n, sign in ((left and below, c - nx - 1, 1.0), (left and above, c + nx - 1, -1.0),
+                        (right and below, c - nx + 1, -1.0), (right and above, c + nx + 1, 1.0)):
+        if on:
+            along = nodes[n, SHEET_UX] + sign * nodes[n, SHEET_UY]
+            axx += s
+            ayy += s
+            axy += sign * s
+            bx += s * along
+            by += sign * s * along
+    mu_n = friction * (nodes[c, SHEET_LOAD] + own_n)
     kf = mu_n / stick  # sticking: a bristle of this stiffness to the anchor
-    ax, ay = anchor[c, 0], anchor[c, 1]
+    ax, ay = nodes[c, SHEET_AX], nodes[c, SHEET_AY]
     det = (axx + kf) * (ayy + kf) - axy * axy
     tx = ((ayy + kf) * (bx + kf * ax) - axy * (by + kf * ay)) / det
     ty = ((axx + kf) * (by + kf * ay) - axy * (bx + kf * ax)) / det
     ex, ey = tx - ax, ty - ay
     reach = np.hypot(ex, ey)
     if reach <= stick:
-        u[c, 0], u[c, 1] = tx, ty
+        nodes[c, SHEET_UX], nodes[c, SHEET_UY] = tx, ty
         return 0.0
     ex, ey = ex / reach, ey / reach  # sliding: the floor holds back with mu N, against the slide
     bx, by = bx - mu_n * ex, by - mu_n * ey
@@ -273,30 +280,30 @@ def _relax_sheet_node(nodes: np.ndarray, geometry: np.ndarray, c: int, i: int, j
     ux, uy = (ayy * bx - axy * by) / det, (axx * by - axy * bx) / det
     nax, nay = ux - stick * ex, uy - stick * ey  # the anchor follows, a stick range behind
     slide = np.hypot(nax - ax, nay - ay)
-    u[c, 0], u[c, 1] = ux, uy
-    anchor[c, 0], anchor[c, 1] = nax, nay
+    nodes[c, SHEET_UX], nodes[c, SHEET_UY] = ux, uy
+    nodes[c, SHEET_AX], nodes[c, SHEET_AY] = nax, nay
     return mu_n * slide
 
 
 @numba.njit(cache=True)
 def sweep_sheet(nodes: np.ndarray, geometry: np.ndarray, totals: np.ndarray, window: np.ndarray, backward: bool) -> None:
     """One Gauss-Seidel pass over the nodes in ``window`` (i0, i1, j0, j1, inclusive; the
-    rest hold where they are), backward or forward (alternate them: a symmetric sweep),
-    under the loads in ``nodes`` (the feet's normal load, N, their shear force at the
-    step's start, N, and its tangent, N/m, about the field at the step's start). Adds the
-    sliding work to ``totals`` and stores the largest node move there."""
-    nx = int(geometry[_SNX])
+    rest hold where they are), row by row, backward or forward (alternate them: a
+    symmetric sweep), under the loads in ``nodes`` (the feet's normal load, N, their shear
+    force at the step's start, N, and its tangent, N/m, about the field at the step's
+    start). Adds the sliding work to ``totals`` and stores the largest node move there."""
+    nx, ny = int(geometry[_SNX]), int(geometry[_SNY])
+    k1, k2, friction, own_n, stick = geometry[_K1], geometry[_K2], geometry[_MU], geometry[_OWN], geometry[_STICK]
     i0, i1, j0, j1 = window[0], window[1], window[2], window[3]
-    wide = i1 - i0 + 1
-    count = wide * (j1 - j0 + 1)
     largest = 0.0
-    for step in range(count):
-        k = count - 1 - step if backward else step
-        i, j = i0 + k % wide, j0 + k // wide
-        c = j * nx + i
-        before_x, before_y = nodes[c, SHEET_UX], nodes[c, SHEET_UY]
-        totals[SHEET_WORK] += _relax_sheet_node(nodes, geometry, c, i, j)
-        largest = max(largest, abs(nodes[c, SHEET_UX] - before_x), abs(nodes[c, SHEET_UY] - before_y))
+    for row in range(j1 - j0 + 1):
+        j = j1 - row if backward else j0 + row
+        for column in range(i1 - i0 + 1):
+            i = i1 - column if backward else i0 + column
+            c = j * nx + i
+            before_x, before_y = nodes[c, SHEET_UX], nodes[c, SHEET_UY]
+            totals[SHEET_WORK] += _relax_sheet_node(nodes, c, i, j, nx, ny, k1, k2, friction, own_n, stick)
+            largest = max(largest, abs(nodes[c, SHEET_UX] - before_x), abs(nodes[c, SHEET_UY] - before_y))
     totals[SHEET_MOVED] = largest
 
 
