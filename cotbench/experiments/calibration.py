@@ -384,14 +384,15 @@ def calibrate(targets: Targets, parameters: Sequence[str], out: Path, evaluation
     stats = mean_statistics(cache, jobs_of(favourite))
     order = sorted(range(len(history)), key=lambda i: history[i][1])
     answer, chosen, favourite_loss = "search mean", favourite, targets.loss(stats)
-    if history[order[0]][1] < favourite_loss:
-        answer, chosen, stats = "least loss walked", *history[order[0]][::2]
+    best_values, best_loss, best_stats = history[order[0]]
+    if best_loss < favourite_loss:
+        answer, chosen, stats = "least loss walked", best_values, best_stats
     top = [history[i][0] for i in order[:max(3, math.ceil(BEST_SHARE * len(history)))]]
     record = {"targets": str(targets.path.resolve()), "source": targets.source, "parameters": list(parameters),
               "seeds": seeds, "length_m": length_m, "seed": seed, "evaluations": len(history),
               **({"pose_rate_hz": targets.pose_rate_hz} if targets.pose_rate_hz is not None else {}),
               "answer": answer, "loss": targets.loss(stats), "search_mean_loss": favourite_loss,
-              "lowest_loss_seen": history[order[0]][1], "fit": targets.fit(stats),
+              "lowest_loss_seen": best_loss, "fit": targets.fit(stats),
               "spread": {p: [min(v[p] for v in top), max(v[p] for v in top)] for p in parameters}}
     write_materials(out, chosen, record)
     return record

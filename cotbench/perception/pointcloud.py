@@ -111,7 +111,8 @@ def _have_neighbours(queries: np.ndarray, cells: np.ndarray, tiles: np.ndarray, 
     another; their tiles and those beside them are the sorted ``tiles``) has at least
     ``count`` neighbours nearer than ``radius_m`` among ``points`` and ``extra_points``."""
     radius2 = radius_m * radius_m
-    index, extra_index = _column_index(keys, tiles), _column_index(extra_keys, tiles)
+    has_extra = len(extra_keys) > 0  # the dense gate has none: no index to build for it
+    index, extra_index = _column_index(keys, tiles), _column_index(extra_keys, tiles if has_extra else tiles[:0])
     runs, extra_runs = np.empty((len(_AROUND), 2), np.int64), np.empty((len(_AROUND), 2), np.int64)
     looked_up, extra_looked_up = np.zeros(len(_AROUND), np.bool_), np.zeros(len(_AROUND), np.bool_)
     out = np.zeros(len(queries), np.bool_)
@@ -120,7 +121,7 @@ def _have_neighbours(queries: np.ndarray, cells: np.ndarray, tiles: np.ndarray, 
             looked_up[:], extra_looked_up[:] = False, False
         found = _neighbours_up_to(queries[i], cells[i], keys, order, points, tiles, index, runs, looked_up,
                                   radius2, count)
-        if found < count:
+        if found < count and has_extra:
             found += _neighbours_up_to(queries[i], cells[i], extra_keys, extra_order, extra_points, tiles,
                                        extra_index, extra_runs, extra_looked_up, radius2, count - found)
         out[i] = found >= count
