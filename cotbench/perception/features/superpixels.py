@@ -31,30 +31,44 @@ def slic(image: np.ndarray, n_segments: int, compactness: float) -> np.ndarray:
     """Labels (H, W, intp, from 0) of ``image`` (H, W, 3, taken as float64), as
     ``skimage.segmentation.slic(image, n_segments, compactness, convert2lab=False,
     start_label=0, channel_axis=-1)`` gives them for that float64 image."""
-    image = np.array(image, dtype=np.float64)
+    image = np.ascontiguousarray(image, dtype=np.float64)
     if image.ndim != 3 or image.shape[2] != 3:
         raise ValueError(f"slic: expected an (H, W, 3) image, got shape {image.shape}")
     low, high = image.min(), image.max()
     if not (np.isfinite(low) and np.isfinite(high)):
         raise ValueError("slic: the image has non-finite values")
-    image -= low
-    if high != low:
-        image /= high - low
     height, width = image.shape[:2]
     grid = regular_grid((1, height, width), n_segments)
-    rows, cols = np.mgrid[:height, :width]
-    centres_y, centres_x = rows[grid[1:]].ravel(), cols[grid[1:]].ravel()
-    count = centres_y.size
-    centres = np.zeros((count, 5))  # y, x, then the three channels
-    centres[:, 0], centres[:, 1] = centres_y, centres_x
+    rows, cols = np.arange(height)[grid[1]], np.arange(width)[grid[2]]
+    count = rows.size * cols.size
+    centres = np.zeros((count, 5))  # y, x, then the three channels; row-major over the grid
+    centres[:, 0], centres[:, 1] = np.repeat(rows, cols.size), np.tile(cols, rows.size)
     step = np.float32(max(float(s.step) if s.step is not None else 1.0 for s in grid))  # a C float there
     weight = 1.0 / float(step * step)  # 1 / S^2
-    planes = np.ascontiguousarray(np.moveaxis(image * (1.0 / compactness), 2, 0))
+    planes = _scaled_planes(image, low, high - low if high != low else 1.0, 1.0 / compactness)
     steps = regular_grid((1, height, width), count)
     step_y, step_x = (int(s.step if s.step is not None else 1) for s in steps[1:])
     labels = _assign(planes, centres, step_y, step_x, weight, MAX_ITERATIONS)
     size = height * width / count
     return _connect(labels, int(MIN_SIZE_FACTOR * size), int(MAX_SIZE_FACTOR * size))
+
+
+@numba.njit(cache=True)
+def _scaled_planes(image, low, span, scale):
+    """The channels as planes (3, H, W): ``((image - low) / span) * scale``, each value
+    in that order, as scikit-image rescales the image to [0, 1] and then by ``scale``
+    (a span of 1 where the image is constant: no division there)."""
+    height, width, channels = image.shape
+    planes = np.empty((channels, height, width))
+    divide = span != 1.0
+    for y in range(height):
+        for x in range(width):
+            for c in range(channels):
+                value = image[y, x, c] - low
+                if divide:
+                    value = value / span
+                planes[c, y, x] = value * scale
+    return planes
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -124,21 +138,40 @@ def _assign(planes, centres, step_y, step_x, weight, iterations):
                                        max(x0, first * _PIECE), min(x1, (last + 1) * _PIECE))
         if not change:
             break
-        sums = np.zeros(centres.shape)
-        counts = np.zeros(centres.shape[0], dtype=np.int64)
-        for y in range(height):
-            for x in range(width):
-                k = labels[y, x]
-                counts[k] += 1
-                sums[k, 0] += float(y)
-                sums[k, 1] += float(x)
-                for c in range(3):
-                    sums[k, 2 + c] += planes[c, y, x]
-        for k in range(centres.shape[0]):
+        sums, counts = _segment_sums(planes, labels, count)
+        for k in range(count):
             n = float(counts[k])
             for c in range(5):
                 centres[k, c] = sums[k, c] / n
     return labels
+
+
+@numba.njit(cache=True)
+def _segment_sums(planes, labels, count):
+    """Each segment's sums of y, x and the channels over its pixels, and its pixel count.
+
+    The pixels are added in raster order, as scikit-image adds them; a run of one label
+    along a row is added into locals (the same additions in the same order, without a
+    store and reload between neighbours)."""
+    _, height, width = planes.shape
+    sums = np.zeros((count, 5))
+    counts = np.zeros(count, dtype=np.int64)
+    for y in range(height):
+        p0, p1, p2, row = planes[0, y], planes[1, y], planes[2, y], labels[y]
+        x = 0
+        while x < width:
+            k, start = row[x], x
+            s_y, s_x, s_0, s_1, s_2 = sums[k, 0], sums[k, 1], sums[k, 2], sums[k, 3], sums[k, 4]
+            while x < width and row[x] == k:
+                s_y += float(y)
+                s_x += float(x)
+                s_0 += p0[x]
+                s_1 += p1[x]
+                s_2 += p2[x]
+                x += 1
+            sums[k, 0], sums[k, 1], sums[k, 2], sums[k, 3], sums[k, 4] = s_y, s_x, s_0, s_1, s_2
+            counts[k] += x - start
+    return sums, counts
 
 
 @numba.njit(cache=True)
