@@ -23,6 +23,7 @@ from __future__ import annotations
 import contextlib
 import csv
 import hashlib
+import importlib
 import json
 import os
 import sys
@@ -38,19 +39,16 @@ import numpy as np
 from tqdm import tqdm
 
 from cotbench import plugins
-from cotbench.data import cot
 from cotbench.experiments import learners, scenarios
-from cotbench.perception import descriptors, features, pairs, pointcloud, storage
+from cotbench.perception import features
 from cotbench.data.episode import Episode
 from cotbench.executors import check_cluster, local_pool, run_jobs
 from cotbench.locks import output_lock
-from cotbench.perception.features import colour, context, geometric, image
 from cotbench.experiments.learners import Learner
 from cotbench.experiments.scenarios import Part, Plan, plan, run_protocol
 from cotbench.perception.pairs import Pairs, walk_pairs
 from cotbench.versions import numeric_versions, software
 from models import registry
-from sim.terrain import layout
 
 DEFAULT_LEARNERS = ("igmn", "hoeffding", "svr", "tree", "mean")
 CLOUD_FEATURES = ("RGB-M", "Lab-M", "Lab-P", "RGB-M Shape", "Lab-M Shape", "Lab-M Ori", "Lab-M Height",
@@ -64,12 +62,21 @@ def default_features(p: Plan) -> tuple[str, ...]:
     return CLOUD_FEATURES + (IMAGE_FEATURES if p.uses_images else ())
 
 
+PAIR_MODULES = ("cotbench.perception.features", "cotbench.perception.features.colour",
+                "cotbench.perception.features.context", "cotbench.perception.features.geometric",
+                "cotbench.perception.features.image", "cotbench.perception.features.superpixels",
+                "cotbench.perception.descriptors", "cotbench.perception.pointcloud", "cotbench.perception.pairs",
+                "cotbench.perception.storage", "cotbench.data.dataset", "cotbench.data.episode",
+                "cotbench.data.pinhole", "cotbench.data.cot", "sim.energy", "sim.terrain.layout")
+"""Every module whose code can move a pair's number: what reads episodes, makes pairs and
+the thesis' features, labels the terrain and computes the CoT."""
+
+
 def builtin_identity() -> str:
-    """The code identity of the built-in stack: the modules that make pairs and the
-    thesis' features (one unit: they share the context's random stream), and the versions
-    of the packages that can move a number."""
-    code = plugins.file_identity(features, colour, context, geometric, image, descriptors, pointcloud, pairs,
-                                 storage, cot, layout)
+    """The code identity of the built-in stack: the modules that read episodes and make
+    pairs and the thesis' features (one unit: they share the context's random stream),
+    and the versions of the packages that can move a number."""
+    code = plugins.file_identity(*map(importlib.import_module, PAIR_MODULES))
     return hashlib.sha1(json.dumps([code, numeric_versions()]).encode()).hexdigest()[:16]
 
 

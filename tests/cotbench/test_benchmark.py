@@ -377,3 +377,36 @@ def test_the_progress_bar_names_the_task_it_waits_on(capsys):
     assert ended == ["to its end"]
     assert "waiting on WALK-A since" in said[0] and "waiting on WALK-B since" in said[1]
     assert "WALK-B" not in said[0]
+
+
+def test_the_pair_cache_key_covers_every_module_the_pair_modules_import():
+    """A change to any code that makes a pair's number must change the cache key: each
+    project module of perception and data that a pair module imports is a pair module."""
+    import ast
+    import importlib
+
+    from cotbench.experiments.benchmark import PAIR_MODULES
+
+    missing = set()
+    for name in PAIR_MODULES:
+        tree = ast.parse(open(importlib.import_module(name).__file__).read())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                targets = [node.module, *(f"{node.module}.{a.name}" for a in node.names)]
+            elif isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            else:
+                continue
+            for target in targets:
+                if target.startswith(("cotbench.perception.", "cotbench.data.")) and _is_module(target):
+                    missing |= {target} - set(PAIR_MODULES)
+    assert not missing, f"modules that make pairs but not the cache key: {sorted(missing)}"
+
+
+def _is_module(name: str) -> bool:
+    import importlib.util
+
+    try:
+        return importlib.util.find_spec(name) is not None
+    except ModuleNotFoundError:
+        return False
