@@ -45,7 +45,7 @@ from cotbench.data.episode import Episode
 from cotbench.executors import check_cluster, local_pool, run_jobs
 from cotbench.locks import output_lock
 from cotbench.experiments.learners import Learner
-from cotbench.experiments.scenarios import Part, Plan, plan, run_protocol
+from cotbench.experiments.scenarios import Part, Plan, plan, run_protocols
 from cotbench.perception.pairs import Pairs, walk_pairs
 from cotbench.versions import numeric_versions, software
 from models import registry
@@ -184,26 +184,58 @@ def _part_name(job: PartJob) -> str:
 
 
 def _cell_name(args: tuple) -> str:
-    item, feature = args[:2]
-    return f"the cell of learner {getattr(item, 'spec', item)!r} on {feature!r}"
+    item, feature, *_, streams = args
+    shared = f" ({len(streams)} scenarios learning alike)" if len(streams) > 1 else ""
+    return f"the cell of learner {getattr(item, 'spec', item)!r} on {feature!r}{shared}"
 
 
-def _cell_job(args: tuple[str | Any, str, np.ndarray, np.ndarray, np.ndarray, int, str]) -> dict:
-    item, feature, X, y, learn, seed, key = args
+def _cells_job(args: tuple[str | Any, str, np.ndarray, np.ndarray, int, tuple[tuple[np.ndarray, np.ndarray, str], ...]]
+               ) -> list[dict]:
+    """The cells of one learner and feature whose streams share their learning part: the
+    learning done once (:func:`cotbench.experiments.scenarios.run_protocols`), each cell
+    scored on its own inference part. Each cell's ``wall_s`` is its share of the time."""
+    item, feature, X_learn, y_learn, seed, streams = args
     learner = learners.resolve(item)  # in the worker: a spec resolves here, an object arrives pickled
     start = time.perf_counter()
-    pred, model = run_protocol(learner, X, y, learn, seed)
-    wall = time.perf_counter() - start
-    infer = ~learn  # a score is over every inference pair
-    if not np.isfinite(pred[infer]).all():  # learners.predictions refuses such a prediction; this is the protocol's
-        raise ValueError(f"learner {learner.spec!r} on {feature!r}: {int((~np.isfinite(pred[infer])).sum())} "
+    runs = run_protocols(learner, X_learn, y_learn, [(X, y) for X, y, _ in streams], seed)
+    wall = (time.perf_counter() - start) / len(streams)
+    return [_scored(learner, feature, pred, model, y_learn, y, key, wall)
+            for (pred, model), (_, y, key) in zip(runs, streams)]
+
+
+def _scored(learner: Learner, feature: str, pred: np.ndarray, model: Any, y_learn: np.ndarray, y_infer: np.ndarray,
+            key: str, wall_s: float) -> dict:
+    """A cell's record: its score over every inference pair and its predictions."""
+    infer = pred[len(y_learn):]
+    if not np.isfinite(infer).all():  # learners.predictions refuses such a prediction; this is the protocol's
+        raise ValueError(f"learner {learner.spec!r} on {feature!r}: {int((~np.isfinite(infer)).sum())} "
                          f"inference pairs have no prediction")
-    err = np.abs(pred[infer] - y[infer])
+    err = np.abs(infer - y_infer)
     return {"learner": learner.spec, "feature": feature,
             "mean_abs_error": float(err.mean()) if err.size else np.nan,
-            "var_abs_error": float(err.var()) if err.size else np.nan, "n_learn": int(learn.sum()),
-            "n_infer": int(infer.sum()), "leaves": registry.n_leaves(model), "wall_s": round(wall, 3),
+            "var_abs_error": float(err.var()) if err.size else np.nan, "n_learn": len(y_learn),
+            "n_infer": len(y_infer), "leaves": registry.n_leaves(model), "wall_s": round(wall_s, 3),
             "key": key, "prediction": pred.tolist()}
+
+
+def _shared_learning(cells: list[tuple]) -> list[list[int]]:
+    """The cells (``(item, feature, X, y, n_learn, seed, key)``) grouped by what they learn:
+    the same learner, feature and seed on the same learning pairs, bit for bit (walk-to-walk
+    and walk-to-flight learn from the same walk scans), in the order of their first cell."""
+    groups: dict[tuple, list[int]] = {}
+    for i, (item, feature, X, y, n, seed, _) in enumerate(cells):
+        learned = hashlib.sha1(np.ascontiguousarray(X[:n]).tobytes() + np.ascontiguousarray(y[:n]).tobytes())
+        same = (item if isinstance(item, str) else id(item), feature, seed, X.shape[1:], X.dtype.str, n,
+                learned.hexdigest())
+        groups.setdefault(same, []).append(i)
+    return list(groups.values())
+
+
+def _group_job(cells: list[tuple]) -> tuple:
+    """The task of cells that learn alike: the learning part once, each cell's inference
+    part and key."""
+    item, feature, X, y, n, seed, _ = cells[0]
+    return item, feature, X[:n], y[:n], seed, tuple((c[2][n:], c[3][n:], c[6]) for c in cells)
 
 
 @dataclass(frozen=True)
@@ -318,10 +350,12 @@ def run_grids(grids: list[tuple[Grid, Path]], workers: int | None = None, progre
         runs = [_open_run(grid, out) for grid, out in grids]
         paired = time.perf_counter()
         todo = [(i, args) for i, r in enumerate(runs) for args in r.todo]
-        cells = run_jobs(_cell_job, [a for _, a in todo], timeout_s=task_timeout_s, describe=_cell_name, **where)
-        saved = iter(i for i, _ in todo)
-        for result in _awaited(cells, [a for _, a in todo], _cell_label, _desc(grids, "cells"), progress):
-            runs[next(saved)].save(result)
+        groups = _shared_learning([args for _, args in todo])
+        jobs = [_group_job([todo[i][1] for i in group]) for group in groups]
+        cells = run_jobs(_cells_job, jobs, timeout_s=task_timeout_s, describe=_cell_name, **where)
+        for group, results in zip(groups, _awaited(cells, jobs, _cell_label, _desc(grids, "cells"), progress)):
+            for i, result in zip(group, results):
+                runs[todo[i][0]].save(result)
         learned = time.perf_counter()
         for r in runs:
             r.close()
@@ -351,7 +385,7 @@ def _part_label(job: PartJob) -> str:
 
 
 def _cell_label(args: tuple) -> str:
-    return f"{getattr(args[0], 'spec', args[0])} on {args[1]}"
+    return f"{getattr(args[0], 'spec', args[0])} on {args[1]}" + (f" x{len(args[-1])}" if len(args[-1]) > 1 else "")
 
 
 def _desc(grids: list[tuple[Grid, Path]], stage: str) -> str:
@@ -430,7 +464,7 @@ def _open_run(grid: Grid, out: Path) -> _Run:
             if saved is not None and saved.get("key") == key:
                 cells.append(saved)
             else:
-                todo.append((item, feature, stream.X[feature], stream.y, learn, seed, key))
+                todo.append((item, feature, stream.X[feature], stream.y, int(learn.sum()), seed, key))
     for stale in set((out / "cells").glob("*.json")) - wanted:  # another configuration's
         stale.unlink()
     return _Run(grid, out, stream, learn, part_index, cells, todo)

@@ -28,6 +28,7 @@ predict the inference part. Errors are reported on the inference part for every 
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -129,23 +130,54 @@ def new_learner(learner: str | Learner, y_learn: np.ndarray, seed: int = 0) -> A
 
 def run_protocol(learner: str | Learner, X: np.ndarray, y: np.ndarray, learn: np.ndarray, seed: int = 0
                  ) -> tuple[np.ndarray, object]:
-    """Predictions for every pair, and the learned model. Incremental learners (with
-    ``partial_fit``): predict then learn, pair by pair (the first pair has no prediction:
-    NaN). Batch learners: fit on ``learn`` pairs, predict all (the learning part's
-    predictions are in-sample)."""
+    """Predictions for every pair, and the learned model; ``learn`` marks the learning
+    pairs, which come first (a scenario's stream: its learning part, then its inference
+    part). Incremental learners (with ``partial_fit``): predict then learn, pair by pair
+    (the first pair has no prediction: NaN). Batch learners: fit on the learning pairs,
+    predict the learning part (in-sample) and the inference part."""
+    learn = np.asarray(learn, bool)
+    n = int(learn.sum())
+    if learn[n:].any():
+        raise ValueError("run_protocol: the learning pairs must come first (the stream's learning part, then "
+                         "its inference part)")
+    return run_protocols(learner, X[:n], y[:n], [(X[n:], y[n:])], seed)[0]
+
+
+def run_protocols(learner: str | Learner, X_learn: np.ndarray, y_learn: np.ndarray,
+                  inferences: list[tuple[np.ndarray, np.ndarray]], seed: int = 0) -> list[tuple[np.ndarray, object]]:
+    """:func:`run_protocol` for streams that share their learning part (``X_learn``,
+    ``y_learn``) and go on with inference parts of their own (``inferences``: (X, y) each),
+    the learning done once: each stream's predictions and model are those
+    :func:`run_protocol` gives it alone. An incremental learner goes on from a copy of its
+    state at the end of the learning part; a batch learner predicts each part apart
+    (scikit-learn's subset invariance: a row's prediction does not depend on the others)."""
     learner = learner if isinstance(learner, Learner) else learners.resolve(learner)
-    model = learner.new(y[learn], seed)
-    pred = np.full(len(y), np.nan)
+    model = learner.new(y_learn, seed)
     if learners.is_incremental(model):
-        for i in range(len(y)):
-            if i > 0:
-                pred[i] = learners.predictions(learner, model, X[i : i + 1])[0]
-            _learning(learner, "partial_fit", model.partial_fit, X[i : i + 1], y[i : i + 1])
-        return pred, model
-    if learn.sum() < 2:
-        raise ValueError(f"{learner.spec} needs at least 2 learning pairs, got {int(learn.sum())}")
-    _learning(learner, "fit", model.fit, X[learn], y[learn])
-    return learners.predictions(learner, model, X), model
+        learned = _predict_then_learn(learner, model, X_learn, y_learn, first=True)
+        out = []
+        for i, (X, y) in enumerate(inferences):
+            own = model if i == len(inferences) - 1 else copy.deepcopy(model)
+            out.append((np.concatenate([learned, _predict_then_learn(learner, own, X, y, first=not len(y_learn))]),
+                        own))
+        return out
+    if len(y_learn) < 2:
+        raise ValueError(f"{learner.spec} needs at least 2 learning pairs, got {len(y_learn)}")
+    _learning(learner, "fit", model.fit, X_learn, y_learn)
+    learned = learners.predictions(learner, model, X_learn)
+    return [(np.concatenate([learned, learners.predictions(learner, model, X) if len(X) else np.empty(0)]), model)
+            for X, _ in inferences]
+
+
+def _predict_then_learn(learner: Learner, model: Any, X: np.ndarray, y: np.ndarray, first: bool) -> np.ndarray:
+    """An incremental learner's predictions of each pair before it learns it (NaN for the
+    stream's first pair, when ``first``)."""
+    pred = np.full(len(y), np.nan)
+    for i in range(len(y)):
+        if i > 0 or not first:
+            pred[i] = learners.predictions(learner, model, X[i : i + 1])[0]
+        _learning(learner, "partial_fit", model.partial_fit, X[i : i + 1], y[i : i + 1])
+    return pred
 
 
 def _learning(learner: Learner, what: str, learn: Any, X: np.ndarray, y: np.ndarray) -> None:

@@ -67,6 +67,23 @@ def test_batch_learners_learn_only_the_learning_part():
     assert np.allclose(pred[50:], 10.0)
 
 
+@pytest.mark.parametrize("learner", ["igmn", "hoeffding", "svr", "tree", "mean"])
+def test_streams_that_learn_alike_learn_once_and_predict_what_each_alone_predicts(learner):
+    rng = np.random.default_rng(3)
+    X_learn, y_learn = rng.normal(size=(120, 3)), 40.0 + 10.0 * rng.normal(size=120)
+    inferences = [(rng.normal(size=(n, 3)), 40.0 + 10.0 * rng.normal(size=n)) for n in (60, 45, 1)]
+    shared = scenarios.run_protocols(learner, X_learn, y_learn, inferences, seed=2)
+    for (X, y), (pred, _) in zip(inferences, shared):
+        alone, _ = run_protocol(learner, np.vstack([X_learn, X]), np.concatenate([y_learn, y]),
+                                np.arange(len(y_learn) + len(y)) < len(y_learn), seed=2)
+        assert np.array_equal(pred, alone, equal_nan=True)
+
+
+def test_the_protocol_refuses_learning_pairs_after_inference_pairs():
+    with pytest.raises(ValueError, match="learning pairs must come first"):
+        run_protocol("mean", np.zeros((6, 1)), np.arange(6.0), np.array([True, True, False, True, False, False]))
+
+
 def test_storage_pairs_only_within_0_2_m_and_keeps_its_capacity():
     store = FeatureStore(dim=1, capacity=100, rng=np.random.default_rng(0))
     rng = np.random.default_rng(1)
@@ -212,6 +229,24 @@ def test_the_same_grid_in_another_order_writes_the_same_files(reproduced, tmp_pa
                       feature_names=("Lab-M", "RGB-M Shape")[::order], workers=1, progress=False, cache=out / "cache")
     assert _results(tmp_path / "ab") == _results(tmp_path / "ba")
     assert (tmp_path / "ab" / "predictions.csv").read_bytes() == (tmp_path / "ba" / "predictions.csv").read_bytes()
+
+
+def test_a_scenario_alone_gives_what_it_gave_learning_alongside_another(reproduced, tmp_path):
+    """reproduce learns walk-to-flight's cells once with walk-to-walk's (the same walk
+    scans); alone, walk-to-flight learns its own and predicts the same, bit for bit."""
+    from cotbench.experiments.benchmark import run_benchmark
+
+    out, _ = reproduced
+    grid = {"learners": ("igmn", "svr"), "feature_names": ("Lab-M", "Shape")}
+    seed = json.loads((out / "run.json").read_text())["seed"]
+    run_benchmark(out / "dataset", "walk-to-flight", tmp_path, **grid, seed=seed, workers=2, progress=False,
+                  cache=out / "cache")
+    for learner in grid["learners"]:
+        for feature in grid["feature_names"]:
+            cell = f"cells/{learner}__{feature}.json"
+            alone, together = (json.loads((folder / cell).read_text()) for folder in (tmp_path, out / "walk-to-flight"))
+            assert alone["key"] == together["key"]
+            assert np.array_equal(alone["prediction"], together["prediction"], equal_nan=True)
 
 
 def _results(folder):  # every column but the wall time

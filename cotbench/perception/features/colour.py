@@ -5,6 +5,7 @@ float RGB (L 0-100, a and b about -127..127), converted per point before averagi
 from __future__ import annotations
 
 import cv2
+import numba
 import numpy as np
 
 from cotbench.perception.features.context import FeatureContext
@@ -42,9 +43,34 @@ def _means(ctx: FeatureContext, centres: np.ndarray, lab: bool) -> np.ndarray:
         table, own = ctx.cache["lab"], to_lab(own)
     else:
         table = ctx.colours
-    out = np.empty((len(centres), 3))
-    for k, idx in enumerate(ctx.neighbourhoods(centres, MEAN_RADIUS_M)):
-        out[k] = table[idx].mean(axis=0) if len(idx) else own[k]  # fallback: the point's own
+    neighbourhoods = ctx.neighbourhoods(centres, MEAN_RADIUS_M)
+    sizes = np.fromiter(map(len, neighbourhoods), np.int64, len(neighbourhoods))
+    members = np.concatenate(neighbourhoods) if neighbourhoods else np.empty(0, np.int64)
+    return _neighbourhood_means(table, members, np.concatenate([[0], np.cumsum(sizes)]), own, np.zeros(1, table.dtype))
+
+
+@numba.njit(cache=True)
+def _neighbourhood_means(table, members, starts, own, zero):
+    """The mean row of ``table`` over each neighbourhood (``members[starts[k]:starts[k + 1]]``),
+    as numpy's ``table[idx].mean(axis=0)`` gives it: the rows added in order in the table's
+    type (``zero``'s), then divided by the count in float64; an empty neighbourhood gives
+    ``own[k]`` (the point's own colour)."""
+    out = np.empty((len(starts) - 1, 3))
+    for k in range(len(starts) - 1):
+        first, last = starts[k], starts[k + 1]
+        if first == last:
+            out[k] = own[k]
+            continue
+        s0, s1, s2 = zero[0], zero[0], zero[0]
+        for j in range(first, last):
+            row = members[j]
+            s0 += table[row, 0]
+            s1 += table[row, 1]
+            s2 += table[row, 2]
+        n = float(last - first)
+        out[k, 0] = zero.dtype.type(float(s0) / n)
+        out[k, 1] = zero.dtype.type(float(s1) / n)
+        out[k, 2] = zero.dtype.type(float(s2) / n)
     return out
 
 
