@@ -381,6 +381,10 @@ def bench_features(cloud_points: int = 500_000, warm_frames: int = 30, frames: i
                            "kept_points": kept // frames, "merge_frame_ms": round(1000 * float(np.median(merge_s)), 1)}
     pose = (np.array([x, 0.0, CAMERA_HEIGHT_M]), _camera_quat())
     sample_in_view(cloud.points, None, *pose, XtionSpec().intrinsics(), 30, rng)  # compiled code loaded: not a step's
+    names = ("RGB-P", "Lab-P", "RGB-M", "Lab-M", "Height", "Shape", "Ori")
+    warm = FeatureContext(cloud.points[:2000], cloud.colours[:2000], np.random.default_rng(1), ground=TRACK_GROUND)
+    for name in names:  # the same: compiled code loaded on a context of its own
+        features.extract(features.feature_set(name), warm, cloud.points[:3])
     start = time.perf_counter()
     points, colours, subset = cloud.points, cloud.colours, cloud.feature_subset()
     index = sample_in_view(points, subset, *pose, XtionSpec().intrinsics(), 30, rng)
@@ -390,7 +394,7 @@ def bench_features(cloud_points: int = 500_000, warm_frames: int = 30, frames: i
     ctx.tree  # noqa: B018  built once per step
     out["context_ms"] = round(1000 * (time.perf_counter() - start), 1)
     total = out["merge_frame_ms"] + out["sample_30_in_view_ms"] + out["context_ms"]
-    for name in ("RGB-P", "Lab-P", "RGB-M", "Lab-M", "Height", "Shape", "Ori"):
+    for name in names:
         chosen = features.feature_set(name)
         start = time.perf_counter()
         features.extract(chosen, ctx, points[index])
