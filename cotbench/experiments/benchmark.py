@@ -24,7 +24,9 @@ import contextlib
 import csv
 import hashlib
 import importlib
+import io
 import json
+import math
 import os
 import sys
 import tempfile
@@ -485,6 +487,16 @@ def run(dataset: str | Path, scenario: str, out: str | Path, learners: list[str 
     return [{k: c[k] for k in RESULT_COLUMNS} for c in sorted(cells, key=lambda c: (c["learner"], c["feature"]))]
 
 
+CSV_LINE_END = "\r\n"  # the csv module's (its writer's default lineterminator)
+
+
+def _csv_fields(fields: list[Any]) -> str:
+    """``fields`` as the csv module's writer encodes them in a row, without the line end."""
+    line = io.StringIO()
+    csv.writer(line, lineterminator="").writerow(fields)
+    return line.getvalue()
+
+
 def _cell_path(out: Path, learner: str, feature: str) -> Path:
     """A cell's file: its names, made safe for a file name."""
     return out / "cells" / f"{plugins.file_name(learner + '__' + feature.replace(' ', '_'))}.json"
@@ -509,13 +521,15 @@ def _write_results(out: Path, scenario: str, p: Plan, cells: list[dict], stream:
         writer = csv.writer(f)
         writer.writerow(["learner", "feature", "pair", "part", "phase", "terrain", "time_s", "robot_x_m", "robot_y_m",
                          "seen_x_m", "seen_y_m", "truth_cot", "predicted_cot"])
+        pair_columns = [_csv_fields([i, int(part_index[i]), "learn" if learn[i] else "infer", stream.terrain[i],
+                                     f"{stream.time_s[i]:.3f}", f"{stream.robot_xy_m[i, 0]:.4f}",
+                                     f"{stream.robot_xy_m[i, 1]:.4f}", f"{stream.position_m[i, 0]:.4f}",
+                                     f"{stream.position_m[i, 1]:.4f}", f"{stream.y[i]:.4f}"])
+                        for i in range(len(stream))]  # the same in every cell's rows: encoded once
         for cell in cells:
-            for i, pred in enumerate(cell["prediction"]):
-                writer.writerow([cell["learner"], cell["feature"], i, int(part_index[i]),
-                                 "learn" if learn[i] else "infer", stream.terrain[i], f"{stream.time_s[i]:.3f}",
-                                 f"{stream.robot_xy_m[i, 0]:.4f}", f"{stream.robot_xy_m[i, 1]:.4f}",
-                                 f"{stream.position_m[i, 0]:.4f}", f"{stream.position_m[i, 1]:.4f}",
-                                 f"{stream.y[i]:.4f}", "" if not np.isfinite(pred) else f"{pred:.4f}"])
+            head = _csv_fields([cell["learner"], cell["feature"]])
+            f.write("".join(f"{head},{columns},{f'{pred:.4f}' if math.isfinite(pred) else ''}{CSV_LINE_END}"
+                            for columns, pred in zip(pair_columns, cell["prediction"])))
     (out / "scenario.json").write_text(json.dumps({
         "scenario": scenario, "learn": [asdict(x) for x in p.learn], "infer": [asdict(x) for x in p.infer],
         "in_sample": p.in_sample, "pairs": len(stream), "learn_pairs": int(learn.sum()),

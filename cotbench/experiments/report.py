@@ -48,14 +48,20 @@ def table(rows: list[dict]) -> str:
 
 
 def _predictions(out: Path) -> dict[tuple[str, str], dict[str, np.ndarray]]:
+    """Each cell's truth, prediction (NaN where none), phase and terrain by pair, from
+    ``predictions.csv`` (read by column position: a dictionary per row costs most of it)."""
     series: dict[tuple[str, str], dict[str, list]] = {}
     with open(out / "predictions.csv") as f:
-        for row in csv.DictReader(f):
-            s = series.setdefault((row["learner"], row["feature"]), {k: [] for k in ("truth", "pred", "phase", "terrain")})
-            s["truth"].append(float(row["truth_cot"]))
-            s["pred"].append(float(row["predicted_cot"]) if row["predicted_cot"] else np.nan)
-            s["phase"].append(row["phase"])
-            s["terrain"].append(row["terrain"])
+        rows = csv.reader(f)
+        header = next(rows)
+        learner, feature, truth, pred, phase, terrain = (header.index(n) for n in (
+            "learner", "feature", "truth_cot", "predicted_cot", "phase", "terrain"))
+        for row in rows:
+            s = series.setdefault((row[learner], row[feature]), {k: [] for k in ("truth", "pred", "phase", "terrain")})
+            s["truth"].append(float(row[truth]))
+            s["pred"].append(float(row[pred]) if row[pred] else np.nan)
+            s["phase"].append(row[phase])
+            s["terrain"].append(row[terrain])
     return {k: {n: np.asarray(v) for n, v in s.items()} for k, s in series.items()}
 
 

@@ -84,6 +84,28 @@ def test_the_protocol_refuses_learning_pairs_after_inference_pairs():
         run_protocol("mean", np.zeros((6, 1)), np.arange(6.0), np.array([True, True, False, True, False, False]))
 
 
+def test_predictions_csv_encodes_every_field_as_the_csv_module_does(tmp_path):
+    import csv
+
+    from cotbench.experiments.benchmark import _write_results
+    from cotbench.perception.pairs import Pairs
+
+    n = 4
+    stream = Pairs({"f": np.zeros((n, 1))}, np.array([1.0, 2.5, 3.25, 4.0]), np.arange(n, dtype=float),
+                   np.zeros((n, 2)), np.zeros((n, 3)), np.array(["flat", 'odd, "named"', "flat", "x\ty"]))
+    learn, parts = np.arange(n) < 2, np.array([0, 0, 1, 1])
+    cells = [{"learner": 'pkg.mod:Model(a=1, b="two")', "feature": "Lab-M Shape", "prediction": [np.nan, 1.5, -0.0, 7.0],
+              "mean_abs_error": 1.0}]
+    p = scenarios.Plan("walk-to-walk", (), ())
+    _write_results(tmp_path, "walk-to-walk", p, cells, stream, learn, parts)
+    with open(tmp_path / "predictions.csv", newline="") as f:
+        rows = list(csv.reader(f))
+    assert rows[1][:6] == ['pkg.mod:Model(a=1, b="two")', "Lab-M Shape", "0", "0", "learn", "flat"]
+    assert [r[5] for r in rows[1:]] == ["flat", 'odd, "named"', "flat", "x\ty"]
+    assert [r[-1] for r in rows[1:]] == ["", "1.5000", "-0.0000", "7.0000"]
+    assert (tmp_path / "predictions.csv").read_bytes().count(b"\r\n") == n + 1
+
+
 def test_storage_pairs_only_within_0_2_m_and_keeps_its_capacity():
     store = FeatureStore(dim=1, capacity=100, rng=np.random.default_rng(0))
     rng = np.random.default_rng(1)
