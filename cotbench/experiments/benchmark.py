@@ -518,9 +518,8 @@ def _write_results(out: Path, scenario: str, p: Plan, cells: list[dict], stream:
         for cell in cells:
             writer.writerow(cell)
     with open(out / "predictions.csv", "w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(["learner", "feature", "pair", "part", "phase", "terrain", "time_s", "robot_x_m", "robot_y_m",
-                         "seen_x_m", "seen_y_m", "truth_cot", "predicted_cot"])
+        f.write(_csv_fields(["learner", "feature", "pair", "part", "phase", "terrain", "time_s", "robot_x_m",
+                             "robot_y_m", "seen_x_m", "seen_y_m", "truth_cot", "predicted_cot"]) + CSV_LINE_END)
         pair_columns = [_csv_fields([i, int(part_index[i]), "learn" if learn[i] else "infer", stream.terrain[i],
                                      f"{stream.time_s[i]:.3f}", f"{stream.robot_xy_m[i, 0]:.4f}",
                                      f"{stream.robot_xy_m[i, 1]:.4f}", f"{stream.position_m[i, 0]:.4f}",

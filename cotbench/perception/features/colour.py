@@ -43,10 +43,13 @@ def _means(ctx: FeatureContext, centres: np.ndarray, lab: bool) -> np.ndarray:
         table, own = ctx.cache["lab"], to_lab(own)
     else:
         table = ctx.colours
-    neighbourhoods = ctx.neighbourhoods(centres, MEAN_RADIUS_M)
-    sizes = np.fromiter(map(len, neighbourhoods), np.int64, len(neighbourhoods))
-    members = np.concatenate(neighbourhoods) if neighbourhoods else np.empty(0, np.int64)
-    return _neighbourhood_means(table, members, np.concatenate([[0], np.cumsum(sizes)]), own, np.zeros(1, table.dtype))
+    key = ("ball, flat", MEAN_RADIUS_M, centres.tobytes())  # RGB-M's and Lab-M's: joined once a step
+    if key not in ctx.cache:
+        neighbourhoods = ctx.neighbourhoods(centres, MEAN_RADIUS_M)
+        sizes = np.fromiter(map(len, neighbourhoods), np.int64, len(neighbourhoods))
+        ctx.cache[key] = (np.concatenate(neighbourhoods) if neighbourhoods else np.empty(0, np.int64),
+                          np.concatenate([[0], np.cumsum(sizes)]))
+    return _neighbourhood_means(table, *ctx.cache[key], own, np.zeros(1, table.dtype))
 
 
 @numba.njit(cache=True)
